@@ -65,6 +65,15 @@ pub struct LogOddsModel {
     pub miss: f32,
     /// Clamp of the log-odds (±ln(0.99/0.01) ≈ ±4.6), so cells can change.
     pub clamp: f32,
+    /// Ours: a beam without an endpoint (no return, or cropped at
+    /// maxUrange) stops clearing at the first cell whose log-odds is above
+    /// this. Default `f32::INFINITY`: it clears its whole length, right for
+    /// a laser, whose max-range reading means nothing is there. A depth
+    /// camera's pseudo-scan also reports no return for surfaces nearer than
+    /// its minimum range (the Kinect's 0.8 m), so for it 0 (stop at cells
+    /// already more likely occupied than free) keeps such beams from
+    /// clearing through the wall the robot stands at (`sweeper demo`).
+    pub stop_free_above: f32,
 }
 
 impl Default for LogOddsModel {
@@ -73,6 +82,7 @@ impl Default for LogOddsModel {
             hit: 0.85,
             miss: -0.41,
             clamp: 4.6,
+            stop_free_above: f32::INFINITY,
         }
     }
 }
@@ -250,20 +260,29 @@ impl TiledMap {
                 let c = map.cell_mut_reserved(cx, cy);
                 c.log_odds = (c.log_odds + model.miss).max(-model.clamp);
             };
+            if !b.hit {
+                // A beam without an endpoint clears up to the first cell
+                // above `stop_free_above` (see there).
+                bresenham_until(start, end, |cx, cy| {
+                    let c = self.cell_mut_reserved(cx, cy);
+                    if c.log_odds > model.stop_free_above {
+                        return false;
+                    }
+                    c.log_odds = (c.log_odds + model.miss).max(-model.clamp);
+                    true
+                });
+                continue;
+            }
             bresenham(start, end, |cx, cy| {
                 if (cx, cy) != end {
                     on_cell(self, cx, cy);
                 }
             });
-            if b.hit {
-                let c = self.cell_mut_reserved(end.0, end.1);
-                c.log_odds = (c.log_odds + model.hit).min(model.clamp);
-                c.sum_x += ex as f32;
-                c.sum_y += ey as f32;
-                c.hits = c.hits.saturating_add(1);
-            } else {
-                on_cell(self, end.0, end.1);
-            }
+            let c = self.cell_mut_reserved(end.0, end.1);
+            c.log_odds = (c.log_odds + model.hit).min(model.clamp);
+            c.sum_x += ex as f32;
+            c.sum_y += ey as f32;
+            c.hits = c.hits.saturating_add(1);
         }
     }
 
@@ -391,6 +410,14 @@ pub struct Beam {
 
 /// Visits the cells of the digital line from `a` to `b`, both included.
 pub fn bresenham(a: (i32, i32), b: (i32, i32), mut visit: impl FnMut(i32, i32)) {
+    bresenham_until(a, b, |x, y| {
+        visit(x, y);
+        true
+    });
+}
+
+/// [`bresenham`] that stops after the first cell for which `visit` returns false.
+pub fn bresenham_until(a: (i32, i32), b: (i32, i32), mut visit: impl FnMut(i32, i32) -> bool) {
     let (mut x, mut y) = a;
     let dx = (b.0 - a.0).abs();
     let dy = -(b.1 - a.1).abs();
@@ -398,7 +425,9 @@ pub fn bresenham(a: (i32, i32), b: (i32, i32), mut visit: impl FnMut(i32, i32)) 
     let sy = if a.1 < b.1 { 1 } else { -1 };
     let mut err = dx + dy;
     loop {
-        visit(x, y);
+        if !visit(x, y) {
+            break;
+        }
         if x == b.0 && y == b.1 {
             break;
         }
@@ -461,6 +490,45 @@ mod tests {
             &LogOddsModel::default(),
         );
         assert!(m2.log_odds(ex, ey) < 0.0);
+    }
+
+    #[test]
+    fn beams_without_endpoint_stop_clearing_at_a_known_wall() {
+        let model = LogOddsModel {
+            stop_free_above: 0.0,
+            ..LogOddsModel::default()
+        };
+        let mut m = TiledMap::new(0.05);
+        let laser = Pose2::new(0.0, 0.0, 0.0);
+        // A wall at x = 0.5 m, seen from 1 m away a few times.
+        let hit = [Beam {
+            range_m: 1.0,
+            bearing_rad: 0.0,
+            hit: true,
+        }];
+        for _ in 0..3 {
+            m.integrate(&Pose2::new(-0.5, 0.0, 0.0), &hit, &model);
+        }
+        let (wx, wy) = m.cell_of(0.5, 0.0);
+        assert!(m.log_odds(wx, wy) > 0.0);
+        // Then a no-return beam from nearer than a depth camera's minimum
+        // range: it clears the way to the wall, not the wall or behind it.
+        let none = [Beam {
+            range_m: 3.0,
+            bearing_rad: 0.0,
+            hit: false,
+        }];
+        let before = m.log_odds(wx, wy);
+        m.integrate(&laser, &none, &model);
+        let (fx, fy) = m.cell_of(0.25, 0.0);
+        assert!(m.log_odds(fx, fy) < 0.0);
+        assert_eq!(m.log_odds(wx, wy), before);
+        let (bx, by) = m.cell_of(1.5, 0.0);
+        assert_eq!(m.log_odds(bx, by), 0.0);
+        // By default (a laser's max-range reading) it clears through.
+        m.integrate(&laser, &none, &LogOddsModel::default());
+        assert!(m.log_odds(wx, wy) < before);
+        assert!(m.log_odds(bx, by) < 0.0);
     }
 
     #[test]

@@ -39,9 +39,9 @@ fn demo_maps_the_room_and_plans_its_cleaning() {
         num("slam_final_error_m") < num("odometry_final_error_m"),
         "{s}"
     );
-    // The issue asks for 95 %; seeds 1–3 give 94.6 / 95.3 / 94.9 % (the
-    // README says so), so this guards against regressions below that.
-    assert!(num("map_agreement") >= 0.94, "{s}");
+    // Issue #6: the map agrees with the true room on >= 95 % of the cells
+    // both call known (seed 1, the default).
+    assert!(num("map_agreement") >= 0.95, "{s}");
     // The cleaning plan covers the mapped floor.
     assert!(num("coverage") >= 0.99, "{s}");
     assert!(num("return_path_m") > 0.0, "{s}");

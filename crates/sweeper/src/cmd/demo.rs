@@ -159,6 +159,12 @@ pub fn run(a: DemoArgs) -> anyhow::Result<()> {
     // trajectory RMSE 0.15–1.2 m with it, 0.05–0.09 m without, at a tenth
     // of the CPU).
     cfg.set("trackEveryScan", "false")?;
+    // The Kinect reports no return both for nothing within 6 m and for
+    // surfaces nearer than its 0.8 m minimum, as the wall ahead at a corner
+    // of the lap: such beams clear only up to cells already mapped as
+    // occupied, not through the wall (seed 1: 2.0 % of the compared cells
+    // were wall called free, 8 % of the known cells lay outside the world).
+    cfg.log_odds.stop_free_above = 0.0;
     for p in &a.params {
         cfg.set_pair(p)?;
     }

@@ -64,6 +64,12 @@ struct Summary {
     slam_ate_rmse_m: f64,
     slam_cpu_s: f64,
     map_agreement: f64,
+    /// Cells both the SLAM map and the world call known.
+    map_cells_compared: usize,
+    /// Share of those the SLAM map calls occupied where the world is free.
+    map_false_occupied: f64,
+    /// Share of those the SLAM map calls free where the world is blocked.
+    map_false_free: f64,
     coverage: f64,
     coverage_repeat_fraction: f64,
     coverage_path_m: f64,
@@ -159,6 +165,13 @@ pub fn run(a: DemoArgs) -> anyhow::Result<()> {
     // trajectory RMSE 0.15–1.2 m with it, 0.05–0.09 m without, at a tenth
     // of the CPU).
     cfg.set("trackEveryScan", "false")?;
+    // Filter updates every 0.5 m / 0.436 rad, as the TurtleBot's GMapping
+    // launch file sets them (turtlebot_navigation gmapping.launch.xml), not
+    // GMapping's 1 m / 0.5 rad: the narrow view needs the denser map (over
+    // 5 runs × 3 filter seeds: worst map agreement 96.0 % instead of 94.0 %,
+    // mean trajectory RMSE 0.10 m instead of 0.12 m).
+    cfg.set("linearUpdate", "0.5")?;
+    cfg.set("angularUpdate", "0.436")?;
     // The Kinect reports no return both for nothing within 6 m and for
     // surfaces nearer than its 0.8 m minimum, as the wall ahead at a corner
     // of the lap: such beams clear only up to cells already mapped as
@@ -198,14 +211,18 @@ pub fn run(a: DemoArgs) -> anyhow::Result<()> {
         .collect();
     let ate = (errors.iter().map(|e| e * e).sum::<f64>() / errors.len().max(1) as f64).sqrt();
     let slam_final = errors.last().copied().unwrap_or(0.0);
-    let agreement = map_agreement(&map, &world);
+    let agree = map_agreement(&map, &world);
+    let agreement = agree.fraction();
     println!(
-        "mapped     {} updates, {} resamplings, {:.1} s CPU; trajectory RMSE {:.3} m vs truth; map agrees with the room on {:.1} % of known cells",
+        "mapped     {} updates, {} resamplings, {:.1} s CPU; trajectory RMSE {:.3} m vs truth; map agrees with the room on {:.1} % of the {} cells both call known ({:.1} % falsely occupied, {:.1} % falsely free)",
         slam.stats.updates,
         slam.stats.resamplings,
         slam_cpu_s,
         ate,
-        100.0 * agreement
+        100.0 * agreement,
+        agree.both_known,
+        100.0 * agree.false_occupied as f64 / agree.both_known.max(1) as f64,
+        100.0 * agree.false_free as f64 / agree.both_known.max(1) as f64,
     );
 
     // 3. Coverage on the SLAM map, starting where the robot stopped.
@@ -291,6 +308,9 @@ pub fn run(a: DemoArgs) -> anyhow::Result<()> {
         slam_ate_rmse_m: ate,
         slam_cpu_s,
         map_agreement: agreement,
+        map_cells_compared: agree.both_known,
+        map_false_occupied: agree.false_occupied as f64 / agree.both_known.max(1) as f64,
+        map_false_free: agree.false_free as f64 / agree.both_known.max(1) as f64,
         coverage: m.coverage,
         coverage_repeat_fraction: m.repeat_fraction,
         coverage_path_m: m.path_length_m,
@@ -310,28 +330,61 @@ pub fn run(a: DemoArgs) -> anyhow::Result<()> {
     Ok(())
 }
 
-/// Share of the cells that both the SLAM map and the true world call known
-/// (free or occupied) on which they agree. The SLAM map is in the world
-/// frame because odometry starts at the true start pose.
-fn map_agreement(map: &OccupancyGrid, world: &World) -> f64 {
+/// How the SLAM map agrees with the true world, cell by cell.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+struct Agreement {
+    /// Cells that both call known (free or occupied).
+    both_known: usize,
+    /// Of those, SLAM occupied where the world is free.
+    false_occupied: usize,
+    /// Of those, SLAM free where the world is blocked.
+    false_free: usize,
+}
+
+impl Agreement {
+    /// Share of the cells both call known on which they agree.
+    fn fraction(&self) -> f64 {
+        let bad = self.false_occupied + self.false_free;
+        (self.both_known - bad.min(self.both_known)) as f64 / self.both_known.max(1) as f64
+    }
+}
+
+/// Compares the SLAM map with the true world on every cell the SLAM map
+/// calls known. The SLAM map is in the world frame because odometry starts
+/// at the true start pose.
+///
+/// The truth is the world's grid as the robot meets it: occupied where an
+/// obstacle reaches below the body height (0.42 m). That is also what the
+/// scan sees: every obstacle of the conference room stands on the floor and
+/// reaches above the Kinect's scan height (0.287 m) — walls, table legs,
+/// chair blocks, the cabinet — while the table tops (0.71–0.75 m) neither
+/// stop the robot nor show in the scan, so the floor under a table is free
+/// in both. Cells outside the world's grid count as blocked, as the
+/// simulator treats them (a SLAM cell cleared beyond the walls is an error,
+/// not left out).
+fn map_agreement(map: &OccupancyGrid, world: &World) -> Agreement {
     let truth = world.grid();
-    let (mut both, mut agree) = (0usize, 0usize);
+    let mut a = Agreement::default();
     for (cell, s) in map.iter() {
         if s == CellState::Unknown {
             continue;
         }
         let (x, y) = map.cell_center(cell);
-        let Some(tc) = truth.world_to_cell(x, y) else {
-            continue;
-        };
-        let t = truth.get(tc).unwrap_or(CellState::Unknown);
+        let t = truth
+            .world_to_cell(x, y)
+            .and_then(|tc| truth.get(tc))
+            .unwrap_or(CellState::Occupied);
         if t == CellState::Unknown {
             continue;
         }
-        both += 1;
-        agree += usize::from(t == s);
+        a.both_known += 1;
+        match (s, t) {
+            (CellState::Occupied, CellState::Free) => a.false_occupied += 1,
+            (CellState::Free, CellState::Occupied) => a.false_free += 1,
+            _ => {}
+        }
     }
-    agree as f64 / both.max(1) as f64
+    a
 }
 
 /// Points every `step_m` along the path where the robot body would touch an

@@ -20,17 +20,20 @@
 //! Every column's runs are found first (one ray per column); each run becomes
 //! a start event at its first row and an end event after its last. The image
 //! is then written row by row, in memory order: per column the depth of the
-//! run covering it is a + b/slope (a face: a = z, b = 0; a horizontal
-//! surface: a = 0, b = h − height; nothing: 0, no data), a loop the compiler
-//! vectorises.
+//! run covering it is a + b·t with t = 1/slope of the row (a face: a = z,
+//! b = 0; a horizontal surface: a = 0, b = h − height; nothing, or a depth
+//! outside the camera's range: NaN, no data), one fused multiply-add per
+//! pixel. A face's range is checked once per run, a surface's rows in range
+//! are found by bisection (its depth is monotone along the run).
 //!
 //! # Noise
 //! Nguyen et al. 2012's σ(z) = 0.0012 + 0.0019(z − 0.4)² m, millimetres,
 //! missing returns, and optionally the Kinect's disparity steps, per pixel
-//! from a table of normal quantiles (see [`crate::depth_sampler`]). Random
-//! numbers come from a counter-based stream per (seed, frame, row), so a
-//! pixel's noise does not depend on which other pixels were rendered.
-//!
+//! with a near-normal deviate from four random bytes (see
+//! [`crate::depth_sampler`]). Random numbers come from counter-mode AES
+//! rounds keyed per (seed, frame, row), so a pixel's noise does not depend on
+//! which other pixels were rendered.
+
 //! # Rows rendered
 //! [`KinectRender::ScanRows`] (the default) renders only the rows the scan
 //! conversion reads and leaves the rest as no data; [`KinectRender::Full`]
@@ -154,11 +157,10 @@ pub struct Kinect {
     /// ends there.
     starts: Vec<Vec<Start>>,
     ends: Vec<Vec<u32>>,
-    /// The row being filled: per column depth = a + b·(1/slope), and the
-    /// noise-free depths.
+    /// The row being filled: per column depth = a + b·(1/slope) (NaN: no
+    /// data).
     a: Vec<f32>,
     b: Vec<f32>,
-    z: Vec<f32>,
     /// The noise prepared for the last frame's setting.
     sampler: Option<DepthSampler>,
     seed: u64,
@@ -210,7 +212,6 @@ impl Kinect {
             ends: vec![Vec::new(); h as usize + 1],
             a: vec![0.0; w as usize],
             b: vec![0.0; w as usize],
-            z: vec![0.0; w as usize],
             sampler: None,
             config,
             seed,
@@ -275,11 +276,30 @@ impl Kinect {
                 }
             }
             for run in runs.iter() {
-                let (a, b) = match run.seen {
-                    Seen::Face(z) => (z as f32, 0.0),
-                    Seen::Plane(p) => (0.0, (hc - p) as f32),
+                // Only the rows whose noise-free depth is in range get a
+                // start; every other pixel keeps no data (NaN), as the
+                // sampler asks.
+                let (v0, v1, a, b) = match run.seen {
+                    Seen::Face(z) => {
+                        let z = z as f32;
+                        if !sampler.in_range(z) {
+                            continue;
+                        }
+                        (run.v0 as usize, run.v1 as usize, z, 0.0)
+                    }
+                    Seen::Plane(p) => {
+                        let b = (hc - p) as f32;
+                        let Some((v0, v1)) = plane_rows_in_range(
+                            sampler,
+                            b,
+                            &self.row_inv_slope,
+                            run.v0 as usize..run.v1 as usize,
+                        ) else {
+                            continue;
+                        };
+                        (v0, v1, 0.0, b)
+                    }
                 };
-                let (v0, v1) = (run.v0 as usize, run.v1 as usize);
                 if let (Some(s), Some(e)) = (self.starts.get_mut(v0), self.ends.get_mut(v1)) {
                     s.push(Start {
                         col: u as u32,
@@ -290,7 +310,7 @@ impl Kinect {
                 }
             }
         }
-        self.a.fill(0.0);
+        self.a.fill(f32::NAN);
         self.b.fill(0.0);
         let data = self.image.data_mut();
         for v in r0..r1 {
@@ -298,7 +318,7 @@ impl Kinect {
             for &u in &self.ends[v] {
                 if let (Some(a), Some(b)) = (self.a.get_mut(u as usize), self.b.get_mut(u as usize))
                 {
-                    (*a, *b) = (0.0, 0.0);
+                    (*a, *b) = (f32::NAN, 0.0);
                 }
             }
             for s in &self.starts[v] {
@@ -314,14 +334,10 @@ impl Kinect {
                 continue;
             };
             if noisy {
-                for ((z, &a), &b) in self.z.iter_mut().zip(&self.a).zip(&self.b) {
-                    *z = a + b * inv;
-                }
-                sampler.noisy_row(stream_key(self.seed, frame, v as u64), &self.z, out);
+                let key = stream_key(self.seed, frame, v as u64);
+                sampler.noisy_row(key, &self.a, &self.b, inv, out);
             } else {
-                for ((o, &a), &b) in out.iter_mut().zip(&self.a).zip(&self.b) {
-                    *o = sampler.clean(a + b * inv);
-                }
+                sampler.clean_row(&self.a, &self.b, inv, out);
             }
         }
     }
@@ -342,6 +358,33 @@ impl Kinect {
         }
         scan
     }
+}
+
+/// The rows of `rows` where a horizontal surface at b = h − height sees a
+/// depth in the camera's range: z = b·t with t = 1/slope, computed exactly
+/// as the sampler computes it, is monotone along a run's rows, so the rows
+/// in range are one interval found by bisection.
+fn plane_rows_in_range(
+    sampler: &DepthSampler,
+    b: f32,
+    inv_slope: &[f32],
+    rows: std::ops::Range<usize>,
+) -> Option<(usize, usize)> {
+    let ts = inv_slope.get(rows.clone())?;
+    let (first, last) = (*ts.first()?, *ts.last()?);
+    // The sampler's fma(b, t, 0) rounds b·t once, as this product does.
+    let z = |t: f32| b * t;
+    let (lo, hi) = if z(first) <= z(last) {
+        // Depth grows with the row.
+        let lo = ts.partition_point(|&t| z(t) < sampler.z_min());
+        let hi = ts.partition_point(|&t| z(t) <= sampler.z_max());
+        (lo, hi)
+    } else {
+        let lo = ts.partition_point(|&t| z(t) > sampler.z_max());
+        let hi = ts.partition_point(|&t| z(t) >= sampler.z_min());
+        (lo, hi)
+    };
+    (lo < hi).then_some((rows.start + lo, rows.start + hi))
 }
 
 /// First row whose slope exceeds `s` (rows are sorted by slope).

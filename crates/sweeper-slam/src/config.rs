@@ -41,6 +41,16 @@ pub struct SlamConfig {
     /// Ours (true): scan-match every scan against the map between updates,
     /// so poses between updates are corrected too (GMapping uses odometry).
     pub track_every_scan: bool,
+    /// Ours (0 m, 0 rad = every scan): with `track_every_scan`, a scan
+    /// between updates is matched only once the robot has moved
+    /// `track_linear_m` or turned `track_angular_rad` since the last
+    /// match; the scans in between are carried by odometry from it.
+    pub track_linear_m: f64,
+    pub track_angular_rad: f64,
+    /// Ours (false): feed the filter scan-matched odometry
+    /// ([`crate::loop_closure::scan_odometry`]) instead of the wheel
+    /// odometry, on scans spanning at least the back end's `loopMinFov`.
+    pub scan_odometry: bool,
     /// Output map: occupied above this probability (map_server's
     /// occupied_thresh 0.65).
     pub occupied_thresh: f64,
@@ -68,6 +78,9 @@ impl Default for SlamConfig {
             matcher: MatcherConfig::default(),
             log_odds: LogOddsModel::default(),
             track_every_scan: true,
+            track_linear_m: 0.0,
+            track_angular_rad: 0.0,
+            scan_odometry: false,
             occupied_thresh: 0.65,
             free_thresh: 0.196,
             loop_closure: Default::default(),
@@ -110,6 +123,9 @@ pub const PARAM_NAMES: &[&str] = &[
     "missLogOdds",
     "clampLogOdds",
     "trackEveryScan",
+    "trackLinear",
+    "trackAngular",
+    "scanOdometry",
     "occupiedThresh",
     "freeThresh",
 ];
@@ -176,6 +192,9 @@ impl SlamConfig {
             "missLogOdds" => self.log_odds.miss = -(num()?.abs() as f32),
             "clampLogOdds" => self.log_odds.clamp = pos()? as f32,
             "trackEveryScan" => self.track_every_scan = flag()?,
+            "trackLinear" => self.track_linear_m = nonneg()?,
+            "trackAngular" => self.track_angular_rad = nonneg()?,
+            "scanOdometry" => self.scan_odometry = flag()?,
             "pointToLine" => self.matcher.point_to_line = flag()?,
             "refineSigma" => self.matcher.refine_sigma = pos()?,
             "lineMinRatio" => self.matcher.line_min_ratio = nonneg()?,

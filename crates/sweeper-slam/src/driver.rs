@@ -6,7 +6,7 @@ use sweeper_map::OccupancyGrid;
 use crate::config::SlamConfig;
 use crate::error::SlamError;
 use crate::filter::{ParticleFilter, SlamFrame, SlamStats, StepInfo};
-use crate::loop_closure::{close_loops, LoopClosureStats, ScanRef};
+use crate::loop_closure::{close_loops, scan_odometry, wide_enough, LoopClosureStats, ScanRef};
 use crate::trajectory::Trajectory;
 
 /// What a run produces.
@@ -36,13 +36,35 @@ pub fn run_recording(
     let mut pf = ParticleFilter::new(cfg.clone(), seed);
     let mut done = 0;
     let mut updates = Vec::new();
+    let refs = || -> Vec<ScanRef> {
+        rec.scans()
+            .filter_map(|f| {
+                f.scan.as_ref().map(|scan| ScanRef {
+                    scan,
+                    laser_offset: f.laser_offset,
+                    odom: f.odom,
+                })
+            })
+            .collect()
+    };
+    // Scan-matched odometry, on wide scans only (as the back end).
+    let odom: Option<Vec<sweeper_map::Pose2>> = if cfg.scan_odometry {
+        let scans = refs();
+        wide_enough(&scans, &cfg.loop_closure)
+            .then(|| scan_odometry(&scans, cfg, &cfg.loop_closure))
+    } else {
+        None
+    };
     for f in rec.frames.iter() {
         let Some(scan) = f.scan.as_ref() else {
             continue;
         };
         let info = pf.process(&SlamFrame {
             time_s: f.time_s,
-            odom: f.odom,
+            odom: odom
+                .as_ref()
+                .and_then(|o| o.get(done).copied())
+                .unwrap_or(f.odom),
             scan,
             laser_offset: f.laser_offset,
         });
@@ -54,24 +76,23 @@ pub fn run_recording(
     }
     let trajectory = pf.best_trajectory();
     if cfg.loop_closure.enabled {
-        let scans: Vec<ScanRef> = rec
-            .scans()
-            .filter_map(|f| {
-                f.scan.as_ref().map(|scan| ScanRef {
-                    scan,
-                    laser_offset: f.laser_offset,
-                    odom: f.odom,
-                })
-            })
-            .collect();
-        let r = close_loops(&scans, &trajectory, &updates, cfg, &cfg.loop_closure);
-        return SlamOutput {
-            trajectory: r.trajectory,
-            map: r.map,
-            stats: pf.stats(),
-            loop_closure: Some(r.stats),
-            map_tiles: pf.map_memory(),
-        };
+        let mut scans = refs();
+        if let Some(o) = &odom {
+            for (s, p) in scans.iter_mut().zip(o) {
+                s.odom = *p;
+            }
+        }
+        // Narrow views (depth-camera pseudo-scans) keep the filter's result.
+        if wide_enough(&scans, &cfg.loop_closure) {
+            let r = close_loops(&scans, &trajectory, &updates, cfg, &cfg.loop_closure);
+            return SlamOutput {
+                trajectory: r.trajectory,
+                map: r.map,
+                stats: pf.stats(),
+                loop_closure: Some(r.stats),
+                map_tiles: pf.map_memory(),
+            };
+        }
     }
     SlamOutput {
         trajectory,

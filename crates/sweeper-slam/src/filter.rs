@@ -99,6 +99,9 @@ pub struct ParticleFilter {
     last_odom: Option<Pose2>,
     moved_m: f64,
     turned_rad: f64,
+    /// Travel since the last scan match (tracking between updates).
+    track_moved_m: f64,
+    track_turned_rad: f64,
     n_eff: f64,
     stats: SlamStats,
 }
@@ -122,6 +125,8 @@ impl ParticleFilter {
             last_odom: None,
             moved_m: 0.0,
             turned_rad: 0.0,
+            track_moved_m: 0.0,
+            track_turned_rad: 0.0,
             n_eff: n as f64,
             stats: SlamStats::default(),
             cfg,
@@ -168,8 +173,13 @@ impl ParticleFilter {
         } else {
             self.moved_m += delta.x.hypot(delta.y);
             self.turned_rad += delta.yaw.abs();
+            self.track_moved_m += delta.x.hypot(delta.y);
+            self.track_turned_rad += delta.yaw.abs();
             let update =
                 self.moved_m >= cfg.linear_update_m || self.turned_rad >= cfg.angular_update_rad;
+            let track = cfg.track_every_scan
+                && (self.track_moved_m >= cfg.track_linear_m
+                    || self.track_turned_rad >= cfg.track_angular_rad);
             for p in &mut self.particles {
                 p.pose = cfg.motion.sample(&mut self.rng, &p.pose, &delta);
                 p.matched = false;
@@ -178,7 +188,9 @@ impl ParticleFilter {
             if !enough {
                 self.stats.empty_scans += 1;
             }
-            if enough && (update || cfg.track_every_scan) {
+            if enough && (update || track) {
+                self.track_moved_m = 0.0;
+                self.track_turned_rad = 0.0;
                 let cfg = &self.cfg;
                 let inv_off = off.inverse();
                 self.particles.par_iter_mut().for_each(|p| {

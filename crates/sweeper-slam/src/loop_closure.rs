@@ -51,6 +51,13 @@ pub struct LoopClosureConfig {
     pub window_yaw_rad: f64,
     /// Heading step of the search (0.01 rad).
     pub yaw_step_rad: f64,
+    /// After a node closed a loop, the next node searches first within
+    /// ±`near_window_xy_m` (0.5 m) and ±`near_window_yaw_rad` (0.1 rad) of
+    /// its estimate, and the full window only when that finds nothing: the
+    /// previous closure already bridged the drift, and the narrow search
+    /// costs about a twentieth of the full one (0 = always the full window).
+    pub near_window_xy_m: f64,
+    pub near_window_yaw_rad: f64,
     /// A closure is accepted at this mean endpoint likelihood or more (0.6).
     pub min_score: f64,
     /// Nodes on each side of the submap centre (5, about ±5 m of travel).
@@ -86,6 +93,12 @@ pub struct LoopClosureConfig {
     pub second_pass: bool,
     /// Closures with χ above this at the optimum are dropped (3).
     pub outlier_chi: f64,
+    /// The back end runs only when most scans span at least this field of
+    /// view (100°, the matcher's `lineMinFov`). A narrow view — a Kinect's
+    /// 57° pseudo-scan — sees one or two walls, whose match is ambiguous
+    /// along them: on the simulated conference room the back end accepted
+    /// false closures there and made the map worse.
+    pub min_fov_rad: f64,
 }
 
 impl Default for LoopClosureConfig {
@@ -101,6 +114,8 @@ impl Default for LoopClosureConfig {
             window_xy_m: 3.0,
             window_yaw_rad: 0.35,
             yaw_step_rad: 0.01,
+            near_window_xy_m: 0.5,
+            near_window_yaw_rad: 0.1,
             min_score: 0.6,
             submap_half_nodes: 5,
             local_nodes: 3,
@@ -117,6 +132,7 @@ impl Default for LoopClosureConfig {
             huber_c: 1.0,
             second_pass: true,
             outlier_chi: 3.0,
+            min_fov_rad: 100f64.to_radians(),
         }
     }
 }
@@ -140,6 +156,8 @@ pub const LOOP_PARAM_NAMES: &[&str] = &[
     "loopHuber",
     "loopLocalMinScore",
     "loopSecondPass",
+    "loopMinFov",
+    "loopNearWindow",
 ];
 
 impl LoopClosureConfig {
@@ -177,6 +195,21 @@ impl LoopClosureConfig {
             "loopClosureSigmaYaw" => self.loop_sigma_yaw_rad = pos()?,
             "loopHuber" => self.huber_c = pos()?,
             "loopLocalMinScore" => self.local_min_score = pos()?,
+            "loopNearWindow" => {
+                let v: f64 = value.trim().parse().map_err(|_| bad())?;
+                if !(v.is_finite() && v >= 0.0) {
+                    return Err(bad());
+                }
+                self.near_window_xy_m = v;
+                self.near_window_yaw_rad = v / 5.0;
+            }
+            "loopMinFov" => {
+                let v: f64 = value.trim().parse().map_err(|_| bad())?;
+                if !(v.is_finite() && v >= 0.0) {
+                    return Err(bad());
+                }
+                self.min_fov_rad = v;
+            }
             "loopSecondPass" => {
                 self.second_pass = match value.trim() {
                     "1" | "true" => true,
@@ -203,6 +236,20 @@ impl LoopClosureConfig {
         }
         Ok(())
     }
+}
+
+/// Whether the back end should run on these scans: at least half of them
+/// span `cfg.min_fov_rad` or more (the sensor's field of view, from the
+/// scan's angles).
+pub fn wide_enough(scans: &[ScanRef], cfg: &LoopClosureConfig) -> bool {
+    let wide = scans
+        .iter()
+        .filter(|s| {
+            let n = s.scan.ranges.len().saturating_sub(1) as f64;
+            s.scan.angle_increment.abs() * n >= cfg.min_fov_rad
+        })
+        .count();
+    !scans.is_empty() && 2 * wide >= scans.len()
 }
 
 /// A node scan: endpoints in the robot frame, thinned.
@@ -274,21 +321,33 @@ impl LikelihoodGrid {
         let mut vals = vec![0.0f32; (w * h) as usize];
         let k = (3.0 * sigma / res).ceil() as i32;
         let inv = 1.0 / (2.0 * sigma * sigma);
+        // exp(−(dx² + dy²)/2σ²) = exp(−dx²/2σ²)·exp(−dy²/2σ²): 2(2k+1)
+        // exponentials per point instead of (2k+1)².
+        let side = (2 * k + 1) as usize;
+        let mut ex = vec![0.0f64; side];
+        let mut ey = vec![0.0f64; side];
         for &(x, y) in points {
             let (cx, cy) = ((x / res).floor() as i32, (y / res).floor() as i32);
+            for d in -k..=k {
+                let mx = (cx + d) as f64 * res + 0.5 * res;
+                let my = (cy + d) as f64 * res + 0.5 * res;
+                ex[(d + k) as usize] = (-(mx - x) * (mx - x) * inv).exp();
+                ey[(d + k) as usize] = (-(my - y) * (my - y) * inv).exp();
+            }
             for dy in -k..=k {
+                let iy = cy + dy - y0;
+                if iy < 0 || iy >= h {
+                    continue;
+                }
+                let fy = ey[(dy + k) as usize];
+                let row = &mut vals[(iy * w) as usize..((iy + 1) * w) as usize];
                 for dx in -k..=k {
-                    let (ix, iy) = (cx + dx - x0, cy + dy - y0);
-                    if ix < 0 || iy < 0 || ix >= w || iy >= h {
+                    let ix = cx + dx - x0;
+                    if ix < 0 || ix >= w {
                         continue;
                     }
-                    let (mx, my) = (
-                        (cx + dx) as f64 * res + 0.5 * res,
-                        (cy + dy) as f64 * res + 0.5 * res,
-                    );
-                    let d2 = (mx - x) * (mx - x) + (my - y) * (my - y);
-                    let v = (-d2 * inv).exp() as f32;
-                    let c = &mut vals[(iy * w + ix) as usize];
+                    let v = (fy * ex[(dx + k) as usize]) as f32;
+                    let c = &mut row[ix as usize];
                     if v > *c {
                         *c = v;
                     }
@@ -332,15 +391,26 @@ impl LikelihoodGrid {
     /// level 0 over the 2ʰ×2ʰ block of cells starting at (x, y), an upper
     /// bound for every offset in that block. `half` = 2ʰ⁻¹.
     fn next_level(&self, half: i32) -> LikelihoodGrid {
-        let mut vals = vec![0.0f32; self.vals.len()];
-        for y in self.y0..self.y0 + self.h {
-            for x in self.x0..self.x0 + self.w {
-                let m = self
-                    .at(x, y)
-                    .max(self.at(x + half, y))
-                    .max(self.at(x, y + half))
-                    .max(self.at(x + half, y + half));
-                vals[((y - self.y0) * self.w + (x - self.x0)) as usize] = m;
+        // Separable: the maximum over (x, x + half) along rows, then over
+        // (y, y + half) along columns; cells past the edge count as 0, and
+        // every value is ≥ 0, so they drop out of the maximum.
+        let (w, h, half) = (self.w as usize, self.h as usize, half as usize);
+        let mut rows = self.vals.clone();
+        if half < w {
+            for r in rows.chunks_exact_mut(w) {
+                for x in 0..w - half {
+                    r[x] = r[x].max(r[x + half]);
+                }
+            }
+        }
+        let mut vals = rows.clone();
+        if half < h {
+            for y in 0..h - half {
+                let below = &rows[(y + half) * w..(y + half + 1) * w];
+                let out = &mut vals[y * w..(y + 1) * w];
+                for (o, b) in out.iter_mut().zip(below) {
+                    *o = o.max(*b);
+                }
             }
         }
         LikelihoodGrid { vals, ..*self }
@@ -392,6 +462,19 @@ fn correlative_match(
     guess: &Pose2,
     cfg: &Window,
 ) -> Option<(Pose2, f64)> {
+    let (p, _) = discrete_search(pyr, pts, guess, cfg)?;
+    Some(subcell_climb(pyr.fine(), pts, p, cfg.yaw_step_rad))
+}
+
+/// The branch-and-bound part of [`correlative_match`]: the best pose on
+/// the search lattice (cell steps, `yaw_step_rad` headings) and its mean
+/// cell likelihood.
+fn discrete_search(
+    pyr: &Pyramid,
+    pts: &[(f64, f64)],
+    guess: &Pose2,
+    cfg: &Window,
+) -> Option<(Pose2, f32)> {
     if pts.is_empty() {
         return None;
     }
@@ -465,25 +548,34 @@ fn correlative_match(
             stack.push((h - 1, sc, ki, cx, cy));
         }
     }
-    let (_, ki, fx, fy) = best?;
+    let (score, ki, fx, fy) = best?;
     let k = ki as i32 - nyaw;
-    let mut p = Pose2::new(
+    let p = Pose2::new(
         guess.x + fx as f64 * res,
         guess.y + fy as f64 * res,
         normalize_angle(guess.yaw + k as f64 * cfg.yaw_step_rad),
     );
-    // Sub-cell refinement on the bilinear field.
+    Some((p, score))
+}
+
+/// Sub-cell refinement of a lattice pose by a coordinate climb on the
+/// bilinear likelihood field; returns the pose and its mean likelihood.
+fn subcell_climb(
+    grid: &LikelihoodGrid,
+    pts: &[(f64, f64)],
+    mut p: Pose2,
+    yaw_step_rad: f64,
+) -> (Pose2, f64) {
+    let res = grid.res;
     let score_at = |q: &Pose2| -> f64 {
+        let (s, c) = q.yaw.sin_cos();
         pts.iter()
-            .map(|&(px, py)| {
-                let (x, y) = q.transform_point(px, py);
-                grid.sample(x, y)
-            })
+            .map(|&(px, py)| grid.sample(q.x + c * px - s * py, q.y + s * px + c * py))
             .sum::<f64>()
             / pts.len() as f64
     };
     let mut cur = score_at(&p);
-    let (mut ls, mut als) = (0.5 * res, 0.5 * cfg.yaw_step_rad);
+    let (mut ls, mut als) = (0.5 * res, 0.5 * yaw_step_rad);
     for _ in 0..4 {
         loop {
             let mut improved = false;
@@ -510,15 +602,17 @@ fn correlative_match(
         ls *= 0.5;
         als *= 0.5;
     }
-    Some((p, cur))
+    (p, cur)
 }
 
 /// What the back end did.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct LoopClosureStats {
     pub nodes: usize,
-    /// Correlative searches run.
+    /// Correlative searches run (full window), and narrow ones after a
+    /// closure.
     pub searches: usize,
+    pub near_searches: usize,
     /// Closures accepted by score, and kept after the outlier check.
     pub accepted: usize,
     pub kept: usize,
@@ -528,6 +622,8 @@ pub struct LoopClosureStats {
     pub local_matches: usize,
     /// Scans between nodes whose pose was re-matched.
     pub refined_scans: usize,
+    /// Wall-clock seconds the back end took (it runs on one thread).
+    pub seconds: f64,
 }
 
 /// The optimised trajectory and map.
@@ -545,22 +641,33 @@ pub struct ScanRef<'a> {
     pub odom: Pose2,
 }
 
-/// The better of the correlative matches from several guesses.
+/// The best correlative match from several guesses: the lattice search
+/// from each (skipping a guess within a cell and a heading step of an
+/// earlier one, whose window is nearly the same), then one sub-cell climb
+/// from the best lattice pose.
 fn best_match(
     pyr: &Pyramid,
     pts: &[(f64, f64)],
     guesses: &[Pose2],
     w: &Window,
 ) -> Option<(Pose2, f64)> {
-    let mut best: Option<(Pose2, f64)> = None;
-    for g in guesses {
-        if let Some(m) = correlative_match(pyr, pts, g, w) {
+    let res = pyr.fine().res;
+    let mut best: Option<(Pose2, f32)> = None;
+    for (k, g) in guesses.iter().enumerate() {
+        let repeat = guesses[..k]
+            .iter()
+            .any(|e| e.distance(g) < res && normalize_angle(e.yaw - g.yaw).abs() < w.yaw_step_rad);
+        if repeat {
+            continue;
+        }
+        if let Some(m) = discrete_search(pyr, pts, g, w) {
             if best.is_none_or(|b| m.1 > b.1) {
                 best = Some(m);
             }
         }
     }
-    best
+    let (p, _) = best?;
+    Some(subcell_climb(pyr.fine(), pts, p, w.yaw_step_rad))
 }
 
 fn info(sxy: f64, syaw: f64) -> [f64; 3] {
@@ -578,6 +685,7 @@ pub fn close_loops(
     slam: &SlamConfig,
     cfg: &LoopClosureConfig,
 ) -> LoopClosureResult {
+    let t0 = std::time::Instant::now();
     let n_scans = trajectory.len().min(scans.len());
     let mut node_scan: Vec<usize> = Vec::with_capacity(nodes.len() + 1);
     if n_scans > 0 {
@@ -630,7 +738,16 @@ pub fn close_loops(
         yaw_step_rad: (cfg.yaw_step_rad * 0.5).min(cfg.scan_window_yaw_rad.max(1e-3)),
         min_score: cfg.local_min_score,
     };
+    let near_window =
+        (cfg.near_window_xy_m > 0.0 && cfg.near_window_yaw_rad > 0.0).then_some(Window {
+            xy_m: cfg.near_window_xy_m,
+            yaw_rad: cfg.near_window_yaw_rad,
+            yaw_step_rad: cfg.yaw_step_rad,
+            min_score: cfg.min_score,
+        });
+    let mut prev_closed = false;
     let mut g = PoseGraph::new();
+    let mut cache = SubmapCache::default();
     let odom_info = info(cfg.odom_sigma_xy_m, cfg.odom_sigma_yaw_rad);
     for i in 0..filt.len() {
         if i == 0 {
@@ -672,15 +789,29 @@ pub fn close_loops(
             robust: false,
         });
         if clouds[i].pts.len() < 20 {
+            prev_closed = false;
             continue;
         }
-        let disagree = search_closures(&mut g, i, &clouds, &travel, cfg, &loop_window, &mut stats);
+        let (disagree, closed) = search_closures(
+            &mut g,
+            i,
+            &clouds,
+            &travel,
+            cfg,
+            &loop_window,
+            near_window.as_ref().filter(|_| prev_closed),
+            &mut cache,
+            &mut stats,
+        );
+        prev_closed = closed;
         if disagree {
+            cache.clear();
             g.optimize(10, cfg.huber_c);
             stats.optimizations += 1;
         }
     }
     g.optimize(30, cfg.huber_c);
+    cache.clear();
     stats.optimizations += 1;
     // Second pass: nodes that found no closure look again from the
     // corrected estimate (drift before a loop's first closure is gone now).
@@ -690,10 +821,22 @@ pub fn close_loops(
             has[e.to] = true;
         }
         let mut added = false;
-        for (i, h) in has.iter().enumerate() {
-            if !h && clouds[i].pts.len() >= 20 {
-                added |=
-                    search_closures(&mut g, i, &clouds, &travel, cfg, &loop_window, &mut stats);
+        for i in 0..has.len() {
+            if !has[i] && clouds[i].pts.len() >= 20 {
+                let near = i > 0 && has[i - 1];
+                let (disagree, closed) = search_closures(
+                    &mut g,
+                    i,
+                    &clouds,
+                    &travel,
+                    cfg,
+                    &loop_window,
+                    near_window.as_ref().filter(|_| near),
+                    &mut cache,
+                    &mut stats,
+                );
+                added |= disagree;
+                has[i] = closed;
             }
         }
         if added {
@@ -788,6 +931,7 @@ pub fn close_loops(
             &slam.log_odds,
         );
     }
+    stats.seconds = t0.elapsed().as_secs_f64();
     LoopClosureResult {
         trajectory: out,
         map: map.to_grid(slam.occupied_thresh, slam.free_thresh),
@@ -798,6 +942,7 @@ pub fn close_loops(
 /// Searches closures for node `i` against older nodes the estimate puts
 /// near it; adds the accepted ones to `g`. Returns whether one disagreed
 /// with the estimate (χ² > 1).
+#[allow(clippy::too_many_arguments)]
 fn search_closures(
     g: &mut PoseGraph,
     i: usize,
@@ -805,8 +950,10 @@ fn search_closures(
     travel: &[f64],
     cfg: &LoopClosureConfig,
     loop_window: &Window,
+    near_window: Option<&Window>,
+    cache: &mut SubmapCache,
     stats: &mut LoopClosureStats,
-) -> bool {
+) -> (bool, bool) {
     let loop_info = info(cfg.loop_sigma_xy_m, cfg.loop_sigma_yaw_rad);
     // Candidate runs of old nodes near the estimate; nearest of each run.
     let xi = g.poses[i];
@@ -829,26 +976,37 @@ fn search_closures(
         runs.push(r);
     }
     runs.sort_by(|a, b| a.0.total_cmp(&b.0));
-    let mut disagree = false;
+    let (mut disagree, mut closed) = (false, false);
     for &(_, c) in runs.iter().take(cfg.max_candidates) {
         let lo = c.saturating_sub(cfg.submap_half_nodes);
         let hi = (c + cfg.submap_half_nodes).min(i - 1);
         let old: Vec<usize> = (lo..=hi)
             .filter(|&m| travel[i] - travel[m] >= cfg.min_travel_m)
             .collect();
-        let Some(grid) = submap_grid(
-            &g.poses,
-            clouds,
-            old.into_iter(),
-            cfg.resolution_m,
-            cfg.sigma_m,
-            cfg.window_xy_m + 1.0,
-            cfg.window_xy_m,
-        ) else {
+        let poses = &g.poses;
+        let Some(grid) = cache.get(old, |nodes| {
+            submap_grid(
+                poses,
+                clouds,
+                nodes.iter().copied(),
+                cfg.resolution_m,
+                cfg.sigma_m,
+                cfg.window_xy_m + 1.0,
+                cfg.window_xy_m,
+            )
+        }) else {
             continue;
         };
-        stats.searches += 1;
-        let Some((p, score)) = correlative_match(&grid, &clouds[i].pts, &xi, loop_window) else {
+        let mut found = None;
+        if let Some(w) = near_window {
+            stats.near_searches += 1;
+            found = correlative_match(grid, &clouds[i].pts, &xi, w);
+        }
+        if found.is_none() {
+            stats.searches += 1;
+            found = correlative_match(grid, &clouds[i].pts, &xi, loop_window);
+        }
+        let Some((p, score)) = found else {
             continue;
         };
         if score < cfg.min_score {
@@ -865,9 +1023,98 @@ fn search_closures(
         if g.chi2(&e) > 1.0 {
             disagree = true;
         }
+        closed = true;
         g.add_edge(e);
     }
-    disagree
+    (disagree, closed)
+}
+
+/// Loop-closure submaps built since the poses last changed, keyed by their
+/// nodes: consecutive query nodes along a revisited stretch mostly pick the
+/// same old stretch, and rebuilding its pyramid each time dominated the
+/// back end's cost. Cleared whenever the graph is re-optimised.
+#[derive(Default)]
+struct SubmapCache {
+    entries: Vec<(Vec<usize>, Option<Pyramid>)>,
+}
+
+impl SubmapCache {
+    /// At most this many submaps are kept (each a few MB), newest last.
+    const CAPACITY: usize = 4;
+
+    fn clear(&mut self) {
+        self.entries.clear();
+    }
+
+    /// The submap of `nodes`, built by `build` unless cached.
+    fn get(
+        &mut self,
+        nodes: Vec<usize>,
+        build: impl FnOnce(&[usize]) -> Option<Pyramid>,
+    ) -> Option<&Pyramid> {
+        let k = match self.entries.iter().position(|(n, _)| *n == nodes) {
+            Some(k) => k,
+            None => {
+                let pyr = build(&nodes);
+                if self.entries.len() >= Self::CAPACITY {
+                    self.entries.remove(0);
+                }
+                self.entries.push((nodes, pyr));
+                self.entries.len() - 1
+            }
+        };
+        self.entries[k].1.as_ref()
+    }
+}
+
+/// Scan-matched odometry: each scan is matched against the previous
+/// `ODOM_SCANS` scans at their matched poses, from the wheel odometry's
+/// increment, within ±0.2 m and ±0.1 rad; the matched pose replaces the
+/// odometry where the match scores `cfg.local_min_score` or more, and the
+/// wheel increment carries it otherwise. Returns one pose per scan, in the
+/// odometry's frame (the first scan's odometry pose is kept). The filter
+/// then samples its motion model around these increments, as GMapping is
+/// often run on a laser scan matcher's odometry: wheel odometry that slips
+/// in a turn otherwise leaves the matcher at the next update to recover a
+/// heading error it may not capture (FR079).
+pub fn scan_odometry(scans: &[ScanRef], slam: &SlamConfig, cfg: &LoopClosureConfig) -> Vec<Pose2> {
+    const ODOM_SCANS: usize = 3;
+    let w = Window {
+        xy_m: 0.2,
+        yaw_rad: 0.1,
+        yaw_step_rad: 0.005,
+        min_score: cfg.local_min_score,
+    };
+    let max_range = cfg.max_range_m.min(slam.max_urange_m);
+    let mut poses: Vec<Pose2> = Vec::with_capacity(scans.len());
+    let mut clouds: Vec<NodeCloud> = Vec::with_capacity(scans.len());
+    for (i, s) in scans.iter().enumerate() {
+        let cloud = NodeCloud::from_scan(s.scan, &s.laser_offset, max_range, cfg.voxel_m);
+        let pose = if i == 0 {
+            s.odom
+        } else {
+            let guess = poses[i - 1].compose(&scans[i - 1].odom.between(&s.odom));
+            let lo = i.saturating_sub(ODOM_SCANS);
+            let matched = if cloud.pts.len() >= 20 {
+                submap_grid(
+                    &poses,
+                    &clouds,
+                    lo..i,
+                    cfg.resolution_m,
+                    cfg.sigma_m,
+                    0.5,
+                    w.xy_m,
+                )
+                .and_then(|g| best_match(&g, &cloud.pts, &[guess], &w))
+            } else {
+                None
+            };
+            matched.map_or(guess, |(p, _)| p)
+        };
+        poses.push(pose);
+        clouds.push(cloud);
+    }
+    poses
 }
 
 /// The likelihood pyramid of the clouds of `nodes` at `poses`, for searches

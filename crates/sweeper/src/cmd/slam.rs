@@ -155,5 +155,11 @@ pub fn run(args: SlamArgs) -> anyhow::Result<()> {
         rss,
         args.output.display()
     );
+    if let Some(l) = out.loop_closure {
+        println!(
+            "loop closure: {} nodes, {} full and {} narrow searches, {} closures accepted, {} kept, {} optimisations, {:.1} s",
+            l.nodes, l.searches, l.near_searches, l.accepted, l.kept, l.optimizations, l.seconds
+        );
+    }
     Ok(())
 }

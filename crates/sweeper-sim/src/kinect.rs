@@ -50,15 +50,17 @@
 
 use crate::depth_sampler::{stream_key, DepthSampler};
 use crate::noise::DepthNoise;
-use crate::raycast::walk_hits;
+use crate::raycast::{walk_hits_lanes, CellCrossing, RaySpec};
 use crate::world::{Extent, World};
-use std::ops::ControlFlow;
 use sweeper_map::Pose2;
 use sweeper_sense::depth::{
     CameraIntrinsics, DepthError, DepthImage, DepthToScan, DepthToScanConfig, KinectResolution,
     KinectV1,
 };
 use sweeper_sense::LaserScan;
+
+/// Columns whose rays are walked together.
+const LANES: usize = 4;
 
 /// Which pixels the simulated camera renders.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -146,13 +148,15 @@ pub struct Kinect {
     /// of a row looking level is horizontal).
     row_slope: Vec<f64>,
     row_inv_slope: Vec<f32>,
-    /// Per column: world-frame bearing offset and r/z factor.
-    col_angle: Vec<f64>,
+    /// Per column: (cos, sin) of the bearing offset and the r/z factor.
+    col_dir: Vec<(f64, f64)>,
     col_k: Vec<f64>,
     /// Nearest and farthest depth the camera reports.
     z_min: f64,
     z_max: f64,
     scratch: Scratch,
+    /// Per lane of [`walk_hits_lanes`]: the non-empty crossings of its ray.
+    hits: [Vec<(CellCrossing, Extent)>; LANES],
     /// Per row: the columns whose run starts there, and those whose run
     /// ends there.
     starts: Vec<Vec<Start>>,
@@ -188,9 +192,10 @@ impl Kinect {
                 }
             })
             .collect();
-        let col_angle = (0..w)
+        let col_angle: Vec<f64> = (0..w)
             .map(|u| -((u as f64 - cam.cx) / cam.fx).atan())
             .collect();
+        let col_dir = col_angle.iter().map(|a| (a.cos(), a.sin())).collect();
         let col_k = (0..w)
             .map(|u| {
                 let x = (u as f64 - cam.cx) / cam.fx;
@@ -203,11 +208,12 @@ impl Kinect {
             rows,
             row_slope,
             row_inv_slope,
-            col_angle,
+            col_dir,
             col_k,
             z_min: config.scan.range_min_m.min(KinectV1::RANGE_MIN_M),
             z_max: config.scan.range_max_m.max(KinectV1::RANGE_MAX_M),
             scratch: Scratch::default(),
+            hits: Default::default(),
             starts: vec![Vec::new(); h as usize + 1],
             ends: vec![Vec::new(); h as usize + 1],
             a: vec![0.0; w as usize],
@@ -249,65 +255,54 @@ impl Kinect {
             self.starts[v].clear();
             self.ends[v].clear();
         }
-        for u in 0..w {
-            let k = self.col_k[u];
-            trace_column(
-                world,
-                &pose,
-                self.col_angle[u],
-                k,
-                hc,
-                self.z_max * k + 0.1,
-                &self.row_slope,
-                (cam.cy, cam.fy),
-                r0 as u32..r1 as u32,
-                &mut self.scratch,
-            );
-            // Rows still unfilled that look down see the floor.
-            let Scratch { unfilled, runs, .. } = &mut self.scratch;
-            for &(a, b) in unfilled.iter() {
-                let a = a.max(first_down);
-                if a < b {
-                    runs.push(Run {
-                        v0: a,
-                        v1: b,
-                        seen: Seen::Plane(0.0),
-                    });
+        // A crossing whose extent covers every rendered row that has not met
+        // the floor, at any depth the rays reach, ends a column: its face
+        // claims them all (rows' heights are hc − slope·z, extreme at the
+        // farthest depth; margins keep the test on the safe side).
+        let stop = {
+            let z_far = self.z_max + 0.2;
+            let (s_lo, s_hi) = match (self.row_slope.get(r0), r1.checked_sub(1)) {
+                (Some(&a), Some(l)) => (a, self.row_slope.get(l).copied().unwrap_or(a)),
+                _ => (0.0, 0.0),
+            };
+            let h_lo = (hc - s_hi * z_far).min(hc).max(0.0) - 1e-6;
+            let h_hi = (hc - s_lo * z_far).max(hc) + 1e-6;
+            move |e: &Extent| e.bottom_m as f64 <= h_lo && e.top_m as f64 >= h_hi
+        };
+        // Column u's heading is yaw + its bearing offset: its direction is the
+        // column's (cos, sin) turned by the yaw, without trigonometry.
+        let (syaw, cyaw) = pose.yaw.sin_cos();
+        for u0 in (0..w).step_by(LANES) {
+            let specs: [RaySpec; LANES] = std::array::from_fn(|j| {
+                let u = (u0 + j).min(w - 1);
+                let (ca, sa) = self.col_dir[u];
+                RaySpec {
+                    x: pose.x,
+                    y: pose.y,
+                    dir: (cyaw * ca - syaw * sa, syaw * ca + cyaw * sa),
+                    max_m: self.z_max * self.col_k[u] + 0.1,
                 }
-            }
-            for run in runs.iter() {
-                // Only the rows whose noise-free depth is in range get a
-                // start; every other pixel keeps no data (NaN), as the
-                // sampler asks.
-                let (v0, v1, a, b) = match run.seen {
-                    Seen::Face(z) => {
-                        let z = z as f32;
-                        if !sampler.in_range(z) {
-                            continue;
-                        }
-                        (run.v0 as usize, run.v1 as usize, z, 0.0)
-                    }
-                    Seen::Plane(p) => {
-                        let b = (hc - p) as f32;
-                        let Some((v0, v1)) = plane_rows_in_range(
-                            sampler,
-                            b,
-                            &self.row_inv_slope,
-                            run.v0 as usize..run.v1 as usize,
-                        ) else {
-                            continue;
-                        };
-                        (v0, v1, 0.0, b)
-                    }
-                };
-                if let (Some(s), Some(e)) = (self.starts.get_mut(v0), self.ends.get_mut(v1)) {
-                    s.push(Start {
-                        col: u as u32,
-                        a,
-                        b,
-                    });
-                    e.push(u as u32);
-                }
+            });
+            walk_hits_lanes(world, &specs, stop, &mut self.hits);
+            for (u, hits) in (u0..w).zip(&self.hits) {
+                trace_column(
+                    hits,
+                    self.col_k[u],
+                    hc,
+                    &self.row_slope,
+                    (cam.cy, cam.fy),
+                    r0 as u32..r1 as u32,
+                    &mut self.scratch,
+                );
+                column_events(
+                    u as u32,
+                    &mut self.scratch,
+                    first_down,
+                    hc,
+                    sampler,
+                    &self.row_inv_slope,
+                    (&mut self.starts, &mut self.ends),
+                );
             }
         }
         self.a.fill(f32::NAN);
@@ -446,16 +441,13 @@ fn claim(sc: &mut Scratch, a: u32, b: u32, seen: Seen) {
     std::mem::swap(&mut sc.unfilled, &mut sc.unfilled_next);
 }
 
-/// Walks one column's ray and splits the column's rows `rows` into runs of
-/// what they see (module doc); rows left in `sc.unfilled` see no obstacle.
-#[allow(clippy::too_many_arguments)]
+/// Splits a column's rows `rows` into runs of what they see (module doc),
+/// from the non-empty crossings of its ray in order (`hits`, from
+/// [`walk_hits_lanes`]); rows left in `sc.unfilled` see no obstacle.
 fn trace_column(
-    world: &World,
-    pose: &Pose2,
-    angle_offset: f64,
+    hits: &[(CellCrossing, Extent)],
     k: f64,
     hc: f64,
-    max_m: f64,
     slopes: &[f64],
     (cy, fy): (f64, f64),
     rows: std::ops::Range<u32>,
@@ -466,31 +458,76 @@ fn trace_column(
     if rows.start < rows.end {
         sc.unfilled.push((rows.start, rows.end));
     }
-    let ext = world.extents();
-    let gw = world.width();
     // Runs of crossed cells with the same extent are one solid: its face is
     // where the ray enters the first, its top and underside span them all.
     let mut pending: Option<(Extent, f64, f64)> = None;
-    let done = walk_hits(world, pose.x, pose.y, pose.yaw + angle_offset, max_m, |c| {
-        let Some(&e) = ext.get(c.row as usize * gw + c.col as usize) else {
-            return ControlFlow::Break(());
-        };
+    for &(c, e) in hits {
         let (z_in, z_out) = (c.enter_m / k, c.exit_m / k);
         if let Some((pe, p_in, p_out)) = pending {
             if pe == e && (z_in - p_out).abs() <= 1e-9 {
                 pending = Some((pe, p_in, z_out));
-                return ControlFlow::Continue(());
+                continue;
             }
             if solid(sc, &pe, p_in, p_out, hc, slopes, (cy, fy)) {
-                return ControlFlow::Break(());
+                return;
             }
         }
         pending = Some((e, z_in, z_out));
-        ControlFlow::Continue(())
-    });
-    if done.is_none() {
-        if let Some((pe, p_in, p_out)) = pending {
-            solid(sc, &pe, p_in, p_out, hc, slopes, (cy, fy));
+    }
+    if let Some((pe, p_in, p_out)) = pending {
+        solid(sc, &pe, p_in, p_out, hc, slopes, (cy, fy));
+    }
+}
+
+/// Turns column `u`'s runs (in `sc`, after [`trace_column`]) into start and
+/// end events of the rows whose depth is in range: rows still unfilled that
+/// look down see the floor; every other pixel keeps no data (NaN), as the
+/// sampler asks.
+fn column_events(
+    u: u32,
+    sc: &mut Scratch,
+    first_down: u32,
+    hc: f64,
+    sampler: &DepthSampler,
+    row_inv_slope: &[f32],
+    (starts, ends): (&mut [Vec<Start>], &mut [Vec<u32>]),
+) {
+    let Scratch { unfilled, runs, .. } = sc;
+    for &(a, b) in unfilled.iter() {
+        let a = a.max(first_down);
+        if a < b {
+            runs.push(Run {
+                v0: a,
+                v1: b,
+                seen: Seen::Plane(0.0),
+            });
+        }
+    }
+    for run in runs.iter() {
+        let (v0, v1, a, b) = match run.seen {
+            Seen::Face(z) => {
+                let z = z as f32;
+                if !sampler.in_range(z) {
+                    continue;
+                }
+                (run.v0 as usize, run.v1 as usize, z, 0.0)
+            }
+            Seen::Plane(p) => {
+                let b = (hc - p) as f32;
+                let Some((v0, v1)) = plane_rows_in_range(
+                    sampler,
+                    b,
+                    row_inv_slope,
+                    run.v0 as usize..run.v1 as usize,
+                ) else {
+                    continue;
+                };
+                (v0, v1, 0.0, b)
+            }
+        };
+        if let (Some(s), Some(e)) = (starts.get_mut(v0), ends.get_mut(v1)) {
+            s.push(Start { col: u, a, b });
+            e.push(u);
         }
     }
 }

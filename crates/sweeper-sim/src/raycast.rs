@@ -1,7 +1,7 @@
 //! Walking a ray through the grid cell by cell (Amanatides & Woo 1987), the
 //! primitive under both simulated sensors.
 
-use crate::world::World;
+use crate::world::{Extent, World};
 use std::ops::ControlFlow;
 
 /// One cell a ray crosses: its indices and the distances (metres from the ray
@@ -15,7 +15,7 @@ pub struct CellCrossing {
 }
 
 /// A ray in grid units (cells), set up for a cell-by-cell walk.
-#[derive(Clone, Copy)]
+#[derive(Debug, Clone, Copy)]
 struct Ray {
     res: f64,
     /// Start, in cells (fractional).
@@ -40,10 +40,33 @@ struct Ray {
 impl Ray {
     /// None when the start is not finite or outside the grid.
     fn new(world: &World, x: f64, y: f64, angle_rad: f64, max_m: f64) -> Option<Ray> {
+        let (dy, dx) = (angle_rad - world.grid().origin().yaw).sin_cos();
+        Ray::with_grid_dir(world, x, y, (dx, dy), max_m)
+    }
+
+    /// The ray along the world-frame unit vector `dir` (turned into the
+    /// grid's frame here; no trigonometry when the grid is not rotated).
+    fn with_dir(world: &World, x: f64, y: f64, dir: (f64, f64), max_m: f64) -> Option<Ray> {
+        let yaw = world.grid().origin().yaw;
+        let d = if yaw == 0.0 {
+            dir
+        } else {
+            let (s, c) = yaw.sin_cos();
+            (c * dir.0 + s * dir.1, c * dir.1 - s * dir.0)
+        };
+        Ray::with_grid_dir(world, x, y, d, max_m)
+    }
+
+    fn with_grid_dir(
+        world: &World,
+        x: f64,
+        y: f64,
+        (dx, dy): (f64, f64),
+        max_m: f64,
+    ) -> Option<Ray> {
         let grid = world.grid();
         let res = grid.resolution_m();
         let (gx, gy) = grid.world_to_grid_f(x, y);
-        let (dy, dx) = (angle_rad - grid.origin().yaw).sin_cos();
         let (w, h) = (grid.width() as i64, grid.height() as i64);
         let col0 = gx.floor() as i64;
         let row0 = gy.floor() as i64;
@@ -153,6 +176,111 @@ pub fn walk<B>(
     }
 }
 
+/// Where a jumping walk stands: the cell, the ray parameter where it entered
+/// it, and where the ray leaves the current column and row.
+#[derive(Clone, Copy)]
+struct WalkState {
+    col: i64,
+    row: i64,
+    t: f64,
+    t_max_x: f64,
+    t_max_y: f64,
+}
+
+impl WalkState {
+    fn start(ray: &Ray) -> WalkState {
+        WalkState {
+            col: ray.col0,
+            row: ray.row0,
+            t: 0.0,
+            t_max_x: ray.exit_x(ray.col0 as f64),
+            t_max_y: ray.exit_y(ray.row0 as f64),
+        }
+    }
+}
+
+/// One step of the jumping walk ([`walk_hits`]): the non-empty crossing
+/// met (with its cell's extent), if any, and whether the walk goes on.
+#[inline(always)]
+fn advance(
+    ray: &Ray,
+    s: &mut WalkState,
+    clear: &[u8],
+    ext: &[Extent],
+) -> (Option<(CellCrossing, Extent)>, bool) {
+    let Ray {
+        res,
+        gx,
+        gy,
+        dx,
+        dy,
+        w,
+        h,
+        max_cells,
+        step_c,
+        step_r,
+        t_dx,
+        t_dy,
+        ..
+    } = *ray;
+    let (col, row, t) = (s.col, s.row, s.t);
+    let i = (row * w + col) as usize;
+    let r = clear.get(i).copied().unwrap_or(1);
+    let e = ext.get(i).copied().unwrap_or(Extent::EMPTY);
+    let empty = e.is_empty();
+    if r >= 2 {
+        // Leave the square of cells [col ± k] × [row ± k] in one step.
+        let k = (r - 1) as f64;
+        let tx = ray.exit_x(col as f64 + k * step_c as f64);
+        let ty = ray.exit_y(row as f64 + k * step_r as f64);
+        let t_exit = tx.min(ty);
+        let hit = (!empty).then_some((
+            CellCrossing {
+                col,
+                row,
+                enter_m: t * res,
+                exit_m: t_exit.min(max_cells) * res,
+            },
+            e,
+        ));
+        if t_exit >= max_cells {
+            return (hit, false);
+        }
+        s.t = t_exit;
+        s.col = floor_i64(gx + t_exit * dx);
+        s.row = floor_i64(gy + t_exit * dy);
+        if s.col < 0 || s.row < 0 || s.col >= w || s.row >= h {
+            return (hit, false);
+        }
+        s.t_max_x = ray.exit_x(s.col as f64).max(t_exit);
+        s.t_max_y = ray.exit_y(s.row as f64).max(t_exit);
+        return (hit, true);
+    }
+    let t_next = s.t_max_x.min(s.t_max_y);
+    let hit = (!empty).then_some((
+        CellCrossing {
+            col,
+            row,
+            enter_m: t * res,
+            exit_m: t_next.min(max_cells) * res,
+        },
+        e,
+    ));
+    if t_next >= max_cells {
+        return (hit, false);
+    }
+    s.t = t_next;
+    if s.t_max_x < s.t_max_y {
+        s.col += step_c;
+        s.t_max_x += t_dx;
+    } else {
+        s.row += step_r;
+        s.t_max_y += t_dy;
+    }
+    let more = !(s.col < 0 || s.row < 0 || s.col >= w || s.row >= h);
+    (hit, more)
+}
+
 /// Visits, in order, the non-empty stretches of the ray (same arguments and
 /// stopping rules as [`walk`]), jumping across uniform space by the world's
 /// [`World::clearance`]: from a cell of clearance R ≥ 2 the ray leaves the
@@ -171,88 +299,66 @@ pub fn walk_hits<B>(
     mut visit: impl FnMut(CellCrossing) -> ControlFlow<B>,
 ) -> Option<B> {
     let ray = Ray::new(world, x, y, angle_rad, max_m)?;
-    let Ray {
-        res,
-        gx,
-        gy,
-        dx,
-        dy,
-        w,
-        h,
-        max_cells,
-        step_c,
-        step_r,
-        t_dx,
-        t_dy,
-        ..
-    } = ray;
-    let (mut col, mut row) = (ray.col0, ray.row0);
-    let exit_x = |c: f64| ray.exit_x(c);
-    let exit_y = |r: f64| ray.exit_y(r);
-    let clear = world.clearance();
-    let ext = world.extents();
-    let mut t = 0.0f64;
-    let mut t_max_x = exit_x(col as f64);
-    let mut t_max_y = exit_y(row as f64);
+    let (clear, ext) = (world.clearance(), world.extents());
+    let mut s = WalkState::start(&ray);
     loop {
-        let i = (row * w + col) as usize;
-        let r = clear.get(i).copied().unwrap_or(1);
-        let empty = ext.get(i).is_none_or(|e| e.is_empty());
-        if r >= 2 {
-            // Leave the square of cells [col ± k] × [row ± k] in one step.
-            let k = (r - 1) as f64;
-            let tx = exit_x(col as f64 + k * step_c as f64);
-            let ty = exit_y(row as f64 + k * step_r as f64);
-            let t_exit = tx.min(ty);
-            if !empty {
-                let crossing = CellCrossing {
-                    col,
-                    row,
-                    enter_m: t * res,
-                    exit_m: t_exit.min(max_cells) * res,
-                };
-                if let ControlFlow::Break(b) = visit(crossing) {
-                    return Some(b);
-                }
-            }
-            if t_exit >= max_cells {
-                return None;
-            }
-            t = t_exit;
-            col = floor_i64(gx + t * dx);
-            row = floor_i64(gy + t * dy);
-            if col < 0 || row < 0 || col >= w || row >= h {
-                return None;
-            }
-            t_max_x = exit_x(col as f64).max(t);
-            t_max_y = exit_y(row as f64).max(t);
-            continue;
-        }
-        let t_next = t_max_x.min(t_max_y);
-        if !empty {
-            let crossing = CellCrossing {
-                col,
-                row,
-                enter_m: t * res,
-                exit_m: t_next.min(max_cells) * res,
-            };
-            if let ControlFlow::Break(b) = visit(crossing) {
+        let (hit, more) = advance(&ray, &mut s, clear, ext);
+        if let Some((c, _)) = hit {
+            if let ControlFlow::Break(b) = visit(c) {
                 return Some(b);
             }
         }
-        if t_next >= max_cells {
+        if !more {
             return None;
         }
-        t = t_next;
-        if t_max_x < t_max_y {
-            col += step_c;
-            t_max_x += t_dx;
-        } else {
-            row += step_r;
-            t_max_y += t_dy;
-        }
-        if col < 0 || row < 0 || col >= w || row >= h {
-            return None;
+    }
+}
+
+/// One ray of [`walk_hits_lanes`]: start (x, y), world-frame unit
+/// direction (cos, sin of its heading), length.
+#[derive(Debug, Clone, Copy)]
+pub struct RaySpec {
+    pub x: f64,
+    pub y: f64,
+    pub dir: (f64, f64),
+    pub max_m: f64,
+}
+
+/// [`walk_hits`] for `L` rays at once, in lockstep, so their (serial,
+/// latency-bound) walks overlap in the processor: lane j's non-empty
+/// crossings, with their cells' extents, are appended to `out[j]` in order,
+/// exactly as [`walk_hits`] would visit them, until the ray's end or the
+/// first crossing whose extent satisfies `stop` (appended too).
+pub fn walk_hits_lanes<const L: usize>(
+    world: &World,
+    rays: &[RaySpec; L],
+    stop: impl Fn(&Extent) -> bool,
+    out: &mut [Vec<(CellCrossing, Extent)>; L],
+) {
+    let (clear, ext) = (world.clearance(), world.extents());
+    let mut lanes: [Option<(Ray, WalkState)>; L] = [None; L];
+    for (lane, r) in lanes.iter_mut().zip(rays) {
+        *lane = Ray::with_dir(world, r.x, r.y, r.dir, r.max_m).map(|ray| {
+            let s = WalkState::start(&ray);
+            (ray, s)
+        });
+    }
+    for o in out.iter_mut() {
+        o.clear();
+    }
+    let mut live = lanes.iter().filter(|l| l.is_some()).count();
+    while live > 0 {
+        for (lane, o) in lanes.iter_mut().zip(out.iter_mut()) {
+            let Some((ray, s)) = lane else { continue };
+            let (hit, mut more) = advance(ray, s, clear, ext);
+            if let Some((c, e)) = hit {
+                o.push((c, e));
+                more &= !stop(&e);
+            }
+            if !more {
+                *lane = None;
+                live -= 1;
+            }
         }
     }
 }
@@ -371,5 +477,68 @@ mod tests {
             compared += sh.len();
         }
         assert!(compared > 3_000, "{compared}");
+    }
+
+    #[test]
+    fn lanes_walk_exactly_as_single_rays() {
+        let world = crate::worlds::builtin("conference_room").unwrap();
+        let mut out: [Vec<(CellCrossing, Extent)>; 4] = Default::default();
+        for i in 0..500 {
+            let (x, y) = (0.5 + (i % 37) as f64 * 0.26, 2.1 + (i % 29) as f64 * 0.27);
+            let specs: [RaySpec; 4] = std::array::from_fn(|j| {
+                let a = i as f64 * 0.7311 + j as f64 * 0.9;
+                RaySpec {
+                    x,
+                    y,
+                    dir: (a.cos(), a.sin()),
+                    max_m: 3.0 + j as f64 * 2.0,
+                }
+            });
+            // Stop at walls in lanes 0 and 1 only.
+            let wall = |e: &Extent| e.top_m == f32::INFINITY;
+            walk_hits_lanes(&world, &specs, wall, &mut out);
+            for (j, (s, got)) in specs.iter().zip(&out).enumerate() {
+                let mut want = Vec::new();
+                let ray = Ray::with_dir(&world, s.x, s.y, s.dir, s.max_m).unwrap();
+                let mut st = WalkState::start(&ray);
+                loop {
+                    let (hit, more) = advance(&ray, &mut st, world.clearance(), world.extents());
+                    if let Some(h) = hit {
+                        want.push(h);
+                        if wall(&h.1) {
+                            break;
+                        }
+                    }
+                    if !more {
+                        break;
+                    }
+                }
+                assert_eq!(got, &want, "ray {i} lane {j}");
+                // And the extents are the cells' own.
+                for (c, e) in got {
+                    assert_eq!(world.extent(c.col, c.row), Some(*e));
+                }
+            }
+            // walk_hits visits the same crossings as the lane walk without a stop.
+            let a = i as f64 * 0.7311;
+            let spec = [RaySpec {
+                x,
+                y,
+                dir: (a.cos(), a.sin()),
+                max_m: 8.0,
+            }];
+            let mut one: [Vec<(CellCrossing, Extent)>; 1] = Default::default();
+            walk_hits_lanes(&world, &spec, |_| false, &mut one);
+            let mut cells = Vec::new();
+            walk_hits(&world, x, y, a, 8.0, |c| {
+                cells.push(c);
+                ControlFlow::<()>::Continue(())
+            });
+            assert_eq!(one[0].len(), cells.len(), "ray {i}");
+            for ((c, _), d) in one[0].iter().zip(&cells) {
+                assert_eq!((c.col, c.row), (d.col, d.row), "ray {i}");
+                assert!((c.enter_m - d.enter_m).abs() < 1e-9 && (c.exit_m - d.exit_m).abs() < 1e-9);
+            }
+        }
     }
 }

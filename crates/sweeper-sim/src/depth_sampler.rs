@@ -426,6 +426,18 @@ impl DepthSampler {
         let (alpha, beta) = (_mm256_set1_ps(self.alpha), _mm256_set1_ps(self.beta));
         let [g0, g1, g2] = self.g.map(|x| _mm256_set1_ps(x));
         let tv = _mm256_set1_ps(t);
+        let (sa, sb, c) = (
+            _mm256_set1_ps(self.sa),
+            _mm256_set1_ps(self.sb),
+            _mm256_set1_ps(self.c),
+        );
+        let (kmm, kstep) = (_mm256_set1_ps(self.k_mm), _mm256_set1_ps(self.k_step));
+        let (offset, step) = (_mm256_set1_ps(self.offset), _mm256_set1_ps(self.step));
+        let (zero, onef, inf) = (
+            _mm256_setzero_ps(),
+            _mm256_set1_ps(1.0),
+            _mm256_set1_ps(f32::INFINITY),
+        );
         let (zmin, zmax) = (_mm256_set1_ps(self.z_min), _mm256_set1_ps(self.z_max));
         let (k1000, magic, milli) = (
             _mm256_set1_ps(1000.0),
@@ -465,30 +477,30 @@ impl DepthSampler {
                 let av = _mm256_loadu_ps(a.as_ptr().add(i));
                 let bv = _mm256_loadu_ps(b.as_ptr().add(i));
                 let z = _mm256_fmadd_ps(bv, tv, av);
-                if STEPS {
-                    let (mut zs, mut ns, mut ds) = ([0.0f32; 8], [0.0f32; 8], [0u16; 8]);
-                    _mm256_storeu_ps(zs.as_mut_ptr(), z);
-                    _mm256_storeu_ps(ns.as_mut_ptr(), nrm);
-                    if dropping {
-                        let dr =
-                            _mm_aesenc_si128(_mm_aesenc_si128(_mm_xor_si128(k0, dctr), k1), k2);
-                        dctr = _mm_add_epi32(dctr, one);
-                        _mm_storeu_si128(ds.as_mut_ptr() as *mut __m128i, dr);
-                    }
-                    for (((o, &zz), &nn), &dd) in
-                        out[i..i + 8].iter_mut().zip(&zs).zip(&ns).zip(&ds)
-                    {
-                        *o = if dropping && (dd as u32) < self.drop16 {
-                            0.0
-                        } else {
-                            self.pixel::<true, MM>(zz, nn)
-                        };
-                    }
-                    i += 8;
-                    continue;
-                }
-                let sg = _mm256_fmadd_ps(_mm256_fmadd_ps(g2, z, g1), z, g0);
-                let mut d = _mm256_fmadd_ps(sg, nrm, z);
+                let mut d = if STEPS {
+                    // σ_g exactly as Self::sigma_g, then the disparity
+                    // steps as Self::pixel, operation for operation.
+                    let dz = _mm256_sub_ps(z, c);
+                    let sig = _mm256_add_ps(sa, _mm256_mul_ps(_mm256_mul_ps(sb, dz), dz));
+                    let z2 = _mm256_mul_ps(z, z);
+                    let var = _mm256_sub_ps(
+                        _mm256_sub_ps(_mm256_mul_ps(sig, sig), kmm),
+                        _mm256_mul_ps(_mm256_mul_ps(kstep, z2), z2),
+                    );
+                    let sg = _mm256_sqrt_ps(_mm256_max_ps(var, zero));
+                    let d = _mm256_fmadd_ps(sg, nrm, z);
+                    let x = _mm256_div_ps(_mm256_sub_ps(offset, _mm256_div_ps(onef, d)), step);
+                    let level = _mm256_sub_ps(_mm256_add_ps(x, magic), magic);
+                    let wq = _mm256_sub_ps(offset, _mm256_mul_ps(level, step));
+                    _mm256_blendv_ps(
+                        inf,
+                        _mm256_div_ps(onef, wq),
+                        _mm256_cmp_ps::<_CMP_GT_OQ>(wq, zero),
+                    )
+                } else {
+                    let sg = _mm256_fmadd_ps(_mm256_fmadd_ps(g2, z, g1), z, g0);
+                    _mm256_fmadd_ps(sg, nrm, z)
+                };
                 if MM {
                     d = _mm256_mul_ps(
                         _mm256_sub_ps(_mm256_fmadd_ps(d, k1000, magic), magic),

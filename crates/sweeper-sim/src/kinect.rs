@@ -382,6 +382,32 @@ fn plane_rows_in_range(
     (lo < hi).then_some((rows.start + lo, rows.start + hi))
 }
 
+/// ⌊x⌋ as `f64::floor` gives it, inline (the baseline x86-64 target has no
+/// rounding instruction, so `floor` is a library call).
+#[inline(always)]
+fn floor_f(x: f64) -> f64 {
+    // From 2⁵² on every f64 is an integer.
+    if x.abs() < 4_503_599_627_370_496.0 {
+        let i = x as i64 as f64;
+        if i > x {
+            i - 1.0
+        } else if i == x {
+            // Integers (and ±0) are their own floor.
+            x
+        } else {
+            i
+        }
+    } else {
+        x
+    }
+}
+
+/// ⌈x⌉ as `f64::ceil` gives it, inline.
+#[inline(always)]
+fn ceil_f(x: f64) -> f64 {
+    -floor_f(-x)
+}
+
 /// First row whose slope exceeds `s` (rows are sorted by slope).
 fn first_row_above(slopes: &[f64], s: f64) -> u32 {
     slopes.partition_point(|&x| x <= s) as u32
@@ -399,8 +425,8 @@ fn row_span(
     if n == 0 {
         return None;
     }
-    let a0 = approx_lo.floor().max(0.0);
-    let b0 = approx_hi.ceil().min(n as f64 - 1.0);
+    let a0 = floor_f(approx_lo).max(0.0);
+    let b0 = ceil_f(approx_hi).min(n as f64 - 1.0);
     if a0.is_nan() || b0.is_nan() || a0 > b0 {
         return None;
     }
@@ -609,7 +635,7 @@ fn solid(
         return true;
     };
     let floored = |v: u32| slopes[v as usize] * z_in > hc;
-    let mut v = ((cy + hc * inv_in).floor() + 1.0).clamp(0.0, n as f64) as u32;
+    let mut v = (floor_f(cy + hc * inv_in) + 1.0).clamp(0.0, n as f64) as u32;
     while v > 0 && floored(v - 1) {
         v -= 1;
     }
@@ -617,4 +643,33 @@ fn solid(
         v += 1;
     }
     a >= v
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn inline_floor_and_ceil_match_std() {
+        let mut xs = vec![
+            0.0,
+            -0.0,
+            0.5,
+            -0.5,
+            1.0,
+            -1.0,
+            239.999_999_999,
+            1e300,
+            -1e300,
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+            4.5e15 + 0.5,
+        ];
+        xs.extend((0..2000).map(|i| (i as f64 - 1000.0) * 0.377_7));
+        for x in xs {
+            assert_eq!(floor_f(x).to_bits(), x.floor().to_bits(), "floor {x}");
+            assert_eq!(ceil_f(x).to_bits(), x.ceil().to_bits(), "ceil {x}");
+        }
+        assert!(floor_f(f64::NAN).is_nan() && ceil_f(f64::NAN).is_nan());
+    }
 }

@@ -53,3 +53,28 @@ fn demo_maps_the_room_and_plans_its_cleaning() {
         .unwrap();
     assert!(info.status.success());
 }
+
+/// A real Kinect v1 quantises depth in disparity steps (77 mm at 5 m); the
+/// map and trajectory must hold up on such scans too.
+#[test]
+fn demo_maps_the_room_from_disparity_stepped_kinect_scans() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("demo");
+    let res = Command::new(env!("CARGO_BIN_EXE_sweeper"))
+        .args(["demo", "--disparity-steps", "-o"])
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert!(
+        res.status.success(),
+        "demo failed: {}",
+        String::from_utf8_lossy(&res.stderr)
+    );
+    let s: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(out.join("summary.json")).unwrap()).unwrap();
+    let num = |k: &str| s[k].as_f64().unwrap_or_else(|| panic!("{k} missing"));
+    assert_eq!(s["disparity_steps"], serde_json::Value::Bool(true), "{s}");
+    // Seeds 1-5 give 0.06-0.17 m and 95.5-97.9 %.
+    assert!(num("slam_ate_rmse_m") < 0.25, "{s}");
+    assert!(num("map_agreement") >= 0.95, "{s}");
+}

@@ -46,6 +46,10 @@ pub struct DemoArgs {
     /// SLAM map, for the map's own error.
     #[arg(long, default_value_t = 0.05)]
     margin: f64,
+    /// Snap the Kinect's depths to its disparity steps (0.00307·z² m: 12 mm
+    /// at 2 m, 77 mm at 5 m), as a real Kinect v1 quantises them.
+    #[arg(long)]
+    disparity_steps: bool,
     /// Extra SLAM parameter (`name=value`, GMapping or loop-closure names, as
     /// `sweeper slam --param`); repeatable, applied after the demo's own.
     #[arg(long = "param", value_name = "KEY=VALUE")]
@@ -56,6 +60,7 @@ pub struct DemoArgs {
 struct Summary {
     world: String,
     seed: u64,
+    disparity_steps: bool,
     scans: usize,
     simulated_s: f64,
     driven_m: f64,
@@ -106,9 +111,13 @@ pub fn run(a: DemoArgs) -> anyhow::Result<()> {
 
     // 1. Drive around the room once, recording odometry and Kinect scans.
     let route = plan_around(&world, AROUND_OFFSET_M).with_context(|| a.world.clone())?;
+    let mut noise = NoiseConfig::preset("kobuki")?;
+    if a.disparity_steps {
+        noise.depth = noise.depth.with_disparity_steps();
+    }
     let sim_cfg = SimConfig {
         robot,
-        noise: NoiseConfig::preset("kobuki")?,
+        noise,
         seed: a.seed,
         ..SimConfig::default()
     };
@@ -300,6 +309,7 @@ pub fn run(a: DemoArgs) -> anyhow::Result<()> {
     let summary = Summary {
         world: a.world.clone(),
         seed: a.seed,
+        disparity_steps: a.disparity_steps,
         scans,
         simulated_s: run.truth.last().map_or(0.0, |t| t.0),
         driven_m: run.distance_m,

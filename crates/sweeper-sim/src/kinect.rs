@@ -126,6 +126,9 @@ struct Scratch {
     unfilled: Vec<(u32, u32)>,
     unfilled_next: Vec<(u32, u32)>,
     runs: Vec<Run>,
+    /// This frame's rows in range per horizontal surface seen (keyed by
+    /// the bits of b = h − height): the floor is the same for every column.
+    planes: Vec<(u32, Option<(usize, usize)>)>,
 }
 
 /// A column starts seeing something at a row: depth = a + b·(1/slope).
@@ -251,6 +254,9 @@ impl Kinect {
         };
         let noisy = sampler.is_noisy();
         let first_down = first_row_above(&self.row_slope, 0.0);
+        // Rows looking up: slope < 0.
+        let up_rows = self.row_slope.partition_point(|&s| s < 0.0) as u32;
+        self.scratch.planes.clear();
         for v in r0..=r1 {
             self.starts[v].clear();
             self.ends[v].clear();
@@ -298,6 +304,7 @@ impl Kinect {
                     u as u32,
                     &mut self.scratch,
                     first_down,
+                    up_rows,
                     hc,
                     sampler,
                     &self.row_inv_slope,
@@ -357,8 +364,8 @@ impl Kinect {
 
 /// The rows of `rows` where a horizontal surface at b = h − height sees a
 /// depth in the camera's range: z = b·t with t = 1/slope, computed exactly
-/// as the sampler computes it, is monotone along a run's rows, so the rows
-/// in range are one interval found by bisection.
+/// as the sampler computes it, is monotone along rows whose slopes have one
+/// sign, so the rows in range are one interval found by bisection.
 fn plane_rows_in_range(
     sampler: &DepthSampler,
     b: f32,
@@ -509,16 +516,23 @@ fn trace_column(
 /// end events of the rows whose depth is in range: rows still unfilled that
 /// look down see the floor; every other pixel keeps no data (NaN), as the
 /// sampler asks.
+#[allow(clippy::too_many_arguments)]
 fn column_events(
     u: u32,
     sc: &mut Scratch,
     first_down: u32,
+    up_rows: u32,
     hc: f64,
     sampler: &DepthSampler,
     row_inv_slope: &[f32],
     (starts, ends): (&mut [Vec<Start>], &mut [Vec<u32>]),
 ) {
-    let Scratch { unfilled, runs, .. } = sc;
+    let Scratch {
+        unfilled,
+        runs,
+        planes,
+        ..
+    } = sc;
     for &(a, b) in unfilled.iter() {
         let a = a.max(first_down);
         if a < b {
@@ -540,14 +554,28 @@ fn column_events(
             }
             Seen::Plane(p) => {
                 let b = (hc - p) as f32;
-                let Some((v0, v1)) = plane_rows_in_range(
-                    sampler,
-                    b,
-                    row_inv_slope,
-                    run.v0 as usize..run.v1 as usize,
-                ) else {
-                    continue;
+                // The surface's rows in range over the whole half of the
+                // image that can see it (rows looking down at a surface
+                // below the camera, up at one above), once per frame.
+                let key = b.to_bits();
+                let span = match planes.iter().find(|x| x.0 == key) {
+                    Some(&(_, span)) => span,
+                    None => {
+                        let half = if b > 0.0 {
+                            first_down as usize..row_inv_slope.len()
+                        } else {
+                            0..up_rows as usize
+                        };
+                        let span = plane_rows_in_range(sampler, b, row_inv_slope, half);
+                        planes.push((key, span));
+                        span
+                    }
                 };
+                let Some((lo, hi)) = span else { continue };
+                let (v0, v1) = ((run.v0 as usize).max(lo), (run.v1 as usize).min(hi));
+                if v0 >= v1 {
+                    continue;
+                }
                 (v0, v1, 0.0, b)
             }
         };

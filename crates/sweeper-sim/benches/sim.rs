@@ -3,9 +3,11 @@
 //! rows the scan reads; the full frame split into noise-free render, noisy
 //! render and depth→scan), one 360-beam lidar scan, and one lap of the
 //! conference room with the Kinect at 30 FPS (target: ≤ 1/100 of the
-//! simulated time), whose CPU time and ratio to the simulated time are
-//! printed first, next to the CPU time of a 360-beam lidar scan measured in
-//! the same run (a yardstick of the machine's load).
+//! simulated time). Printed first: the CPU time per frame (and scans per
+//! second) of each sensor setting, then the laps' CPU time and ratio to the
+//! simulated time next to the CPU time of a 360-beam lidar scan measured in
+//! the same run (a yardstick of the machine's load); criterion's wall-clock
+//! figures follow.
 //!
 //! `cargo bench -p sweeper-sim --bench sim`
 
@@ -30,6 +32,44 @@ fn sensors(c: &mut Criterion) {
     // Looking along the room past the meeting table.
     let pose = Pose2::new(1.5, 3.0, 0.5);
     let steps = noise.depth.with_disparity_steps();
+    // CPU time per frame first (criterion below reports wall time, which a
+    // shared machine inflates): the full image noisy, noise-free and with
+    // the disparity steps, the rows-only render, a 360-beam lidar scan.
+    {
+        let per_frame = |render, depth: &DepthNoise| {
+            let cfg = KinectConfig {
+                render,
+                ..KinectConfig::default()
+            };
+            let mut k = Kinect::new(cfg, 1).unwrap();
+            // At least 1 s of CPU: /proc counts in 10 ms ticks.
+            let (c0, mut n) = (cpu_seconds(), 0u64);
+            // (The clock is read every 50 frames: reading it costs µs.)
+            while n < 100 || n % 50 != 0 || cpu_seconds() - c0 < 1.0 {
+                black_box(k.scan(&world, &pose, depth, n));
+                n += 1;
+            }
+            (cpu_seconds() - c0) / n as f64 * 1e6
+        };
+        let full = per_frame(KinectRender::Full, &noise.depth);
+        let clean = per_frame(KinectRender::Full, &DepthNoise::OFF);
+        let stepped = per_frame(KinectRender::Full, &steps);
+        let rows = per_frame(KinectRender::ScanRows, &noise.depth);
+        let lidar = LidarConfig::default();
+        let mut rng = ChaCha8Rng::seed_from_u64(1);
+        let (c0, mut n) = (cpu_seconds(), 0u64);
+        while n < 100 || n % 50 != 0 || cpu_seconds() - c0 < 1.0 {
+            black_box(lidar.scan(&world, &pose, &noise.lidar, &mut rng));
+            n += 1;
+        }
+        let lid = (cpu_seconds() - c0) / n as f64 * 1e6;
+        eprintln!(
+            "CPU per frame: Kinect full 640x480 kobuki {full:.0} µs ({:.0} scans/s), noise-free {clean:.0} µs, with disparity steps {stepped:.0} µs, rows only {rows:.0} µs ({:.0} scans/s); lidar 360 beams {lid:.0} µs ({:.0} scans/s)",
+            1e6 / full,
+            1e6 / rows,
+            1e6 / lid
+        );
+    }
     let mut g = c.benchmark_group("frame");
     for (name, render, depth) in [
         (

@@ -289,7 +289,7 @@ impl DepthSampler {
         clean_row_any(a, b, t, out)
     }
 
-    /// Noisy depths of one image row (pixels `out[i]` from a[i] + b[i]·t,
+    /// Noisy depths of one image row (pixel `out[i]` from `a[i] + b[i]·t`,
     /// module doc), with the row's stream `key`.
     pub fn noisy_row(&self, key: u64, a: &[f32], b: &[f32], t: f32, out: &mut [f32]) {
         let keys = RowKeys::new(key);

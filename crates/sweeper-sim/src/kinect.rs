@@ -7,7 +7,7 @@
 //! assumes). All pixels of image column u lie in one vertical plane, so one
 //! 2D ray per column finds everything the column can see (row v's ray is at
 //! height h − z·(v − cy)/fy at depth z). The ray jumps across empty space
-//! ([`walk_hits`]); each run of crossed cells with one extent is a solid
+//! ([`crate::raycast::walk_hits`]); each run of crossed cells with one extent is a solid
 //! whose face (at the depth where the ray enters it), top and underside
 //! claim intervals of still-unfilled rows, found from the rows' slopes and
 //! settled exactly at their ends. A column is thus a handful of runs: a face
@@ -42,11 +42,15 @@
 //! depth-to-scan, as on the robot.
 //!
 //! # Speed, and why the full image is not the default
-//! A conference-room lap with the full image and the `kobuki` noise costs
-//! about 1.4 ms of CPU per frame (1/24 of the simulated time, on a lightly
-//! loaded machine); the target, 1/100, needs ≈ 330 µs per frame for
-//! everything. The rows-only render meets it (≈ 290 µs per frame, ray
-//! casting dominating). `cargo bench -p sweeper-sim --bench sim` prints both.
+//! Rays are walked four columns at a time ([`walk_hits_lanes`]) so their
+//! serial walks overlap. A conference-room lap with the full image and the
+//! `kobuki` noise costs about 0.9 ms of CPU per frame (1/36 of the
+//! simulated time; 1.35 ms, 1/25, before the AES noise kernel and the
+//! lockstep walk), about half of it drawing the noise of 307 200 pixels and
+//! a third walking the rays; the target, 1/100, needs ≈ 330 µs per
+//! frame for everything. The rows-only render meets it (≈ 0.2 ms per frame,
+//! 1/150, ray casting dominating). `cargo bench -p sweeper-sim --bench sim`
+//! prints both, and the CPU time per frame of each sensor setting.
 
 use crate::depth_sampler::{stream_key, DepthSampler};
 use crate::noise::DepthNoise;

@@ -78,3 +78,43 @@ fn demo_maps_the_room_from_disparity_stepped_kinect_scans() {
     assert!(num("slam_ate_rmse_m") < 0.25, "{s}");
     assert!(num("map_agreement") >= 0.95, "{s}");
 }
+
+/// Issue #6 on seeds 1-5 (the README's demo rows): every seed's map agrees
+/// with the true room on >= 95 % of the cells both call known. About 30 s:
+/// `cargo test --release -p sweeper --test demo_cli -- --ignored --nocapture`.
+#[test]
+#[ignore]
+fn demo_seeds_1_to_5_map_the_room_within_95_percent() {
+    for steps in [false, true] {
+        for seed in 1..=5 {
+            let dir = tempfile::tempdir().unwrap();
+            let out = dir.path().join("demo");
+            let mut cmd = Command::new(env!("CARGO_BIN_EXE_sweeper"));
+            cmd.args(["demo", "--seed", &seed.to_string(), "-o"])
+                .arg(&out);
+            if steps {
+                cmd.arg("--disparity-steps");
+            }
+            let res = cmd.output().unwrap();
+            assert!(
+                res.status.success(),
+                "seed {seed}: {}",
+                String::from_utf8_lossy(&res.stderr)
+            );
+            let s: serde_json::Value =
+                serde_json::from_slice(&std::fs::read(out.join("summary.json")).unwrap()).unwrap();
+            let num = |k: &str| s[k].as_f64().unwrap_or_else(|| panic!("{k} missing"));
+            eprintln!(
+                "seed {seed}{}: RMSE {:.3} m, agreement {:.2} % ({:.2} % falsely occupied, {:.2} % falsely free), SLAM {:.1} s CPU",
+                if steps { " (disparity steps)" } else { "" },
+                num("slam_ate_rmse_m"),
+                100.0 * num("map_agreement"),
+                100.0 * num("map_false_occupied"),
+                100.0 * num("map_false_free"),
+                num("slam_cpu_s")
+            );
+            assert!(num("map_agreement") >= 0.95, "seed {seed}: {s}");
+            assert!(num("slam_ate_rmse_m") < 0.25, "seed {seed}: {s}");
+        }
+    }
+}

@@ -129,8 +129,8 @@ fn kinect_rows_render_gives_the_full_image_scan_bit_for_bit() {
     };
     let mut full = Kinect::new(full_cfg, 11).unwrap();
     let mut rows = Kinect::new(rows_cfg, 11).unwrap();
-    // Continuous noise (drawn pixel by pixel) and the kobuki preset's
-    // disparity-stepped noise (drawn from tables).
+    // Continuous noise and the kobuki preset's noise with the disparity
+    // steps (both drawn pixel by pixel from per-row streams).
     let kobuki = sweeper_sim::NoiseConfig::preset("kobuki").unwrap().depth;
     for noise in [noise, kobuki.with_disparity_steps()] {
         for (k, p) in poses(&world, 10, 5).into_iter().enumerate() {
@@ -143,6 +143,41 @@ fn kinect_rows_render_gives_the_full_image_scan_bit_for_bit() {
     // table tops appear in it.
     let valid = full.image().valid_count();
     assert!(valid > 100_000, "{valid} valid pixels in the full image");
+}
+
+#[test]
+fn kinect_full_noisy_image_is_the_same_for_the_same_seed_only() {
+    let world = room();
+    let noise = sweeper_sim::NoiseConfig::preset("kobuki").unwrap().depth;
+    let cfg = KinectConfig {
+        render: KinectRender::Full,
+        ..KinectConfig::default()
+    };
+    let mut a = Kinect::new(cfg.clone(), 3).unwrap();
+    let mut b = Kinect::new(cfg.clone(), 3).unwrap();
+    let mut c = Kinect::new(cfg, 4).unwrap();
+    for (k, p) in poses(&world, 5, 9).into_iter().enumerate() {
+        a.render(&world, &p, &noise, k as u64);
+        b.render(&world, &p, &noise, k as u64);
+        c.render(&world, &p, &noise, k as u64);
+        let bits = |x: &Kinect| {
+            x.image()
+                .data()
+                .iter()
+                .map(|v| v.to_bits())
+                .collect::<Vec<_>>()
+        };
+        assert_eq!(bits(&a), bits(&b), "pose {k}: same seed, same image");
+        let differ = bits(&a)
+            .iter()
+            .zip(bits(&c))
+            .filter(|(x, y)| **x != *y)
+            .count();
+        assert!(
+            differ > 100_000,
+            "pose {k}: another seed changes the noise ({differ} pixels)"
+        );
+    }
 }
 
 #[test]

@@ -38,8 +38,11 @@ pub struct SlamConfig {
     pub matcher: MatcherConfig,
     /// Ray-casting log-odds increments.
     pub log_odds: LogOddsModel,
-    /// Ours (true): scan-match every scan against the map between updates,
-    /// so poses between updates are corrected too (GMapping uses odometry).
+    /// Ours (false, as GMapping): scan-match every scan against the map
+    /// between updates too. Off by default: with scan-matched odometry the
+    /// poses between updates are already matched (scan to scan), and
+    /// matching every scan with every particle multiplies the filter's cost
+    /// by the scans per update (about 12 on the full Intel log).
     pub track_every_scan: bool,
     /// Ours (0 m, 0 rad = every scan): with `track_every_scan`, a scan
     /// between updates is matched only once the robot has moved
@@ -47,9 +50,13 @@ pub struct SlamConfig {
     /// match; the scans in between are carried by odometry from it.
     pub track_linear_m: f64,
     pub track_angular_rad: f64,
-    /// Ours (false): feed the filter scan-matched odometry
+    /// Ours (true): feed the filter scan-matched odometry
     /// ([`crate::loop_closure::scan_odometry`]) instead of the wheel
-    /// odometry, on scans spanning at least the back end's `loopMinFov`.
+    /// odometry, on scans spanning at least the back end's `loopMinFov`
+    /// (narrower ones, a Kinect's, keep the wheel odometry). On FR079 with
+    /// poses between updates carried by the wheel odometry the filter
+    /// bends the building by tens of degrees (4.0 m mean error even with
+    /// loop closure); with scan-matched odometry 0.050 m.
     pub scan_odometry: bool,
     /// Output map: occupied above this probability (map_server's
     /// occupied_thresh 0.65).
@@ -77,10 +84,10 @@ impl Default for SlamConfig {
             motion: MotionModel::default(),
             matcher: MatcherConfig::default(),
             log_odds: LogOddsModel::default(),
-            track_every_scan: true,
+            track_every_scan: false,
             track_linear_m: 0.0,
             track_angular_rad: 0.0,
-            scan_odometry: false,
+            scan_odometry: true,
             occupied_thresh: 0.65,
             free_thresh: 0.196,
             loop_closure: Default::default(),

@@ -22,6 +22,8 @@ pub struct SlamOutput {
     pub loop_closure: Option<LoopClosureStats>,
     /// Distinct map tiles at the end and their bytes.
     pub map_tiles: (usize, usize),
+    /// Wall-clock seconds spent on scan-matched odometry, when it ran.
+    pub scan_odometry_s: Option<f64>,
 }
 
 /// Runs the filter over every frame with a scan; `progress` is called after
@@ -48,6 +50,7 @@ pub fn run_recording(
             .collect()
     };
     // Scan-matched odometry, on wide scans only (as the back end).
+    let t0 = std::time::Instant::now();
     let odom: Option<Vec<sweeper_map::Pose2>> = if cfg.scan_odometry {
         let scans = refs();
         wide_enough(&scans, &cfg.loop_closure)
@@ -55,6 +58,7 @@ pub fn run_recording(
     } else {
         None
     };
+    let scan_odometry_s = odom.as_ref().map(|_| t0.elapsed().as_secs_f64());
     for f in rec.frames.iter() {
         let Some(scan) = f.scan.as_ref() else {
             continue;
@@ -91,6 +95,7 @@ pub fn run_recording(
                 stats: pf.stats(),
                 loop_closure: Some(r.stats),
                 map_tiles: pf.map_memory(),
+                scan_odometry_s,
             };
         }
     }
@@ -100,6 +105,7 @@ pub fn run_recording(
         stats: pf.stats(),
         loop_closure: None,
         map_tiles: pf.map_memory(),
+        scan_odometry_s,
     }
 }
 

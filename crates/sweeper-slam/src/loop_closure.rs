@@ -31,7 +31,8 @@ use crate::trajectory::Trajectory;
 /// min_score 0.6, 0.05 m grid) scaled to this project's drift.
 #[derive(Debug, Clone, PartialEq)]
 pub struct LoopClosureConfig {
-    /// Whether the back end runs at all.
+    /// Whether the back end runs at all (true; `loopClosure`). It is skipped
+    /// anyway on scans narrower than `min_fov_rad`.
     pub enabled: bool,
     /// Likelihood-grid resolution (0.05 m, the map's).
     pub resolution_m: f64,
@@ -89,7 +90,9 @@ pub struct LoopClosureConfig {
     /// Huber kernel scale on closures, in standard deviations (1).
     pub huber_c: f64,
     /// After the first optimisation, nodes without a closure search again
-    /// from the corrected estimate (true).
+    /// from the corrected estimate (false: on the full Intel log it
+    /// doubled the full-window searches, 2403 against 1301, for the same
+    /// score, 0.0374 m).
     pub second_pass: bool,
     /// Closures with χ above this at the optimum are dropped (3).
     pub outlier_chi: f64,
@@ -104,7 +107,7 @@ pub struct LoopClosureConfig {
 impl Default for LoopClosureConfig {
     fn default() -> Self {
         LoopClosureConfig {
-            enabled: false,
+            enabled: true,
             resolution_m: 0.05,
             sigma_m: 0.05,
             voxel_m: 0.1,
@@ -130,7 +133,7 @@ impl Default for LoopClosureConfig {
             loop_sigma_xy_m: 0.05,
             loop_sigma_yaw_rad: 0.02,
             huber_c: 1.0,
-            second_pass: true,
+            second_pass: false,
             outlier_chi: 3.0,
             min_fov_rad: 100f64.to_radians(),
         }
@@ -403,12 +406,12 @@ impl LikelihoodGrid {
                 }
             }
         }
-        let mut vals = rows.clone();
+        // In place, top to bottom: row y reads row y + half, not yet changed.
+        let mut vals = rows;
         if half < h {
             for y in 0..h - half {
-                let below = &rows[(y + half) * w..(y + half + 1) * w];
-                let out = &mut vals[y * w..(y + 1) * w];
-                for (o, b) in out.iter_mut().zip(below) {
+                let (cur, below) = vals.split_at_mut((y + half) * w);
+                for (o, b) in cur[y * w..(y + 1) * w].iter_mut().zip(&below[..w]) {
                     *o = o.max(*b);
                 }
             }
@@ -1067,8 +1070,8 @@ impl SubmapCache {
     }
 }
 
-/// Scan-matched odometry: each scan is matched against the previous
-/// `ODOM_SCANS` scans at their matched poses, from the wheel odometry's
+/// Scan-matched odometry: each scan is matched against a submap of the
+/// `ODOM_SCANS` scans before its keyframe at their matched poses, from the wheel odometry's
 /// increment, within ±0.2 m and ±0.1 rad; the matched pose replaces the
 /// odometry where the match scores `cfg.local_min_score` or more, and the
 /// wheel increment carries it otherwise. Returns one pose per scan, in the
@@ -1079,35 +1082,60 @@ impl SubmapCache {
 /// heading error it may not capture (FR079).
 pub fn scan_odometry(scans: &[ScanRef], slam: &SlamConfig, cfg: &LoopClosureConfig) -> Vec<Pose2> {
     const ODOM_SCANS: usize = 3;
-    let w = Window {
-        xy_m: 0.2,
-        yaw_rad: 0.1,
-        yaw_step_rad: 0.005,
-        min_score: cfg.local_min_score,
+    // The search window: ±3σ of the motion model for the increment, at
+    // least ±0.2 m / ±0.1 rad; an increment whose 3σ exceeds ±0.5 m /
+    // ±0.3 rad (scans a metre apart, as in the 910-scan Intel log) keeps
+    // the wheel increment, since three scans cannot vouch for a match that
+    // far off.
+    let (min_xy, min_yaw, max_xy, max_yaw) = (0.2, 0.1, 0.5, 0.3);
+    let m = &slam.motion;
+    let window = |inc: &Pose2| -> Option<Window> {
+        let (d, t) = (inc.x.hypot(inc.y), inc.yaw.abs());
+        let xy = (3.0 * (m.srr * d + m.str * t)).max(min_xy);
+        let yaw = (3.0 * (m.stt * t + m.srt * d)).max(min_yaw);
+        (xy <= max_xy && yaw <= max_yaw).then_some(Window {
+            xy_m: xy,
+            yaw_rad: yaw,
+            yaw_step_rad: 0.005,
+            min_score: cfg.local_min_score,
+        })
     };
     let max_range = cfg.max_range_m.min(slam.max_urange_m);
     let mut poses: Vec<Pose2> = Vec::with_capacity(scans.len());
     let mut clouds: Vec<NodeCloud> = Vec::with_capacity(scans.len());
+    // The submap is rebuilt only once the robot has left the pose it was
+    // built at by 0.25 m or 0.15 rad (a keyframe), not for every scan.
+    let mut key: Option<(Pose2, Option<Pyramid>)> = None;
     for (i, s) in scans.iter().enumerate() {
         let cloud = NodeCloud::from_scan(s.scan, &s.laser_offset, max_range, cfg.voxel_m);
         let pose = if i == 0 {
             s.odom
         } else {
-            let guess = poses[i - 1].compose(&scans[i - 1].odom.between(&s.odom));
-            let lo = i.saturating_sub(ODOM_SCANS);
-            let matched = if cloud.pts.len() >= 20 {
-                submap_grid(
+            let inc = scans[i - 1].odom.between(&s.odom);
+            let guess = poses[i - 1].compose(&inc);
+            // Standing still: nothing to correct (and no jitter added).
+            let still = inc.x.hypot(inc.y) < 0.005 && inc.yaw.abs() < 0.005;
+            let stale = key.as_ref().is_none_or(|(k, _)| {
+                k.distance(&guess) >= 0.25 || normalize_angle(k.yaw - guess.yaw).abs() >= 0.15
+            });
+            if stale {
+                let lo = i.saturating_sub(ODOM_SCANS);
+                let grid = submap_grid(
                     &poses,
                     &clouds,
                     lo..i,
                     cfg.resolution_m,
                     cfg.sigma_m,
-                    0.5,
-                    w.xy_m,
-                )
-                .and_then(|g| best_match(&g, &cloud.pts, &[guess], &w))
-            } else {
-                None
+                    0.5 + max_xy,
+                    min_xy,
+                );
+                key = Some((poses[i - 1], grid));
+            }
+            let matched = match (&key, window(&inc)) {
+                (Some((_, Some(g))), Some(w)) if cloud.pts.len() >= 20 && !still => {
+                    best_match(g, &cloud.pts, &[guess], &w)
+                }
+                _ => None,
             };
             matched.map_or(guess, |(p, _)| p)
         };
@@ -1362,6 +1390,8 @@ mod tests {
         assert!(c.enabled);
         // Through the filter's configuration, as `--param` sets it.
         let mut slam = SlamConfig::default();
+        assert!(slam.loop_closure.enabled);
+        slam.set_pair("loopClosure=false").unwrap();
         assert!(!slam.loop_closure.enabled);
         slam.set_pair("loopClosure=true").unwrap();
         slam.set_pair("loopMinScore=0.7").unwrap();

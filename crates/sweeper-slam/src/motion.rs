@@ -9,25 +9,26 @@ use rand::Rng;
 use rand_distr::{Distribution, StandardNormal};
 use sweeper_map::{normalize_angle, Pose2};
 
-/// Odometry noise. GMapping's ROS defaults are srr 0.1, srt 0.2, str 0.1,
-/// stt 0.2; ours are 0.3× those (0.03, 0.06, 0.03, 0.06): the scan matcher
-/// refines every scan, so the proposal needs less spread, and on intel910 the
-/// smaller spread scored as well as GMapping's at 25 % less CPU time.
+/// Odometry noise; the default is GMapping's ROS defaults (slam_gmapping:
+/// srr 0.1, srt 0.2, str 0.1, stt 0.2). With the default scan-matched
+/// odometry and loop closure, 0.3× those (this crate's earlier default)
+/// left MIT CSAIL's big loop open (1.49 m at seed 1 against 0.030 m) and
+/// scored no better elsewhere.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct MotionModel {
-    /// `srr` (GMapping 0.1, ours 0.03): translation error from translation.
+    /// `srr` (0.1): translation error from translation.
     pub srr: f64,
-    /// `srt` (GMapping 0.2, ours 0.06): rotation error from translation.
+    /// `srt` (0.2): rotation error from translation.
     pub srt: f64,
-    /// `str` (GMapping 0.1, ours 0.03): translation error from rotation.
+    /// `str` (0.1): translation error from rotation.
     pub str: f64,
-    /// `stt` (GMapping 0.2, ours 0.06): rotation error from rotation.
+    /// `stt` (0.2): rotation error from rotation.
     pub stt: f64,
 }
 
 impl Default for MotionModel {
     fn default() -> Self {
-        MotionModel::GMAPPING.scaled(0.3)
+        MotionModel::GMAPPING
     }
 }
 

@@ -41,70 +41,42 @@ fn score(name: &str, params: &[&str]) -> Option<RelationReport> {
     Some(r)
 }
 
-/// Poses between updates carried by odometry, as GMapping (and the measured
-/// figures in the shared README) have them.
-const UPDATES_ONLY: &str = "trackEveryScan=false";
+// Every test runs the defaults: scan-matched odometry, updates every 1 m /
+// 0.5 rad, GMapping's motion noise, loop-closure back end.
 
 #[test]
 #[ignore]
 fn intel_full_beats_gmapping_published_and_measured() {
-    let Some(r) = score("intel", &[UPDATES_ONLY]) else {
+    let Some(r) = score("intel", &[]) else {
         return;
     };
-    // GMapping: published 0.070 m (Kümmerle 2009); measured here 0.0473 m, 1.89°.
+    // GMapping: published 0.070 m (Kümmerle 2009); measured here 0.0473 m,
+    // 1.89°. Seed 1 scored 0.0335 m, 0.46° when written.
     assert!(r.trans_m.mean < 0.0473, "{:.4}", r.trans_m.mean);
     assert!(r.rot_deg.mean < 1.89, "{:.3}", r.rot_deg.mean);
 }
 
 #[test]
 #[ignore]
-fn mit_csail_full() {
-    // Every scan matched (trackEveryScan, the default) with GMapping's motion
-    // noise; our default (0.3× GMapping's) does not close the big loop here.
-    let gm = ["srr=0.1", "srt=0.2", "str=0.1", "stt=0.2"];
-    let Some(r) = score("mit-csail", &gm) else {
+fn mit_csail_full_beats_gmapping_published() {
+    let Some(r) = score("mit-csail", &[]) else {
         return;
     };
-    // Published GMapping: 0.049 m. Seeds 1–3 scored 0.0426 / 0.0376 / 0.0377 m.
-    assert!(r.trans_m.mean < 0.049, "{:.4}", r.trans_m.mean);
-}
-
-/// The loop-closure back end on top of the filter (`loopClosure=true`).
-const LOOPS: &str = "loopClosure=true";
-
-#[test]
-#[ignore]
-fn mit_csail_full_with_loop_closure_beats_gmapping_published() {
-    let gm = ["srr=0.1", "srt=0.2", "str=0.1", "stt=0.2"];
-    let mut p = vec![UPDATES_ONLY, LOOPS];
-    p.extend(gm);
-    let Some(r) = score("mit-csail", &p) else {
-        return;
-    };
-    // Published GMapping 0.049 ± 0.049 m (Kümmerle 2009).
+    // Published GMapping 0.049 ± 0.049 m (Kümmerle 2009); seed 1 scored
+    // 0.0296 m when written.
     assert!(r.trans_m.mean < 0.049, "{:.4}", r.trans_m.mean);
 }
 
 #[test]
 #[ignore]
-fn fr079_full_with_loop_closure_beats_gmapping_published() {
-    // The filter alone comes back to the start corridor metres off and maps
-    // it twice (0.53 m); GMapping measured here diverges (1.91 m).
-    let Some(r) = score("fr079", &[LOOPS]) else {
+fn fr079_full_beats_gmapping_published() {
+    // GMapping measured here diverges (1.91 m); so does this filter when
+    // poses between updates ride on the wheel odometry
+    // (`scanOdometry=false`: 4.0 m even with loop closure).
+    let Some(r) = score("fr079", &[]) else {
         return;
     };
-    // Published GMapping 0.061 ± 0.044 m (Kümmerle 2009).
+    // Published GMapping 0.061 ± 0.044 m (Kümmerle 2009); seed 1 scored
+    // 0.0503 m when written.
     assert!(r.trans_m.mean < 0.061, "{:.4}", r.trans_m.mean);
-}
-
-#[test]
-#[ignore]
-fn intel_full_with_loop_closure() {
-    let Some(r) = score("intel", &[UPDATES_ONLY, LOOPS]) else {
-        return;
-    };
-    // Filter alone 0.0454 m, 1.87°; GMapping measured here 0.0473 m, 1.89°;
-    // graph mapping (Kümmerle 2009) 0.031 m.
-    assert!(r.trans_m.mean < 0.04, "{:.4}", r.trans_m.mean);
-    assert!(r.rot_deg.mean < 1.0, "{:.3}", r.rot_deg.mean);
 }

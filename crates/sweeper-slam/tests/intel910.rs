@@ -66,7 +66,8 @@ fn intel910_beats_gmapping_at_a_fixed_seed() {
         "rotational error {:.3}°",
         r.rot_deg.mean
     );
-    assert!(out.stats.updates > 700 && out.stats.resamplings > 0);
+    // Travel by scan-matched odometry: about 630 updates of 1 m / 0.5 rad.
+    assert!(out.stats.updates > 500 && out.stats.resamplings > 0);
     // The map covers the lab (about 30 m × 30 m) with walls and free space.
     let map = out.map.unwrap();
     let c = map.counts();

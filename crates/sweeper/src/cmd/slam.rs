@@ -155,9 +155,12 @@ pub fn run(args: SlamArgs) -> anyhow::Result<()> {
         rss,
         args.output.display()
     );
+    if let Some(t) = out.scan_odometry_s {
+        println!("scan-matched odometry: {t:.1} s wall");
+    }
     if let Some(l) = out.loop_closure {
         println!(
-            "loop closure: {} nodes, {} full and {} narrow searches, {} closures accepted, {} kept, {} optimisations, {:.1} s",
+            "loop closure: {} nodes, {} full and {} narrow searches, {} closures accepted, {} kept, {} optimisations, {:.1} s wall",
             l.nodes, l.searches, l.near_searches, l.accepted, l.kept, l.optimizations, l.seconds
         );
     }

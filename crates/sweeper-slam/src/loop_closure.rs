@@ -1096,7 +1096,7 @@ pub fn scan_odometry(scans: &[ScanRef], slam: &SlamConfig, cfg: &LoopClosureConf
         (xy <= max_xy && yaw <= max_yaw).then_some(Window {
             xy_m: xy,
             yaw_rad: yaw,
-            yaw_step_rad: 0.005,
+            yaw_step_rad: 0.01,
             min_score: cfg.local_min_score,
         })
     };

@@ -71,7 +71,21 @@ fn run(cli: Cli) -> anyhow::Result<()> {
     }
 }
 
+/// A closed output pipe (`sweeper demo | head`) ends the process quietly, as
+/// it does other Unix tools, instead of making `println!` panic: Rust
+/// ignores SIGPIPE by default, so writes fail with EPIPE.
+#[cfg(unix)]
+fn die_on_closed_pipe() {
+    // SAFETY: restores the default disposition of one signal before any
+    // thread is started; no handler code runs.
+    unsafe {
+        libc::signal(libc::SIGPIPE, libc::SIG_DFL);
+    }
+}
+
 fn main() -> ExitCode {
+    #[cfg(unix)]
+    die_on_closed_pipe();
     let cli = Cli::parse();
     match run(cli) {
         Ok(()) => ExitCode::SUCCESS,

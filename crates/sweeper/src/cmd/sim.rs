@@ -85,8 +85,8 @@ pub struct RecordArgs {
     /// scan is bit-identical either way)
     #[arg(long)]
     pub full_depth: bool,
-    /// Snap Kinect depths to the sensor's disparity steps (0.00307·z² m;
-    /// SLAM does worse on them)
+    /// Snap Kinect depths to the sensor's disparity steps (0.00307·z² m, as
+    /// a real Kinect v1)
     #[arg(long)]
     pub disparity_steps: bool,
     /// Wall offset of the `around` loop, m

@@ -1,13 +1,22 @@
 //! A planar 2D lidar: one ray cast per beam at the scan plane's height.
+//!
+//! The beams are walked four at a time in lockstep with the jumping walk
+//! ([`walk_hits_lanes`], as the Kinect's columns): a beam ends at the first
+//! cell whose obstacle contains the scan plane's height, at the distance
+//! where it enters that cell (the cell-by-cell [`crate::raycast::cast_at_height`]'s
+//! answer to rounding, tested).
 
 use crate::noise::LidarNoise;
-use crate::raycast::cast_at_height;
-use crate::world::World;
+use crate::raycast::{walk_hits_lanes, CellCrossing, RaySpec};
+use crate::world::{Extent, World};
 use rand::Rng;
 use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, StandardNormal};
 use sweeper_map::Pose2;
 use sweeper_sense::LaserScan;
+
+/// Beams walked together.
+const LANES: usize = 4;
 
 /// A lidar's geometry. Defaults: a 360-beam, 0.12–12 m, 10 Hz scanner (the
 /// class of RPLIDAR A2 / YDLIDAR on TurtleBots) mounted at the robot centre
@@ -62,29 +71,94 @@ impl LidarConfig {
     ) -> LaserScan {
         let mut scan = self.empty_scan();
         let sensor = robot.compose(&self.offset);
-        for i in 0..self.beams {
-            let a = sensor.yaw + scan.angle(i);
-            let hit = cast_at_height(
-                world,
-                sensor.x,
-                sensor.y,
-                a,
-                self.height_m,
-                self.range_max_m,
-            );
-            // Draw the same numbers for every beam so one beam's outcome never
-            // shifts another's noise.
-            let n: f64 = StandardNormal.sample(rng);
-            let u: f64 = rng.random();
-            let Some(r) = hit else { continue };
-            if u < noise.dropout {
-                continue;
-            }
-            let r = r + noise.sigma_m * n;
-            if r >= self.range_min_m && r < self.range_max_m {
-                scan.ranges[i] = r as f32;
+        let n = self.beams;
+        let h = self.height_m;
+        let mut hits: [Vec<(CellCrossing, Extent)>; LANES] = Default::default();
+        for i0 in (0..n).step_by(LANES) {
+            let specs: [RaySpec; LANES] = std::array::from_fn(|j| {
+                let (s, c) = (sensor.yaw + scan.angle((i0 + j).min(n - 1))).sin_cos();
+                RaySpec {
+                    x: sensor.x,
+                    y: sensor.y,
+                    dir: (c, s),
+                    max_m: self.range_max_m,
+                }
+            });
+            walk_hits_lanes(world, &specs, |e| e.contains_height(h), &mut hits);
+            for (i, lane) in (i0..n).zip(&hits) {
+                let hit = lane
+                    .iter()
+                    .find(|(_, e)| e.contains_height(h))
+                    .map(|(c, _)| c.enter_m);
+                // Draw the same numbers for every beam so one beam's outcome
+                // never shifts another's noise.
+                let nrm: f64 = StandardNormal.sample(rng);
+                let u: f64 = rng.random();
+                let Some(r) = hit else { continue };
+                if u < noise.dropout {
+                    continue;
+                }
+                let r = r + noise.sigma_m * nrm;
+                if r >= self.range_min_m && r < self.range_max_m {
+                    if let Some(out) = scan.ranges.get_mut(i) {
+                        *out = r as f32;
+                    }
+                }
             }
         }
         scan
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::raycast::cast_at_height;
+    use rand::SeedableRng;
+
+    #[test]
+    fn lockstep_jumping_beams_equal_the_cell_by_cell_cast() {
+        let world = crate::worlds::builtin("conference_room").unwrap();
+        let cfg = LidarConfig::default();
+        let mut pick = ChaCha8Rng::seed_from_u64(5);
+        let mut rng = ChaCha8Rng::seed_from_u64(1);
+        let (mut poses, mut hits) = (0, 0);
+        while poses < 60 {
+            let (x, y) = (
+                pick.random::<f64>() * world.width() as f64 * world.resolution_m(),
+                pick.random::<f64>() * world.height() as f64 * world.resolution_m(),
+            );
+            let cell = world.grid().world_to_cell(x, y);
+            let free = cell.is_some_and(|c| {
+                world
+                    .extent(c.col as i64, c.row as i64)
+                    .is_some_and(|e| e.is_empty())
+            });
+            if !free {
+                continue;
+            }
+            poses += 1;
+            let p = Pose2::new(x, y, pick.random::<f64>() * 6.0 - 3.0);
+            let scan = cfg.scan(&world, &p, &LidarNoise::OFF, &mut rng);
+            for (i, &r) in scan.ranges.iter().enumerate() {
+                let want = cast_at_height(
+                    &world,
+                    p.x,
+                    p.y,
+                    p.yaw + scan.angle(i),
+                    cfg.height_m,
+                    cfg.range_max_m,
+                )
+                .filter(|&d| d >= cfg.range_min_m && d < cfg.range_max_m);
+                match want {
+                    Some(d) => {
+                        hits += 1;
+                        assert!((r as f64 - d).abs() < 1e-5, "beam {i} at {p:?}: {r} vs {d}");
+                    }
+                    None => assert!(r.is_infinite(), "beam {i} at {p:?}: {r}, want none"),
+                }
+            }
+        }
+        assert!(hits > 15_000, "{hits} beams hit");
     }
 }

@@ -66,10 +66,18 @@ impl Ray {
     ) -> Option<Ray> {
         let grid = world.grid();
         let res = grid.resolution_m();
-        let (gx, gy) = grid.world_to_grid_f(x, y);
+        // An unrotated grid's transform, exactly as world_to_grid_f computes
+        // it (cos 0 = 1, sin 0 = 0) but without its two sincos calls: the
+        // Kinect starts 640 rays per frame.
+        let o = grid.origin();
+        let (gx, gy) = if o.yaw == 0.0 {
+            ((x - o.x) / res, (y - o.y) / res)
+        } else {
+            grid.world_to_grid_f(x, y)
+        };
         let (w, h) = (grid.width() as i64, grid.height() as i64);
-        let col0 = gx.floor() as i64;
-        let row0 = gy.floor() as i64;
+        let col0 = floor_i64(gx);
+        let row0 = floor_i64(gy);
         if !(gx.is_finite() && gy.is_finite()) || col0 < 0 || row0 < 0 || col0 >= w || row0 >= h {
             return None;
         }

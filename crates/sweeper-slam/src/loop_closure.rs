@@ -1376,6 +1376,81 @@ mod tests {
         );
     }
 
+    /// The ring lap driven once in `step_m` steps, as the poses.
+    fn ring_lap(step_m: f64) -> Vec<Pose2> {
+        let corners: [(f64, f64); 4] = [(-4.75, -2.75), (4.75, -2.75), (4.75, 2.25), (-4.75, 2.25)];
+        let mut truth = Vec::new();
+        for k in 0..4 {
+            let (a, b) = (corners[k], corners[(k + 1) % 4]);
+            let yaw = (b.1 - a.1).atan2(b.0 - a.0);
+            let len = (b.0 - a.0).hypot(b.1 - a.1);
+            let steps = (len / step_m) as usize;
+            for s in 0..steps {
+                let f = s as f64 / steps as f64;
+                truth.push(Pose2::new(
+                    a.0 + f * (b.0 - a.0),
+                    a.1 + f * (b.1 - a.1),
+                    yaw,
+                ));
+            }
+        }
+        truth
+    }
+
+    #[test]
+    fn scan_odometry_removes_a_heading_bias() {
+        let world = ring_world();
+        let truth = ring_lap(0.1);
+        let scans: Vec<LaserScan> = truth.iter().map(|p| cast(&world, p)).collect();
+        // Wheel odometry turning 0.02 rad too much per metre.
+        let mut odom = vec![truth[0]];
+        for w in truth.windows(2) {
+            let d = w[0].between(&w[1]);
+            let biased = Pose2::new(d.x, d.y, d.yaw + 0.02 * d.x.hypot(d.y));
+            let last = *odom.last().unwrap();
+            odom.push(last.compose(&biased));
+        }
+        let refs: Vec<ScanRef> = scans
+            .iter()
+            .zip(&odom)
+            .map(|(s, p)| ScanRef {
+                scan: s,
+                laser_offset: Pose2::IDENTITY,
+                odom: *p,
+            })
+            .collect();
+        let cfg = LoopClosureConfig::default();
+        assert!(wide_enough(&refs, &cfg));
+        let so = scan_odometry(&refs, &SlamConfig::default(), &cfg);
+        assert_eq!(so.len(), truth.len());
+        let end = truth.len() - 1;
+        let yaw_err = |p: &Pose2| normalize_angle(p.yaw - truth[end].yaw).abs();
+        // About 0.6 rad of bias over the 30 m lap; the matched chain keeps
+        // a small fraction of it.
+        assert!(yaw_err(&odom[end]) > 0.5, "{}", yaw_err(&odom[end]));
+        assert!(yaw_err(&so[end]) < 0.05, "{}", yaw_err(&so[end]));
+        assert!(so[end].distance(&truth[end]) < 0.3, "{:?}", so[end]);
+    }
+
+    #[test]
+    fn narrow_scans_skip_the_back_end() {
+        fn r(s: &LaserScan) -> ScanRef<'_> {
+            ScanRef {
+                scan: s,
+                laser_offset: Pose2::IDENTITY,
+                odom: Pose2::IDENTITY,
+            }
+        }
+        let mut narrow = cast(&ring_world(), &Pose2::IDENTITY);
+        // A Kinect's 57° as 58 one-degree beams.
+        narrow.ranges.truncate(58);
+        let wide = cast(&ring_world(), &Pose2::IDENTITY);
+        let cfg = LoopClosureConfig::default();
+        assert!(!wide_enough(&[r(&narrow), r(&narrow)], &cfg));
+        assert!(wide_enough(&[r(&wide), r(&narrow)], &cfg));
+        assert!(!wide_enough(&[], &cfg));
+    }
+
     #[test]
     fn parameters_parse_and_reject_garbage() {
         let mut c = LoopClosureConfig::default();

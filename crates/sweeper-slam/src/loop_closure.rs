@@ -283,6 +283,13 @@ impl NodeCloud {
     }
 }
 
+/// `floor` as an integer without a libm call (as the matcher's).
+#[inline(always)]
+fn floor_i32(v: f64) -> i32 {
+    let t = v as i32;
+    t - ((t as f64) > v) as i32
+}
+
 /// Endpoint likelihood on a grid: each cell holds `exp(−d²/2σ²)` of the
 /// distance to the nearest submap endpoint (0 beyond 3σ).
 struct LikelihoodGrid {
@@ -369,11 +376,15 @@ impl LikelihoodGrid {
 
     #[inline]
     fn at(&self, ix: i32, iy: i32) -> f32 {
-        let (x, y) = (ix - self.x0, iy - self.y0);
-        if x < 0 || y < 0 || x >= self.w || y >= self.h {
+        // One unsigned comparison per axis: negative offsets wrap to large.
+        let (x, y) = (
+            ix.wrapping_sub(self.x0) as u32,
+            iy.wrapping_sub(self.y0) as u32,
+        );
+        if x >= self.w as u32 || y >= self.h as u32 {
             0.0
         } else {
-            self.vals[(y * self.w + x) as usize]
+            self.vals[y as usize * self.w as usize + x as usize]
         }
     }
 
@@ -381,7 +392,7 @@ impl LikelihoodGrid {
     fn sample(&self, x: f64, y: f64) -> f64 {
         let fx = x / self.res - 0.5;
         let fy = y / self.res - 0.5;
-        let (ix, iy) = (fx.floor() as i32, fy.floor() as i32);
+        let (ix, iy) = (floor_i32(fx), floor_i32(fy));
         let (tx, ty) = (fx - ix as f64, fy - iy as f64);
         let v00 = self.at(ix, iy) as f64;
         let v10 = self.at(ix + 1, iy) as f64;
@@ -499,7 +510,7 @@ fn discrete_search(
             .map(|&(px, py)| {
                 let x = guess.x + c * px - s * py;
                 let y = guess.y + s * px + c * py;
-                ((x / res).floor() as i32, (y / res).floor() as i32)
+                (floor_i32(x / res), floor_i32(y / res))
             })
             .collect();
         let ki = cells.len();

@@ -51,7 +51,7 @@ fn intel_full_beats_gmapping_published_and_measured() {
         return;
     };
     // GMapping: published 0.070 m (Kümmerle 2009); measured here 0.0473 m,
-    // 1.89°. Seed 1 scored 0.0335 m, 0.46° when written.
+    // 1.89°. Seeds 1–3 scored 0.0388 / 0.0328 / 0.0304 m when written.
     assert!(r.trans_m.mean < 0.0473, "{:.4}", r.trans_m.mean);
     assert!(r.rot_deg.mean < 1.89, "{:.3}", r.rot_deg.mean);
 }
@@ -62,8 +62,8 @@ fn mit_csail_full_beats_gmapping_published() {
     let Some(r) = score("mit-csail", &[]) else {
         return;
     };
-    // Published GMapping 0.049 ± 0.049 m (Kümmerle 2009); seed 1 scored
-    // 0.0296 m when written.
+    // Published GMapping 0.049 ± 0.049 m (Kümmerle 2009); seeds 1–3 scored
+    // 0.0394 / 0.0327 / 0.0340 m when written.
     assert!(r.trans_m.mean < 0.049, "{:.4}", r.trans_m.mean);
 }
 
@@ -76,7 +76,7 @@ fn fr079_full_beats_gmapping_published() {
     let Some(r) = score("fr079", &[]) else {
         return;
     };
-    // Published GMapping 0.061 ± 0.044 m (Kümmerle 2009); seed 1 scored
-    // 0.0503 m when written.
+    // Published GMapping 0.061 ± 0.044 m (Kümmerle 2009); seeds 1–3 scored
+    // 0.0512 / 0.0486 / 0.0489 m when written.
     assert!(r.trans_m.mean < 0.061, "{:.4}", r.trans_m.mean);
 }

@@ -53,9 +53,9 @@ fn intel910_beats_gmapping_at_a_fixed_seed() {
         "every relation matches a scan stamp"
     );
     // Raw odometry scores 3.25 m; GMapping at its ROS defaults 0.0347 m and
-    // 1.11° (seeds 1–3: 0.0341–0.0365 m). Seeds 1–5 score 0.0307–0.0358 m
-    // (seed 5: 0.0307 m, 0.64°; seed 1: 0.0358 m), mean 0.0331 m, which the
-    // ignored test below checks.
+    // 1.11° (seeds 1–3: 0.0341–0.0365 m). With the defaults (loop closure
+    // on) seeds 1–5 score 0.0194–0.0238 m (seed 5: 0.0235 m, 0.43°), mean
+    // 0.0213 m, which the ignored test below checks.
     assert!(
         r.trans_m.mean <= 0.034,
         "translational error {:.4} m",
@@ -76,7 +76,7 @@ fn intel910_beats_gmapping_at_a_fixed_seed() {
 
 /// The README's figure: the mean over seeds 1–5 is below GMapping's 0.0347 m
 /// (long: run with `cargo test --release -p sweeper-slam --test intel910 --
-/// --ignored --nocapture`; 0.0331 m, 0.68° when written).
+/// --ignored --nocapture`; 0.0213 m, 0.42° when written).
 #[test]
 #[ignore]
 fn intel910_mean_over_seeds_1_to_5_beats_gmapping() {

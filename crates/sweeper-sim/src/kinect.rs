@@ -44,17 +44,18 @@
 //! # Speed, and why the full image is not the default
 //! Rays are walked four columns at a time ([`walk_hits_lanes`]) so their
 //! serial walks overlap. A conference-room lap with the full image and the
-//! `kobuki` noise costs about 0.85–0.95 ms of CPU per frame (1/34–1/41 of
-//! the simulated time on a shared 2-core Zen 1 VM; 1.35 ms, 1/25, before
-//! the AES noise kernel and the lockstep walk), about half of it drawing
-//! the noise of 307 200 pixels and a quarter walking the rays; the issue's
-//! target, 1/100, needs ≈ 330 µs per frame for everything. Even at its
+//! `kobuki` noise costs about 0.80–0.81 ms of CPU per frame (1/41–1/42 of
+//! the simulated time on a shared 2-core Zen 1 VM; 0.85 ms, 1/39, before
+//! the three-pass kernel and the sincos-free ray start; 1.35 ms, 1/25,
+//! before the AES noise kernel and the lockstep walk), about half of it
+//! drawing the noise of 307 200 pixels and a quarter walking the rays; the
+//! issue's target, 1/100, needs ≈ 330 µs per frame for everything. Even at its
 //! throughput bound the noise kernel does not fit beside the walk: one
 //! 8-pixel step (6 AES rounds, 9 FMAs/multiplies, byte sums, compares) is
 //! ≈ 10–12 cycles in llvm-mca's Zen 1 model, ≥ 200 µs per image at 2 GHz
 //! (measured: ≈ 400–450 µs), and the walk and fill of the noise-free
 //! image alone take ≈ 310 µs. The rows-only render meets the target
-//! (≈ 0.18–0.21 ms per frame, 1/158–1/183, ray casting dominating).
+//! (≈ 0.18 ms per frame, 1/181–1/183, ray casting dominating).
 //! `cargo bench -p sweeper-sim --bench sim` prints both, and the CPU time
 //! per frame of each sensor setting.
 

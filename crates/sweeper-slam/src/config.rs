@@ -129,6 +129,7 @@ pub const PARAM_NAMES: &[&str] = &[
     "hitLogOdds",
     "missLogOdds",
     "clampLogOdds",
+    "noReturnStop",
     "trackEveryScan",
     "trackLinear",
     "trackAngular",
@@ -198,6 +199,11 @@ impl SlamConfig {
             "hitLogOdds" => self.log_odds.hit = pos()? as f32,
             "missLogOdds" => self.log_odds.miss = -(num()?.abs() as f32),
             "clampLogOdds" => self.log_odds.clamp = pos()? as f32,
+            // Beams without a return stop clearing at cells already mapped
+            // occupied (for depth cameras: see `LogOddsModel::stop_free_above`).
+            "noReturnStop" => {
+                self.log_odds.stop_free_above = if flag()? { 0.0 } else { f32::INFINITY }
+            }
             "trackEveryScan" => self.track_every_scan = flag()?,
             "trackLinear" => self.track_linear_m = nonneg()?,
             "trackAngular" => self.track_angular_rad = nonneg()?,
@@ -249,5 +255,9 @@ mod tests {
         assert!(c.set_pair("noequals").is_err());
         c.set_pair("srr=0.05").unwrap();
         assert_eq!(c.motion.srr, 0.05);
+        c.set_pair("noReturnStop=false").unwrap();
+        assert_eq!(c.log_odds.stop_free_above, f32::INFINITY);
+        c.set_pair("noReturnStop=true").unwrap();
+        assert_eq!(c.log_odds.stop_free_above, 0.0);
     }
 }

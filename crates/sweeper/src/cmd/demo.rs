@@ -199,7 +199,7 @@ pub fn run(a: DemoArgs) -> anyhow::Result<()> {
     // of the lap: such beams clear only up to cells already mapped as
     // occupied, not through the wall (seed 1: 2.0 % of the compared cells
     // were wall called free, 8 % of the known cells lay outside the world).
-    cfg.log_odds.stop_free_above = 0.0;
+    cfg.set("noReturnStop", "true")?;
     for p in &a.params {
         cfg.set_pair(p)?;
     }

@@ -1311,34 +1311,11 @@ mod tests {
     #[test]
     fn closes_a_drifted_ring_corridor() {
         let world = ring_world();
-        // Waypoints along the middle of the ring, driven twice, 0.25 m steps.
-        let corners: [(f64, f64); 4] = [(-4.75, -2.75), (4.75, -2.75), (4.75, 2.25), (-4.75, 2.25)];
-        let mut truth = Vec::new();
-        for _lap in 0..2 {
-            for k in 0..4 {
-                let (a, b) = (corners[k], corners[(k + 1) % 4]);
-                let yaw = (b.1 - a.1).atan2(b.0 - a.0);
-                let len = (b.0 - a.0).hypot(b.1 - a.1);
-                let steps = (len / 0.25) as usize;
-                for s in 0..steps {
-                    let f = s as f64 / steps as f64;
-                    truth.push(Pose2::new(
-                        a.0 + f * (b.0 - a.0),
-                        a.1 + f * (b.1 - a.1),
-                        yaw,
-                    ));
-                }
-            }
-        }
+        // The middle of the ring, driven twice, 0.25 m steps.
+        let truth = ring_lap(0.25).repeat(2);
         let scans: Vec<LaserScan> = truth.iter().map(|p| cast(&world, p)).collect();
         // The drifting estimate: true increments with a heading bias.
-        let mut est = vec![truth[0]];
-        for w in truth.windows(2) {
-            let d = w[0].between(&w[1]);
-            let biased = Pose2::new(d.x, d.y, d.yaw + 0.01 * d.x.hypot(d.y));
-            let last = *est.last().unwrap();
-            est.push(last.compose(&biased));
-        }
+        let est = heading_biased(&truth, 0.01);
         let mut traj = Trajectory::new();
         for (i, p) in est.iter().enumerate() {
             traj.push(i as f64 * 0.2, *p);
@@ -1387,6 +1364,19 @@ mod tests {
         );
     }
 
+    /// `truth`'s increments chained with an extra turn of `rad_per_m` per
+    /// metre driven: odometry with a heading bias.
+    fn heading_biased(truth: &[Pose2], rad_per_m: f64) -> Vec<Pose2> {
+        let mut out = vec![truth[0]];
+        for w in truth.windows(2) {
+            let d = w[0].between(&w[1]);
+            let biased = Pose2::new(d.x, d.y, d.yaw + rad_per_m * d.x.hypot(d.y));
+            let last = out[out.len() - 1];
+            out.push(last.compose(&biased));
+        }
+        out
+    }
+
     /// The ring lap driven once in `step_m` steps, as the poses.
     fn ring_lap(step_m: f64) -> Vec<Pose2> {
         let corners: [(f64, f64); 4] = [(-4.75, -2.75), (4.75, -2.75), (4.75, 2.25), (-4.75, 2.25)];
@@ -1414,13 +1404,7 @@ mod tests {
         let truth = ring_lap(0.1);
         let scans: Vec<LaserScan> = truth.iter().map(|p| cast(&world, p)).collect();
         // Wheel odometry turning 0.02 rad too much per metre.
-        let mut odom = vec![truth[0]];
-        for w in truth.windows(2) {
-            let d = w[0].between(&w[1]);
-            let biased = Pose2::new(d.x, d.y, d.yaw + 0.02 * d.x.hypot(d.y));
-            let last = *odom.last().unwrap();
-            odom.push(last.compose(&biased));
-        }
+        let odom = heading_biased(&truth, 0.02);
         let refs: Vec<ScanRef> = scans
             .iter()
             .zip(&odom)

@@ -1,22 +1,40 @@
 //! `sweeper demo` runs the whole job from the repository alone: simulate,
 //! map, plan coverage, plan the way back.
 
+use std::path::{Path, PathBuf};
 use std::process::Command;
 
-#[test]
-fn demo_maps_the_room_and_plans_its_cleaning() {
-    let dir = tempfile::tempdir().unwrap();
-    let out = dir.path().join("demo");
+/// Runs `sweeper demo ARGS -o DIR/demo`; returns the output folder and its
+/// summary.json.
+fn run_demo(dir: &Path, args: &[&str]) -> (PathBuf, serde_json::Value) {
+    let out = dir.join("demo");
     let res = Command::new(env!("CARGO_BIN_EXE_sweeper"))
-        .args(["demo", "-o"])
+        .arg("demo")
+        .args(args)
+        .arg("-o")
         .arg(&out)
         .output()
         .unwrap();
     assert!(
         res.status.success(),
-        "demo failed: {}",
+        "demo {args:?} failed: {}",
         String::from_utf8_lossy(&res.stderr)
     );
+    let summary = serde_json::from_slice(&std::fs::read(out.join("summary.json")).unwrap())
+        .unwrap_or_else(|e| panic!("summary.json of demo {args:?}: {e}"));
+    (out, summary)
+}
+
+/// A number of a summary.
+fn num(s: &serde_json::Value, k: &str) -> f64 {
+    s[k].as_f64()
+        .unwrap_or_else(|| panic!("{k} missing in {s}"))
+}
+
+#[test]
+fn demo_maps_the_room_and_plans_its_cleaning() {
+    let dir = tempfile::tempdir().unwrap();
+    let (out, s) = run_demo(dir.path(), &[]);
     for f in [
         "run.clf",
         "truth.tum",
@@ -30,9 +48,7 @@ fn demo_maps_the_room_and_plans_its_cleaning() {
     ] {
         assert!(out.join(f).is_file(), "{f} missing");
     }
-    let s: serde_json::Value =
-        serde_json::from_slice(&std::fs::read(out.join("summary.json")).unwrap()).unwrap();
-    let num = |k: &str| s[k].as_f64().unwrap_or_else(|| panic!("{k} missing"));
+    let num = |k: &str| num(&s, k);
     // SLAM must beat raw odometry by far and agree with the true room.
     assert!(num("slam_ate_rmse_m") < 0.25, "{s}");
     assert!(
@@ -59,20 +75,8 @@ fn demo_maps_the_room_and_plans_its_cleaning() {
 #[test]
 fn demo_maps_the_room_from_disparity_stepped_kinect_scans() {
     let dir = tempfile::tempdir().unwrap();
-    let out = dir.path().join("demo");
-    let res = Command::new(env!("CARGO_BIN_EXE_sweeper"))
-        .args(["demo", "--disparity-steps", "-o"])
-        .arg(&out)
-        .output()
-        .unwrap();
-    assert!(
-        res.status.success(),
-        "demo failed: {}",
-        String::from_utf8_lossy(&res.stderr)
-    );
-    let s: serde_json::Value =
-        serde_json::from_slice(&std::fs::read(out.join("summary.json")).unwrap()).unwrap();
-    let num = |k: &str| s[k].as_f64().unwrap_or_else(|| panic!("{k} missing"));
+    let (_, s) = run_demo(dir.path(), &["--disparity-steps"]);
+    let num = |k: &str| num(&s, k);
     assert_eq!(s["disparity_steps"], serde_json::Value::Bool(true), "{s}");
     // Seeds 1-5 give 0.06-0.17 m and 95.5-97.9 %.
     assert!(num("slam_ate_rmse_m") < 0.25, "{s}");
@@ -88,22 +92,13 @@ fn demo_seeds_1_to_5_map_the_room_within_95_percent() {
     for steps in [false, true] {
         for seed in 1..=5 {
             let dir = tempfile::tempdir().unwrap();
-            let out = dir.path().join("demo");
-            let mut cmd = Command::new(env!("CARGO_BIN_EXE_sweeper"));
-            cmd.args(["demo", "--seed", &seed.to_string(), "-o"])
-                .arg(&out);
+            let seed_arg = seed.to_string();
+            let mut args = vec!["--seed", seed_arg.as_str()];
             if steps {
-                cmd.arg("--disparity-steps");
+                args.push("--disparity-steps");
             }
-            let res = cmd.output().unwrap();
-            assert!(
-                res.status.success(),
-                "seed {seed}: {}",
-                String::from_utf8_lossy(&res.stderr)
-            );
-            let s: serde_json::Value =
-                serde_json::from_slice(&std::fs::read(out.join("summary.json")).unwrap()).unwrap();
-            let num = |k: &str| s[k].as_f64().unwrap_or_else(|| panic!("{k} missing"));
+            let (_, s) = run_demo(dir.path(), &args);
+            let num = |k: &str| num(&s, k);
             eprintln!(
                 "seed {seed}{}: RMSE {:.3} m, agreement {:.2} % ({:.2} % falsely occupied, {:.2} % falsely free), SLAM {:.1} s CPU",
                 if steps { " (disparity steps)" } else { "" },

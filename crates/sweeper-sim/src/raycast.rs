@@ -235,22 +235,25 @@ fn advance(
     let i = (row * w + col) as usize;
     let r = clear.get(i).copied().unwrap_or(1);
     let e = ext.get(i).copied().unwrap_or(Extent::EMPTY);
-    let empty = e.is_empty();
+    // The crossing of this cell (or square) when it is not empty, leaving at t_out.
+    let crossing = |t_out: f64| {
+        (!e.is_empty()).then_some((
+            CellCrossing {
+                col,
+                row,
+                enter_m: t * res,
+                exit_m: t_out.min(max_cells) * res,
+            },
+            e,
+        ))
+    };
     if r >= 2 {
         // Leave the square of cells [col ± k] × [row ± k] in one step.
         let k = (r - 1) as f64;
         let tx = ray.exit_x(col as f64 + k * step_c as f64);
         let ty = ray.exit_y(row as f64 + k * step_r as f64);
         let t_exit = tx.min(ty);
-        let hit = (!empty).then_some((
-            CellCrossing {
-                col,
-                row,
-                enter_m: t * res,
-                exit_m: t_exit.min(max_cells) * res,
-            },
-            e,
-        ));
+        let hit = crossing(t_exit);
         if t_exit >= max_cells {
             return (hit, false);
         }
@@ -265,15 +268,7 @@ fn advance(
         return (hit, true);
     }
     let t_next = s.t_max_x.min(s.t_max_y);
-    let hit = (!empty).then_some((
-        CellCrossing {
-            col,
-            row,
-            enter_m: t * res,
-            exit_m: t_next.min(max_cells) * res,
-        },
-        e,
-    ));
+    let hit = crossing(t_next);
     if t_next >= max_cells {
         return (hit, false);
     }

@@ -45,16 +45,8 @@ pub fn cell_rings(d: &Decomposition, cell: &Cell, spacing_cells: f64) -> Vec<Lan
             seen[i] = true;
             while let Some(j) = stack.pop() {
                 let (jx, jy) = ((j % bw) as i64, (j / bw) as i64);
-                for (dx, dy) in [
-                    (1, 0),
-                    (-1, 0),
-                    (0, 1),
-                    (0, -1),
-                    (1, 1),
-                    (-1, 1),
-                    (1, -1),
-                    (-1, -1),
-                ] {
+                for (dx, dy) in sweeper_map::MOVES_8.map(|(dx, dy)| (i64::from(dx), i64::from(dy)))
+                {
                     let (nx, ny) = (jx + dx, jy + dy);
                     if inside(nx, ny) {
                         let n = ny as usize * bw + nx as usize;

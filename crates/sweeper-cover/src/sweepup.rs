@@ -85,17 +85,10 @@ pub fn sweep_up_targets(space: &Space, path: &[Pt]) -> Vec<(usize, usize)> {
 /// the target is left to [`detours_flood`] (a pocket far from the path).
 pub const LOCAL_SEARCH_CELLS: usize = 4096;
 
-/// The eight moves (no corner cutting: both side cells must be free).
-const N8: [(i64, i64); 8] = [
-    (1, 0),
-    (-1, 0),
-    (0, 1),
-    (0, -1),
-    (1, 1),
-    (-1, 1),
-    (1, -1),
-    (-1, -1),
-];
+/// The eight moves as i64 (no corner cutting: both side cells must be free).
+fn moves8() -> [(i64, i64); 8] {
+    sweeper_map::MOVES_8.map(|(dx, dy)| (i64::from(dx), i64::from(dy)))
+}
 
 /// Calls `f(cell, segment, t)` for every cell a segment of the path crosses
 /// properly (the crossing's midpoint then lies well inside the cell).
@@ -185,7 +178,7 @@ pub fn detours(space: &Space, path: &[Pt], targets: &[(usize, usize)]) -> Vec<De
                 break;
             }
             let (x, y) = ((i % w) as i64, (i / w) as i64);
-            for &(dx, dy) in &N8 {
+            for (dx, dy) in moves8() {
                 let (nx, ny) = (x + dx, y + dy);
                 if !m.get(nx, ny) || (dx != 0 && dy != 0 && !(m.get(x + dx, y) && m.get(x, y + dy)))
                 {
@@ -251,7 +244,7 @@ pub fn detours_flood(space: &Space, path: &[Pt], targets: &[(usize, usize)]) -> 
     while let Some(i) = queue.pop_front() {
         let i = i as usize;
         let (x, y) = ((i % w) as i64, (i / w) as i64);
-        for &(dx, dy) in &N8 {
+        for (dx, dy) in moves8() {
             let (nx, ny) = (x + dx, y + dy);
             if !m.get(nx, ny) || (dx != 0 && dy != 0 && !(m.get(x + dx, y) && m.get(x, y + dy))) {
                 continue;

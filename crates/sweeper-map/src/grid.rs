@@ -64,6 +64,20 @@ pub enum GridError {
 /// Cells larger than this are refused (a 46 341² grid; far beyond any building).
 pub const MAX_CELLS: usize = 1 << 31;
 
+/// The eight moves between grid cells as (Δcol, Δrow): east, west, north,
+/// south (north = +row), then NE, NW, SE, SW. Planners, coverage and
+/// benchmarks use this one order (the jump tables' slots follow it).
+pub const MOVES_8: [(i32, i32); 8] = [
+    (1, 0),
+    (-1, 0),
+    (0, 1),
+    (0, -1),
+    (1, 1),
+    (-1, 1),
+    (1, -1),
+    (-1, -1),
+];
+
 /// A 2D occupancy grid: trinary cell states, plus an optional occupancy
 /// probability layer (p(occupied) per cell, NaN where unknown) that SLAM
 /// fills and map_server's `scale` mode keeps.

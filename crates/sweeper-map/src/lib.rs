@@ -16,5 +16,5 @@ pub mod movingai;
 pub mod pose;
 pub mod render;
 
-pub use grid::{CellCounts, CellState, GridCell, GridError, OccupancyGrid, Pixel};
+pub use grid::{CellCounts, CellState, GridCell, GridError, OccupancyGrid, Pixel, MOVES_8};
 pub use pose::{normalize_angle, Pose2};

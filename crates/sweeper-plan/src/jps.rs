@@ -40,17 +40,11 @@ const JPS_RING: usize = 1024;
 /// stops on long open rays cost less than the cache misses saved).
 const CAP: i32 = i8::MAX as i32;
 
-/// Direction slots of [`JumpTables`]: E, W, N, S, NE, NW, SE, SW (N = +row).
-const DIRS: [(isize, isize); 8] = [
-    (1, 0),
-    (-1, 0),
-    (0, 1),
-    (0, -1),
-    (1, 1),
-    (-1, 1),
-    (1, -1),
-    (-1, -1),
-];
+/// Direction slots of [`JumpTables`]: E, W, N, S, NE, NW, SE, SW (N = +row),
+/// the order of [`sweeper_map::MOVES_8`].
+fn slot_moves() -> [(isize, isize); 8] {
+    sweeper_map::MOVES_8.map(|(dx, dy)| (dx as isize, dy as isize))
+}
 
 #[inline(always)]
 fn slot(dx: isize, dy: isize) -> usize {
@@ -99,7 +93,7 @@ impl JumpTables {
                 Box::new(pw..n - pw)
             }
         };
-        for (k, &(dx, dy)) in DIRS[..4].iter().enumerate() {
+        for (k, &(dx, dy)) in slot_moves()[..4].iter().enumerate() {
             let step = dx + dy * pwi;
             let side = if dy == 0 { pwi } else { 1 };
             for i in order(step) {
@@ -121,7 +115,7 @@ impl JumpTables {
                     };
             }
         }
-        for (k, &(dx, dy)) in DIRS.iter().enumerate().skip(4) {
+        for (k, &(dx, dy)) in slot_moves().iter().enumerate().skip(4) {
             let (sx, sy) = (dx, dy * pwi);
             let (kx, ky) = (slot(dx, 0), slot(0, dy));
             for i in order(sx + sy) {
@@ -301,16 +295,7 @@ impl GridPlanner {
             };
             let free = |i: isize| pass[i as usize] != 0;
             if dx == 0 && dy == 0 {
-                for d in [
-                    (1, 0),
-                    (-1, 0),
-                    (0, 1),
-                    (0, -1),
-                    (1, 1),
-                    (-1, 1),
-                    (1, -1),
-                    (-1, -1),
-                ] {
+                for d in slot_moves() {
                     add(d);
                 }
             } else if dx != 0 && dy != 0 {

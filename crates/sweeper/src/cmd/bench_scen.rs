@@ -377,17 +377,7 @@ impl PfGrid {
             &start,
             |&(x, y)| {
                 expanded += 1;
-                const D: [(i32, i32); 8] = [
-                    (1, 0),
-                    (-1, 0),
-                    (0, 1),
-                    (0, -1),
-                    (1, 1),
-                    (-1, 1),
-                    (1, -1),
-                    (-1, -1),
-                ];
-                D.iter().filter_map(move |&(dx, dy)| {
+                sweeper_map::MOVES_8.iter().filter_map(move |&(dx, dy)| {
                     let (nx, ny) = (x + dx, y + dy);
                     if !self.ok(nx, ny) {
                         return None;

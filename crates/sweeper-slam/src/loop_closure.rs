@@ -593,14 +593,7 @@ fn subcell_climb(
     for _ in 0..4 {
         loop {
             let mut improved = false;
-            for (mx, my, ma) in [
-                (ls, 0.0, 0.0),
-                (-ls, 0.0, 0.0),
-                (0.0, ls, 0.0),
-                (0.0, -ls, 0.0),
-                (0.0, 0.0, als),
-                (0.0, 0.0, -als),
-            ] {
+            for (mx, my, ma) in crate::matcher::climb_moves(ls, als) {
                 let q = Pose2::new(p.x + mx, p.y + my, normalize_angle(p.yaw + ma));
                 let s = score_at(&q);
                 if s > cur {

@@ -370,14 +370,7 @@ fn climb(
         let mut best_score = cur_score;
         let mut best_move = None;
         let (s, c) = cur.yaw.sin_cos();
-        let moves = [
-            (ls, 0.0, 0.0),
-            (-ls, 0.0, 0.0),
-            (0.0, ls, 0.0),
-            (0.0, -ls, 0.0),
-            (0.0, 0.0, als),
-            (0.0, 0.0, -als),
-        ];
+        let moves = climb_moves(ls, als);
         for (m, (mx, my, ma)) in moves.into_iter().enumerate() {
             if came_by == Some(m ^ 1) {
                 continue;
@@ -586,6 +579,20 @@ pub fn match_scan(
         log_likelihood,
         matched,
     }
+}
+
+/// The six moves of a hill climb: ±`ls` along x, along y, ±`als` in heading
+/// (opposite moves are neighbours, so `m ^ 1` undoes move `m`).
+#[inline]
+pub(crate) fn climb_moves(ls: f64, als: f64) -> [(f64, f64, f64); 6] {
+    [
+        (ls, 0.0, 0.0),
+        (-ls, 0.0, 0.0),
+        (0.0, ls, 0.0),
+        (0.0, -ls, 0.0),
+        (0.0, 0.0, als),
+        (0.0, 0.0, -als),
+    ]
 }
 
 #[cfg(test)]

@@ -61,7 +61,7 @@
 
 use crate::depth_sampler::{stream_key, DepthSampler};
 use crate::noise::DepthNoise;
-use crate::raycast::{walk_hits_lanes, CellCrossing, RaySpec};
+use crate::raycast::{walk_hits_many, CellCrossing, RayHits, RaySpec};
 use crate::world::{Extent, World};
 use sweeper_map::Pose2;
 use sweeper_sense::depth::{
@@ -69,9 +69,6 @@ use sweeper_sense::depth::{
     KinectV1,
 };
 use sweeper_sense::LaserScan;
-
-/// Columns whose rays are walked together.
-const LANES: usize = 4;
 
 /// Which pixels the simulated camera renders.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -169,8 +166,8 @@ pub struct Kinect {
     z_min: f64,
     z_max: f64,
     scratch: Scratch,
-    /// Per lane of [`walk_hits_lanes`]: the non-empty crossings of its ray.
-    hits: [Vec<(CellCrossing, Extent)>; LANES],
+    /// Per column: the non-empty crossings of its ray ([`walk_hits_many`]).
+    hits: RayHits,
     /// Per row: the columns whose run starts there, and those whose run
     /// ends there.
     starts: Vec<Vec<Start>>,
@@ -289,39 +286,35 @@ impl Kinect {
         // Column u's heading is yaw + its bearing offset: its direction is the
         // column's (cos, sin) turned by the yaw, without trigonometry.
         let (syaw, cyaw) = pose.yaw.sin_cos();
-        for u0 in (0..w).step_by(LANES) {
-            let specs: [RaySpec; LANES] = std::array::from_fn(|j| {
-                let u = (u0 + j).min(w - 1);
-                let (ca, sa) = self.col_dir[u];
-                RaySpec {
-                    x: pose.x,
-                    y: pose.y,
-                    dir: (cyaw * ca - syaw * sa, syaw * ca + cyaw * sa),
-                    max_m: self.z_max * self.col_k[u] + 0.1,
-                }
-            });
-            walk_hits_lanes(world, &specs, stop, &mut self.hits);
-            for (u, hits) in (u0..w).zip(&self.hits) {
-                trace_column(
-                    hits,
-                    self.col_k[u],
-                    hc,
-                    &self.row_slope,
-                    (cam.cy, cam.fy),
-                    r0 as u32..r1 as u32,
-                    &mut self.scratch,
-                );
-                column_events(
-                    u as u32,
-                    &mut self.scratch,
-                    first_down,
-                    up_rows,
-                    hc,
-                    sampler,
-                    &self.row_inv_slope,
-                    (&mut self.starts, &mut self.ends),
-                );
-            }
+        let specs: Vec<RaySpec> = (self.col_dir.iter().zip(&self.col_k))
+            .map(|(&(ca, sa), &k)| RaySpec {
+                x: pose.x,
+                y: pose.y,
+                dir: (cyaw * ca - syaw * sa, syaw * ca + cyaw * sa),
+                max_m: self.z_max * k + 0.1,
+            })
+            .collect();
+        walk_hits_many(world, &specs, stop, &mut self.hits);
+        for u in 0..w.min(specs.len()) {
+            trace_column(
+                self.hits.ray(u),
+                self.col_k[u],
+                hc,
+                &self.row_slope,
+                (cam.cy, cam.fy),
+                r0 as u32..r1 as u32,
+                &mut self.scratch,
+            );
+            column_events(
+                u as u32,
+                &mut self.scratch,
+                first_down,
+                up_rows,
+                hc,
+                sampler,
+                &self.row_inv_slope,
+                (&mut self.starts, &mut self.ends),
+            );
         }
         self.a.fill(f32::NAN);
         self.b.fill(0.0);

@@ -1,22 +1,19 @@
 //! A planar 2D lidar: one ray cast per beam at the scan plane's height.
 //!
-//! The beams are walked four at a time in lockstep with the jumping walk
-//! ([`walk_hits_lanes`], as the Kinect's columns): a beam ends at the first
+//! The beams are walked together with the jumping walk ([`walk_hits_many`],
+//! as the Kinect's columns): a beam ends at the first
 //! cell whose obstacle contains the scan plane's height, at the distance
 //! where it enters that cell (the cell-by-cell [`crate::raycast::cast_at_height`]'s
 //! answer to rounding, tested).
 
 use crate::noise::LidarNoise;
-use crate::raycast::{walk_hits_lanes, CellCrossing, RaySpec};
-use crate::world::{Extent, World};
+use crate::raycast::{walk_hits_many, RayHits, RaySpec};
+use crate::world::World;
 use rand::Rng;
 use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, StandardNormal};
 use sweeper_map::Pose2;
 use sweeper_sense::LaserScan;
-
-/// Beams walked together.
-const LANES: usize = 4;
 
 /// A lidar's geometry. Defaults: a 360-beam, 0.12–12 m, 10 Hz scanner (the
 /// class of RPLIDAR A2 / YDLIDAR on TurtleBots) mounted at the robot centre
@@ -73,36 +70,37 @@ impl LidarConfig {
         let sensor = robot.compose(&self.offset);
         let n = self.beams;
         let h = self.height_m;
-        let mut hits: [Vec<(CellCrossing, Extent)>; LANES] = Default::default();
-        for i0 in (0..n).step_by(LANES) {
-            let specs: [RaySpec; LANES] = std::array::from_fn(|j| {
-                let (s, c) = (sensor.yaw + scan.angle((i0 + j).min(n - 1))).sin_cos();
+        let specs: Vec<RaySpec> = (0..n)
+            .map(|i| {
+                let (s, c) = (sensor.yaw + scan.angle(i)).sin_cos();
                 RaySpec {
                     x: sensor.x,
                     y: sensor.y,
                     dir: (c, s),
                     max_m: self.range_max_m,
                 }
-            });
-            walk_hits_lanes(world, &specs, |e| e.contains_height(h), &mut hits);
-            for (i, lane) in (i0..n).zip(&hits) {
-                let hit = lane
-                    .iter()
-                    .find(|(_, e)| e.contains_height(h))
-                    .map(|(c, _)| c.enter_m);
-                // Draw the same numbers for every beam so one beam's outcome
-                // never shifts another's noise.
-                let nrm: f64 = StandardNormal.sample(rng);
-                let u: f64 = rng.random();
-                let Some(r) = hit else { continue };
-                if u < noise.dropout {
-                    continue;
-                }
-                let r = r + noise.sigma_m * nrm;
-                if r >= self.range_min_m && r < self.range_max_m {
-                    if let Some(out) = scan.ranges.get_mut(i) {
-                        *out = r as f32;
-                    }
+            })
+            .collect();
+        let mut hits = RayHits::default();
+        walk_hits_many(world, &specs, |e| e.contains_height(h), &mut hits);
+        for i in 0..n {
+            let hit = hits
+                .ray(i)
+                .iter()
+                .find(|(_, e)| e.contains_height(h))
+                .map(|(c, _)| c.enter_m);
+            // Draw the same numbers for every beam so one beam's outcome
+            // never shifts another's noise.
+            let nrm: f64 = StandardNormal.sample(rng);
+            let u: f64 = rng.random();
+            let Some(r) = hit else { continue };
+            if u < noise.dropout {
+                continue;
+            }
+            let r = r + noise.sigma_m * nrm;
+            if r >= self.range_min_m && r < self.range_max_m {
+                if let Some(out) = scan.ranges.get_mut(i) {
+                    *out = r as f32;
                 }
             }
         }

@@ -1,8 +1,28 @@
 //! Walking a ray through the grid cell by cell (Amanatides & Woo 1987), the
-//! primitive under both simulated sensors.
+//! primitive under both simulated sensors, and the jumping walk the sensors
+//! use: it leaves a whole uniform square of cells per step.
+//!
+//! # Speed
+//! The sensors walk many rays per frame (the Kinect 640, one per image
+//! column; the lidar 360), each a dozen steps long, and a step is a short
+//! serial chain (load the cell, two exit distances, a floor, the next cell
+//! index). [`walk_hits_many`] therefore keeps [`LANES`] rays in flight in
+//! lockstep, so their chains overlap in the processor, and a lane that ends
+//! takes the next ray at once (no lane idles until the last few rays). A
+//! step has no data-dependent branch: the cell step and the jump across a
+//! square are one computation (a cell step is a jump across a 1×1 square),
+//! the exit distance of a column is (c − o)·a with per-ray o and a (the
+//! direction's sign folded in), the next cell is selected, and a crossing is
+//! always stored and kept only when its cell is not empty. The one
+//! unpredictable branch left is "some lane ended", about once per ray.
+//! Measured on a shared 2-core Zen 1 VM (load ≈ 1), conference-room lap
+//! poses, CPU per frame: the walk of the Kinect's 640 columns WALK_NUMBERS.
 
 use crate::world::{Extent, World};
 use std::ops::ControlFlow;
+
+/// Rays [`walk_hits_many`] walks at once.
+pub const LANES: usize = 4;
 
 /// One cell a ray crosses: its indices and the distances (metres from the ray
 /// start, along the ray) where the ray enters and leaves it.
@@ -14,7 +34,7 @@ pub struct CellCrossing {
     pub exit_m: f64,
 }
 
-/// A ray in grid units (cells), set up for a cell-by-cell walk.
+/// A ray in grid units (cells), set up for a walk.
 #[derive(Debug, Clone, Copy)]
 struct Ray {
     res: f64,
@@ -35,6 +55,13 @@ struct Ray {
     /// Ray length per column / row crossed.
     t_dx: f64,
     t_dy: f64,
+    /// The ray leaves column c at (c − ox)·ax and row r at (r − oy)·ay
+    /// (ray parameter, cells): the direction's sign is folded into o and a,
+    /// and an axis the ray runs along has o = −∞, a = 1 (never left).
+    ox: f64,
+    ax: f64,
+    oy: f64,
+    ay: f64,
 }
 
 impl Ray {
@@ -57,6 +84,7 @@ impl Ray {
         Ray::with_grid_dir(world, x, y, d, max_m)
     }
 
+    /// None also when the direction is not finite or zero.
     fn with_grid_dir(
         world: &World,
         x: f64,
@@ -76,9 +104,14 @@ impl Ray {
             grid.world_to_grid_f(x, y)
         };
         let (w, h) = (grid.width() as i64, grid.height() as i64);
+        if !(gx.is_finite() && gy.is_finite() && dx.is_finite() && dy.is_finite())
+            || (dx == 0.0 && dy == 0.0)
+        {
+            return None;
+        }
         let col0 = floor_i64(gx);
         let row0 = floor_i64(gy);
-        if !(gx.is_finite() && gy.is_finite()) || col0 < 0 || row0 < 0 || col0 >= w || row0 >= h {
+        if col0 < 0 || row0 < 0 || col0 >= w || row0 >= h {
             return None;
         }
         let inv = |d: f64| {
@@ -88,6 +121,20 @@ impl Ray {
                 f64::INFINITY
             }
         };
+        let (t_dx, t_dy) = (inv(dx), inv(dy));
+        // Leaving column c: (c + 1 − g)·t_d = (c − (g − 1))·t_d going up,
+        // (g − c)·t_d = (c − g)·(−t_d) going down (bit for bit the same).
+        let exit = |g: f64, d: f64, t_d: f64| {
+            if d > 0.0 {
+                (g - 1.0, t_d)
+            } else if d < 0.0 {
+                (g, -t_d)
+            } else {
+                (f64::NEG_INFINITY, 1.0)
+            }
+        };
+        let (ox, ax) = exit(gx, dx, t_dx);
+        let (oy, ay) = exit(gy, dy, t_dy);
         Some(Ray {
             res,
             gx,
@@ -101,31 +148,25 @@ impl Ray {
             max_cells: max_m / res,
             step_c: if dx > 0.0 { 1 } else { -1 },
             step_r: if dy > 0.0 { 1 } else { -1 },
-            t_dx: inv(dx),
-            t_dy: inv(dy),
+            t_dx,
+            t_dy,
+            ox,
+            ax,
+            oy,
+            ay,
         })
     }
 
     /// Ray parameter (cells from the start) where the ray leaves column `c`.
+    #[inline(always)]
     fn exit_x(&self, c: f64) -> f64 {
-        if self.dx > 0.0 {
-            (c + 1.0 - self.gx) * self.t_dx
-        } else if self.dx < 0.0 {
-            (self.gx - c) * self.t_dx
-        } else {
-            f64::INFINITY
-        }
+        (c - self.ox) * self.ax
     }
 
     /// Ray parameter where the ray leaves row `r`.
+    #[inline(always)]
     fn exit_y(&self, r: f64) -> f64 {
-        if self.dy > 0.0 {
-            (r + 1.0 - self.gy) * self.t_dy
-        } else if self.dy < 0.0 {
-            (self.gy - r) * self.t_dy
-        } else {
-            f64::INFINITY
-        }
+        (r - self.oy) * self.ay
     }
 }
 
@@ -184,104 +225,86 @@ pub fn walk<B>(
     }
 }
 
-/// Where a jumping walk stands: the cell, the ray parameter where it entered
-/// it, and where the ray leaves the current column and row.
+/// A ray of the jumping walk and where it stands: the cell and the ray
+/// parameter (cells) where it entered it.
 #[derive(Clone, Copy)]
-struct WalkState {
+struct Walker {
+    ray: Ray,
     col: i64,
     row: i64,
     t: f64,
-    t_max_x: f64,
-    t_max_y: f64,
 }
 
-impl WalkState {
-    fn start(ray: &Ray) -> WalkState {
-        WalkState {
+impl Walker {
+    fn start(ray: Ray) -> Walker {
+        Walker {
             col: ray.col0,
             row: ray.row0,
             t: 0.0,
-            t_max_x: ray.exit_x(ray.col0 as f64),
-            t_max_y: ray.exit_y(ray.row0 as f64),
+            ray,
         }
     }
-}
 
-/// One step of the jumping walk ([`walk_hits`]): the non-empty crossing
-/// met (with its cell's extent), if any, and whether the walk goes on.
-#[inline(always)]
-fn advance(
-    ray: &Ray,
-    s: &mut WalkState,
-    clear: &[u8],
-    ext: &[Extent],
-) -> (Option<(CellCrossing, Extent)>, bool) {
-    let Ray {
-        res,
-        gx,
-        gy,
-        dx,
-        dy,
-        w,
-        h,
-        max_cells,
-        step_c,
-        step_r,
-        t_dx,
-        t_dy,
-        ..
-    } = *ray;
-    let (col, row, t) = (s.col, s.row, s.t);
-    let i = (row * w + col) as usize;
-    let r = clear.get(i).copied().unwrap_or(1);
-    let e = ext.get(i).copied().unwrap_or(Extent::EMPTY);
-    // The crossing of this cell (or square) when it is not empty, leaving at t_out.
-    let crossing = |t_out: f64| {
-        (!e.is_empty()).then_some((
-            CellCrossing {
-                col,
-                row,
-                enter_m: t * res,
-                exit_m: t_out.min(max_cells) * res,
-            },
-            e,
-        ))
-    };
-    if r >= 2 {
-        // Leave the square of cells [col ± k] × [row ± k] in one step.
-        let k = (r - 1) as f64;
-        let tx = ray.exit_x(col as f64 + k * step_c as f64);
-        let ty = ray.exit_y(row as f64 + k * step_r as f64);
-        let t_exit = tx.min(ty);
-        let hit = crossing(t_exit);
-        if t_exit >= max_cells {
-            return (hit, false);
-        }
-        s.t = t_exit;
-        s.col = floor_i64(gx + t_exit * dx);
-        s.row = floor_i64(gy + t_exit * dy);
-        if s.col < 0 || s.row < 0 || s.col >= w || s.row >= h {
-            return (hit, false);
-        }
-        s.t_max_x = ray.exit_x(s.col as f64).max(t_exit);
-        s.t_max_y = ray.exit_y(s.row as f64).max(t_exit);
-        return (hit, true);
+    /// One step of the jumping walk: from a cell of clearance R the ray
+    /// leaves the square [col ± k] × [row ± k], k = R − 1, of cells with the
+    /// cell's extent (k = 0: the cell itself, Amanatides & Woo's step).
+    /// Returns the crossing from where the ray entered the cell to where it
+    /// leaves the square, the cell's extent, and whether the walk goes on
+    /// (the ray is inside the grid and not at its end). The crossing matters
+    /// only when the extent is not empty.
+    ///
+    /// Branch-free: the square's far column and row give the two exit
+    /// distances; the nearer one is the face crossed, so the next cell is
+    /// one past the square on that axis and, on the other, the cell the ray
+    /// is in there, clamped to the square's span on that axis from the
+    /// current cell forward (rounding cannot send the walk back). Every
+    /// step thus crosses a grid line and never moves backwards: a walk
+    /// takes at most width + height steps.
+    #[inline(always)]
+    fn step(&mut self, clear: &[u8], ext: &[Extent]) -> (CellCrossing, Extent, bool) {
+        let r = &self.ray;
+        let (col, row, t) = (self.col, self.row, self.t);
+        // Inside the grid (checked by the previous step or the start).
+        let i = (row * r.w + col) as usize;
+        let k = clear.get(i).copied().unwrap_or(1).max(1) as i64 - 1;
+        let e = ext.get(i).copied().unwrap_or(Extent::EMPTY);
+        // The square's far column and row, and where the ray leaves them.
+        let (cx, cy) = (col + k * r.step_c, row + k * r.step_r);
+        let tx = r.exit_x(cx as f64);
+        let ty = r.exit_y(cy as f64);
+        let x_face = tx < ty;
+        let t_out = if x_face { tx } else { ty };
+        let t_out = if t_out > t { t_out } else { t };
+        // The other axis: its cell at t_out within [base, far] of the square.
+        let (g, d, base, far) = if x_face {
+            (r.gy, r.dy, row, cy)
+        } else {
+            (r.gx, r.dx, col, cx)
+        };
+        // A truncation is the floor here: the square lies inside the grid,
+        // so the clamp's low end is ≥ 0 and lifts any negative value.
+        let other = ((g + t_out * d) as i64)
+            .max(base.min(far))
+            .min(base.max(far));
+        (self.col, self.row) = if x_face {
+            (cx + r.step_c, other)
+        } else {
+            (other, cy + r.step_r)
+        };
+        self.t = t_out;
+        let crossing = CellCrossing {
+            col,
+            row,
+            enter_m: t * r.res,
+            exit_m: if t_out < r.max_cells {
+                t_out
+            } else {
+                r.max_cells
+            } * r.res,
+        };
+        let inside = (self.col as u64) < r.w as u64 && (self.row as u64) < r.h as u64;
+        (crossing, e, inside & (t_out < r.max_cells))
     }
-    let t_next = s.t_max_x.min(s.t_max_y);
-    let hit = crossing(t_next);
-    if t_next >= max_cells {
-        return (hit, false);
-    }
-    s.t = t_next;
-    if s.t_max_x < s.t_max_y {
-        s.col += step_c;
-        s.t_max_x += t_dx;
-    } else {
-        s.row += step_r;
-        s.t_max_y += t_dy;
-    }
-    let more = !(s.col < 0 || s.row < 0 || s.col >= w || s.row >= h);
-    (hit, more)
 }
 
 /// Visits, in order, the non-empty stretches of the ray (same arguments and
@@ -291,7 +314,7 @@ fn advance(
 /// are skipped; a non-empty one is visited as one crossing from where the
 /// ray entered the cell to where it leaves the square (its `col`/`row` are
 /// the entry cell's), so consecutive crossings of one extent join up
-/// exactly. Distances after a jump are recomputed from the ray's origin, so
+/// exactly. Distances are computed from the ray's origin at every step, so
 /// they agree with [`walk`]'s to rounding.
 pub fn walk_hits<B>(
     world: &World,
@@ -303,10 +326,10 @@ pub fn walk_hits<B>(
 ) -> Option<B> {
     let ray = Ray::new(world, x, y, angle_rad, max_m)?;
     let (clear, ext) = (world.clearance(), world.extents());
-    let mut s = WalkState::start(&ray);
+    let mut wk = Walker::start(ray);
     loop {
-        let (hit, more) = advance(&ray, &mut s, clear, ext);
-        if let Some((c, _)) = hit {
+        let (c, e, more) = wk.step(clear, ext);
+        if !e.is_empty() {
             if let ControlFlow::Break(b) = visit(c) {
                 return Some(b);
             }
@@ -317,7 +340,7 @@ pub fn walk_hits<B>(
     }
 }
 
-/// One ray of [`walk_hits_lanes`]: start (x, y), world-frame unit
+/// One ray of [`walk_hits_many`]: start (x, y), world-frame unit
 /// direction (cos, sin of its heading), length.
 #[derive(Debug, Clone, Copy)]
 pub struct RaySpec {
@@ -327,44 +350,161 @@ pub struct RaySpec {
     pub max_m: f64,
 }
 
-/// [`walk_hits`] for `L` rays at once, in lockstep, so their (serial,
-/// latency-bound) walks overlap in the processor: lane j's non-empty
-/// crossings, with their cells' extents, are appended to `out[j]` in order,
-/// exactly as [`walk_hits`] would visit them, until the ray's end or the
-/// first crossing whose extent satisfies `stop` (appended too).
-pub fn walk_hits_lanes<const L: usize>(
-    world: &World,
-    rays: &[RaySpec; L],
-    stop: impl Fn(&Extent) -> bool,
-    out: &mut [Vec<(CellCrossing, Extent)>; L],
-) {
-    let (clear, ext) = (world.clearance(), world.extents());
-    let mut lanes: [Option<(Ray, WalkState)>; L] = [None; L];
-    for (lane, r) in lanes.iter_mut().zip(rays) {
-        *lane = Ray::with_dir(world, r.x, r.y, r.dir, r.max_m).map(|ray| {
-            let s = WalkState::start(&ray);
-            (ray, s)
-        });
+/// The non-empty crossings of each ray of one [`walk_hits_many`] call, with
+/// their cells' extents. Reuse one across calls: its storage is kept.
+#[derive(Debug, Clone, Default)]
+pub struct RayHits {
+    /// Every ray's crossings, each ray's contiguous (rays in the order
+    /// they ended).
+    all: Vec<(CellCrossing, Extent)>,
+    /// Per ray: its range in `all`.
+    spans: Vec<(u32, u32)>,
+    /// Per lane: the crossings of the ray it walks.
+    lane: [Vec<(CellCrossing, Extent)>; LANES],
+}
+
+impl RayHits {
+    /// Ray `j`'s crossings in order (empty for a ray out of range).
+    pub fn ray(&self, j: usize) -> &[(CellCrossing, Extent)] {
+        self.spans
+            .get(j)
+            .and_then(|&(a, b)| self.all.get(a as usize..b as usize))
+            .unwrap_or(&[])
     }
-    for o in out.iter_mut() {
-        o.clear();
+    /// Number of rays of the last walk.
+    pub fn len(&self) -> usize {
+        self.spans.len()
     }
-    let mut live = lanes.iter().filter(|l| l.is_some()).count();
-    while live > 0 {
-        for (lane, o) in lanes.iter_mut().zip(out.iter_mut()) {
-            let Some((ray, s)) = lane else { continue };
-            let (hit, mut more) = advance(ray, s, clear, ext);
-            if let Some((c, e)) = hit {
-                o.push((c, e));
-                more &= !stop(&e);
-            }
-            if !more {
-                *lane = None;
-                live -= 1;
-            }
+    pub fn is_empty(&self) -> bool {
+        self.spans.is_empty()
+    }
+    /// Moves lane `j`'s crossings to ray `id`'s span.
+    fn finish(&mut self, j: usize, id: usize) {
+        let a = self.all.len();
+        self.all.extend_from_slice(&self.lane[j]);
+        self.lane[j].clear();
+        if let Some(s) = self.spans.get_mut(id) {
+            *s = (a as u32, self.all.len() as u32);
         }
     }
 }
+
+/// [`walk_hits`] for many rays, [`LANES`] in flight at a time (module
+/// doc): ray j's non-empty crossings, with their cells' extents, go to
+/// `out.ray(j)` in order, exactly as [`walk_hits`] visits them, until the
+/// ray's end or the first crossing whose extent satisfies `stop` (included).
+/// A ray starting outside the grid (or not finite) has none.
+pub fn walk_hits_many(
+    world: &World,
+    rays: &[RaySpec],
+    stop: impl Fn(&Extent) -> bool,
+    out: &mut RayHits,
+) {
+    let (clear, ext) = (world.clearance(), world.extents());
+    out.all.clear();
+    out.spans.clear();
+    out.spans.resize(rays.len(), (0, 0));
+    for l in out.lane.iter_mut() {
+        l.clear();
+    }
+    // The next ray to start, skipping those that cannot.
+    let mut next = 0usize;
+    let mut take = || {
+        while let Some(s) = rays.get(next) {
+            next += 1;
+            if let Some(ray) = Ray::with_dir(world, s.x, s.y, s.dir, s.max_m) {
+                return Some((Walker::start(ray), next - 1));
+            }
+        }
+        None
+    };
+    let mut lanes: [(Walker, usize); LANES] = [(Walker::start(PARKED), usize::MAX); LANES];
+    let mut live = 0;
+    for lane in lanes.iter_mut() {
+        match take() {
+            Some(l) => {
+                *lane = l;
+                live += 1;
+            }
+            None => break,
+        }
+    }
+    // All lanes busy: lockstep, refilling lanes as their rays end.
+    'lockstep: while live == LANES {
+        let mut more = [true; LANES];
+        let mut all_more = true;
+        for (j, ((wk, _), m)) in lanes.iter_mut().zip(more.iter_mut()).enumerate() {
+            let (c, e, go) = wk.step(clear, ext);
+            let hit = !e.is_empty();
+            // Stored always, kept when the cell is not empty (no branch).
+            let v = &mut out.lane[j];
+            let n = v.len();
+            v.push((c, e));
+            v.truncate(n + hit as usize);
+            *m = go & !(hit & stop(&e));
+            all_more &= *m;
+        }
+        if all_more {
+            continue;
+        }
+        for (j, m) in more.iter().enumerate() {
+            if *m {
+                continue;
+            }
+            out.finish(j, lanes[j].1);
+            match take() {
+                Some(l) => lanes[j] = l,
+                None => {
+                    // Park the lane; the rest finish one by one below.
+                    lanes[j].1 = usize::MAX;
+                    live -= 1;
+                }
+            }
+        }
+        if live < LANES {
+            break 'lockstep;
+        }
+    }
+    // The last rays, one at a time.
+    for (j, &(mut wk, id)) in lanes.iter().enumerate() {
+        if id == usize::MAX {
+            continue;
+        }
+        loop {
+            let (c, e, go) = wk.step(clear, ext);
+            let hit = !e.is_empty();
+            if hit {
+                out.lane[j].push((c, e));
+            }
+            if !go || (hit && stop(&e)) {
+                break;
+            }
+        }
+        out.finish(j, id);
+    }
+}
+
+/// A placeholder ray for lanes without one (never stepped).
+const PARKED: Ray = Ray {
+    res: 1.0,
+    gx: 0.5,
+    gy: 0.5,
+    dx: 1.0,
+    dy: 0.0,
+    w: 1,
+    h: 1,
+    col0: 0,
+    row0: 0,
+    max_cells: 0.0,
+    step_c: 1,
+    step_r: -1,
+    t_dx: 1.0,
+    t_dy: f64::INFINITY,
+    ox: -0.5,
+    ax: 1.0,
+    oy: f64::NEG_INFINITY,
+    ay: 1.0,
+};
 
 /// ⌊x⌋ without a libm call (x well inside the i64 range).
 #[inline(always)]
@@ -482,66 +622,207 @@ mod tests {
         assert!(compared > 3_000, "{compared}");
     }
 
+    /// The rays of the lane tests: from a lattice of starts in and around
+    /// the conference room (some outside the grid), of lengths 0.2–11 m.
+    fn specs(n: usize) -> Vec<RaySpec> {
+        (0..n)
+            .map(|i| {
+                let a = i as f64 * 0.7311;
+                RaySpec {
+                    x: -0.3 + (i % 41) as f64 * 0.27,
+                    y: 1.9 + (i % 31) as f64 * 0.28,
+                    dir: (a.cos(), a.sin()),
+                    max_m: 0.2 + (i % 13) as f64 * 0.9,
+                }
+            })
+            .collect()
+    }
+
+    /// One ray by [`Walker::step`] alone, stopping as [`walk_hits_many`].
+    fn one_by_one(
+        world: &World,
+        s: &RaySpec,
+        stop: impl Fn(&Extent) -> bool,
+    ) -> Vec<(CellCrossing, Extent)> {
+        let mut want = Vec::new();
+        let Some(ray) = Ray::with_dir(world, s.x, s.y, s.dir, s.max_m) else {
+            return want;
+        };
+        let mut wk = Walker::start(ray);
+        loop {
+            let (c, e, more) = wk.step(world.clearance(), world.extents());
+            if !e.is_empty() {
+                want.push((c, e));
+                if stop(&e) {
+                    break;
+                }
+            }
+            if !more {
+                break;
+            }
+        }
+        want
+    }
+
     #[test]
     fn lanes_walk_exactly_as_single_rays() {
         let world = crate::worlds::builtin("conference_room").unwrap();
-        let mut out: [Vec<(CellCrossing, Extent)>; 4] = Default::default();
-        for i in 0..500 {
-            let (x, y) = (0.5 + (i % 37) as f64 * 0.26, 2.1 + (i % 29) as f64 * 0.27);
-            let specs: [RaySpec; 4] = std::array::from_fn(|j| {
-                let a = i as f64 * 0.7311 + j as f64 * 0.9;
-                RaySpec {
-                    x,
-                    y,
-                    dir: (a.cos(), a.sin()),
-                    max_m: 3.0 + j as f64 * 2.0,
-                }
-            });
-            // Stop at walls in lanes 0 and 1 only.
-            let wall = |e: &Extent| e.top_m == f32::INFINITY;
-            walk_hits_lanes(&world, &specs, wall, &mut out);
-            for (j, (s, got)) in specs.iter().zip(&out).enumerate() {
-                let mut want = Vec::new();
-                let ray = Ray::with_dir(&world, s.x, s.y, s.dir, s.max_m).unwrap();
-                let mut st = WalkState::start(&ray);
-                loop {
-                    let (hit, more) = advance(&ray, &mut st, world.clearance(), world.extents());
-                    if let Some(h) = hit {
-                        want.push(h);
-                        if wall(&h.1) {
-                            break;
-                        }
-                    }
-                    if !more {
-                        break;
+        let wall = |e: &Extent| e.top_m == f32::INFINITY;
+        let mut out = RayHits::default();
+        // Ray counts below, at and above the lane count, and many (lanes
+        // refilled in every order); stopping at walls or never.
+        for n in [0, 1, 3, LANES, LANES + 1, 2 * LANES + 3, 2000] {
+            let specs = specs(n);
+            for stop_at_walls in [true, false] {
+                let stop = |e: &Extent| stop_at_walls && wall(e);
+                walk_hits_many(&world, &specs, stop, &mut out);
+                assert_eq!(out.len(), n);
+                let mut outside = 0;
+                for (j, s) in specs.iter().enumerate() {
+                    let want = one_by_one(&world, s, stop);
+                    assert_eq!(out.ray(j), &want[..], "ray {j} of {n}");
+                    outside += (world.grid().world_to_cell(s.x, s.y).is_none()) as usize;
+                    for (c, e) in out.ray(j) {
+                        assert_eq!(world.extent(c.col, c.row), Some(*e));
                     }
                 }
-                assert_eq!(got, &want, "ray {i} lane {j}");
-                // And the extents are the cells' own.
-                for (c, e) in got {
-                    assert_eq!(world.extent(c.col, c.row), Some(*e));
+                if n == 2000 {
+                    assert!(outside > 50, "{outside} rays start outside");
+                    let crossings: usize = (0..n).map(|j| out.ray(j).len()).sum();
+                    assert!(crossings > 2000, "{crossings}");
                 }
             }
-            // walk_hits visits the same crossings as the lane walk without a stop.
-            let a = i as f64 * 0.7311;
-            let spec = [RaySpec {
-                x,
-                y,
-                dir: (a.cos(), a.sin()),
-                max_m: 8.0,
-            }];
-            let mut one: [Vec<(CellCrossing, Extent)>; 1] = Default::default();
-            walk_hits_lanes(&world, &spec, |_| false, &mut one);
+        }
+        // walk_hits visits the same crossings without a stop.
+        for (i, s) in specs(500).iter().enumerate() {
+            let a = s.dir.1.atan2(s.dir.0);
             let mut cells = Vec::new();
-            walk_hits(&world, x, y, a, 8.0, |c| {
+            walk_hits(&world, s.x, s.y, a, s.max_m, |c| {
                 cells.push(c);
                 ControlFlow::<()>::Continue(())
             });
-            assert_eq!(one[0].len(), cells.len(), "ray {i}");
-            for ((c, _), d) in one[0].iter().zip(&cells) {
+            let want = one_by_one(&world, s, |_| false);
+            assert_eq!(want.len(), cells.len(), "ray {i}");
+            for ((c, _), d) in want.iter().zip(&cells) {
                 assert_eq!((c.col, c.row), (d.col, d.row), "ray {i}");
                 assert!((c.enter_m - d.enter_m).abs() < 1e-9 && (c.exit_m - d.exit_m).abs() < 1e-9);
             }
         }
+    }
+
+    /// The jumping walk as it was before the branch-free step (a jump to the
+    /// floor of the exit point, a cell step by Amanatides & Woo's running
+    /// exit distances), kept to check the new walk against.
+    fn previous_walk(world: &World, s: &RaySpec) -> Vec<(CellCrossing, Extent)> {
+        let mut out = Vec::new();
+        let Some(ray) = Ray::with_dir(world, s.x, s.y, s.dir, s.max_m) else {
+            return out;
+        };
+        let (clear, ext) = (world.clearance(), world.extents());
+        let Ray {
+            res,
+            gx,
+            gy,
+            dx,
+            dy,
+            w,
+            h,
+            max_cells,
+            step_c,
+            step_r,
+            t_dx,
+            t_dy,
+            ..
+        } = ray;
+        let (mut col, mut row, mut t) = (ray.col0, ray.row0, 0.0);
+        let mut t_max_x = ray.exit_x(col as f64);
+        let mut t_max_y = ray.exit_y(row as f64);
+        loop {
+            let i = (row * w + col) as usize;
+            let (r, e) = (clear[i], ext[i]);
+            let t_out = if r >= 2 {
+                let k = (r - 1) as f64;
+                let tx = ray.exit_x(col as f64 + k * step_c as f64);
+                let ty = ray.exit_y(row as f64 + k * step_r as f64);
+                tx.min(ty)
+            } else {
+                t_max_x.min(t_max_y)
+            };
+            if !e.is_empty() {
+                let c = CellCrossing {
+                    col,
+                    row,
+                    enter_m: t * res,
+                    exit_m: t_out.min(max_cells) * res,
+                };
+                out.push((c, e));
+            }
+            if t_out >= max_cells {
+                return out;
+            }
+            if r >= 2 {
+                col = floor_i64(gx + t_out * dx);
+                row = floor_i64(gy + t_out * dy);
+                if col < 0 || row < 0 || col >= w || row >= h {
+                    return out;
+                }
+                t_max_x = ray.exit_x(col as f64).max(t_out);
+                t_max_y = ray.exit_y(row as f64).max(t_out);
+            } else if t_max_x < t_max_y {
+                col += step_c;
+                t_max_x += t_dx;
+            } else {
+                row += step_r;
+                t_max_y += t_dy;
+            }
+            t = t_out;
+            if col < 0 || row < 0 || col >= w || row >= h {
+                return out;
+            }
+        }
+    }
+
+    /// Runs of consecutive crossings with one extent that join up (as the
+    /// Kinect merges them into solids): (extent, enter, exit).
+    fn runs(cells: &[(CellCrossing, Extent)]) -> Vec<(Extent, f64, f64)> {
+        let mut out: Vec<(Extent, f64, f64)> = Vec::new();
+        for (c, e) in cells {
+            match out.last_mut() {
+                Some(last) if last.0 == *e && (last.2 - c.enter_m).abs() <= 1e-9 => {
+                    last.2 = c.exit_m
+                }
+                _ => out.push((*e, c.enter_m, c.exit_m)),
+            }
+        }
+        out
+    }
+
+    #[test]
+    fn branch_free_walk_crosses_as_the_previous_walk() {
+        // The previous walk landed a jump on the floor of the exit point,
+        // which, where the ray leaves downwards or leftwards, is the cell on
+        // either side of the face as rounding falls (the one left is still
+        // in the square: the same extent): the two walks split a solid into
+        // crossings differently, so the solids are compared.
+        let world = crate::worlds::builtin("conference_room").unwrap();
+        let specs = specs(20_000);
+        let mut out = RayHits::default();
+        walk_hits_many(&world, &specs, |_| false, &mut out);
+        let (mut same, mut compared) = (0, 0);
+        for (j, s) in specs.iter().enumerate() {
+            let (got, want) = (runs(out.ray(j)), runs(&previous_walk(&world, s)));
+            compared += got.len();
+            if got.len() == want.len()
+                && got.iter().zip(&want).all(|(p, q)| {
+                    p.0 == q.0 && (p.1 - q.1).abs() < 1e-9 && (p.2 - q.2).abs() < 1e-9
+                })
+            {
+                same += 1;
+            } else {
+                eprintln!("ray {j}: {got:?}\n  vs {want:?}");
+            }
+        }
+        assert!(compared > 20_000, "{compared}");
+        assert_eq!(same, specs.len());
     }
 }

@@ -16,32 +16,60 @@
 //! around z is then σ(z) (tested). Depths outside the camera's range are no
 //! data (0).
 //!
-//! # N without a Gaussian sampler or a table
-//! N is the sum S of four independent uniform bytes (Irwin–Hall with n = 4),
-//! centred, scaled to unit variance and bent by the odd cubic
-//! x(α + βx²) that also gives it the normal's kurtosis 3 (Fleishman's 1978
-//! power method): its largest CDF distance from the standard normal is
-//! 0.0021, it reaches ±4.04σ, and P(|N| > 3) = 0.0024 (normal: 0.0027). A
-//! pixel then costs a few vector integer and FMA operations and no memory
-//! access but its own depth: no gather from a table.
+//! # N from four nibbles
+//! A pixel's N is the sum of four table terms, one per random nibble (4
+//! bits): two from the 16-entry table [`NIBBLE_LO`] (the low nibbles of the
+//! pixel's two random bytes), two from [`NIBBLE_HI`] (their high nibbles),
+//! divided by the sum's standard deviation. The tables are symmetric
+//! integers chosen (by a search over integer tables) so that the exact
+//! distribution of the sum, 16⁴ equally likely outcomes, is as close to the
+//! normal as such a sum gets: kurtosis 3.000, largest CDF distance from the
+//! standard normal 0.0024 (about half of it the steps of a lattice of
+//! σ/119), reach ±4.27σ, P(|N| > 3) = 0.0023 (normal: 0.0027) — all tested
+//! on the exact distribution, and on the kernels' output. Its known
+//! weaknesses: the values lie on that lattice and the tails beyond ±3σ
+//! are lighter and beyond ±4.27σ empty; the Kinect's own error is no
+//! closer to a Gaussian. A pixel's N then costs two byte shuffles (the
+//! table look-ups, in registers: no memory access, no gather) and an
+//! integer add per four pixels, and σ_g/sd multiplies the integer sum
+//! directly.
 //!
 //! # Random numbers
-//! The bytes come from AES rounds in counter mode: block g of a row (its
-//! pixels 4g … 4g + 3, four bytes each) is two AES encryption rounds
+//! The nibbles come from AES rounds in counter mode: block g of a row (its
+//! pixels 8g … 8g + 7, two bytes each) is two AES encryption rounds
 //! (`aesenc`, the x86 AES-NI instruction, or the same round in software) of
-//! K₀ ⊕ g under round keys K₁, K₂; after two rounds every output byte
-//! depends non-linearly on every input byte. Each (seed, frame, image row)
-//! has its own keys, derived with SplitMix64 (Steele, Lea & Flood 2014)
-//! hashing, so a pixel's noise depends on nothing else (the rows-only render
-//! is bit-identical to the full one). A pixel's dropout draw is 16 bits of a
-//! second block sequence of the same row (tag 1 instead of 0 in the
-//! counter), so the dropout probability has a resolution of 1/65 536.
+//! K₀ + g (g added to K₀'s first little-endian 32-bit word) under round
+//! keys K₁, K₂; after two rounds every output byte depends non-linearly on
+//! every input byte. Each (seed, frame, image row) has its own keys, derived
+//! with SplitMix64 (Steele, Lea & Flood 2014) hashing, so a pixel's noise
+//! depends on nothing else (the rows-only render is bit-identical to the
+//! full one).
+//!
+//! # Dropout
+//! Per row, not per pixel: the number of dropped pixels is drawn from its
+//! binomial distribution (inverse CDF, a table per row width with a guide
+//! table into it), then that many distinct positions uniformly (above
+//! p = 1/2, the kept ones instead) — exactly the distribution of
+//! independent per-pixel draws, at ~7 draws per row of 640 at 1 % instead
+//! of 640. The draws come from a SplitMix64 sequence seeded by the row's
+//! key. Dropped pixels are zeroed after the row's depths are written.
 //!
 //! # Contract with the renderer
 //! A row is given as per-pixel a, b and the row's t: the noise-free depth is
 //! z = a + b·t (one fused multiply-add), and must be NaN where the pixel sees
 //! nothing or z lies outside [z_min, z_max] ([`DepthSampler::in_range`]):
-//! the kernel then needs no range test of z, and NaN falls out as no data.
+//! the kernel then needs no range test of z, NaN falls out as no data, and
+//! a chunk of 64 pixels whose a are all NaN is written as zeros without
+//! drawing its noise (counter mode: the other blocks' noise is unchanged).
+//!
+//! # Speed
+//! Full 640×480 kobuki frame of the conference-room bench pose, CPU per
+//! frame, same run, load ~1.8 (2 cores shared): before (Fleishman cubic of
+//! four bytes, a 16-bit dropout draw per pixel, every pixel computed)
+//! 844–850 µs noisy against 354–361 µs noise-free, i.e. ~490 µs of noise;
+//! now 557 µs against 345–364 µs, ~200 µs of noise (2.4× less). Rows full
+//! of data (no chunk skipped), the kernel alone: 450 → 296 µs per 480 rows
+//! of 640 (clean rows: 45 µs).
 
 use crate::noise::DepthNoise;
 use std::sync::OnceLock;
@@ -59,8 +87,8 @@ pub fn stream_key(seed: u64, frame: u64, row: u64) -> u64 {
     mix64(mix64(mix64(seed) ^ frame) ^ row.wrapping_mul(0xd1b5_4a32_d192_ed03))
 }
 
-/// The three AES round keys of one row's stream (K₀ is xored with the block
-/// counter, K₁ and K₂ are the two rounds' keys).
+/// The three AES round keys of one row's stream (K₀ plus the block counter
+/// is the input, K₁ and K₂ are the two rounds' keys).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct RowKeys {
     pub k: [[u8; 16]; 3],
@@ -78,17 +106,13 @@ impl RowKeys {
         RowKeys { k }
     }
 
-    /// Random block `g` of the row's stream `tag` (0: the normal deviates,
-    /// 1: the dropout draws): AES rounds of K₀ ⊕ (g, tag) (two little-endian
-    /// 32-bit words in the first eight bytes) under K₁ then K₂, in software.
-    pub fn block(&self, g: u32, tag: u32) -> [u8; 16] {
+    /// Random block `g` of the row's stream: AES rounds of K₀ + g (g added
+    /// to K₀'s first little-endian 32-bit word, wrapping) under K₁ then K₂,
+    /// in software.
+    pub fn block(&self, g: u32) -> [u8; 16] {
         let mut x = self.k[0];
-        let mut ctr = [0u8; 8];
-        ctr[..4].copy_from_slice(&g.to_le_bytes());
-        ctr[4..].copy_from_slice(&tag.to_le_bytes());
-        for (xb, cb) in x.iter_mut().zip(ctr) {
-            *xb ^= cb;
-        }
+        let w = u32::from_le_bytes([x[0], x[1], x[2], x[3]]).wrapping_add(g);
+        x[..4].copy_from_slice(&w.to_le_bytes());
         aes_round(&aes_round(&x, &self.k[1]), &self.k[2])
     }
 }
@@ -165,26 +189,209 @@ pub fn aes_round(x: &[u8; 16], key: &[u8; 16]) -> [u8; 16] {
     out
 }
 
-/// Mean of the sum of four uniform bytes.
-const IH_MEAN: i32 = 510;
-/// Standard deviation of that sum: √(4·(256² − 1)/12) = √21845.
-const IH_SD: f64 = 147.800_541_270_998_05;
-/// Fleishman's cubic for the standardised sum x: N = x(α + βx²) has unit
-/// variance and kurtosis 3 (solved on the sum's exact distribution; test).
-const FLEISHMAN_A: f64 = 0.949_033_278_095_783_6;
-const FLEISHMAN_B: f64 = 0.018_642_382_500_609_476;
+/// Positive halves of the two nibble tables (module doc, "N from
+/// nibbles"): nibble 8 + i maps to `POS[i]`, nibble 7 − i to −`POS[i]`.
+/// Found by a search over integer tables for the smallest distance of the
+/// four-term sum's exact distribution from the normal at kurtosis 3.
+const NIBBLE_LO_POS: [i8; 8] = [6, 23, 33, 34, 50, 64, 91, 127];
+const NIBBLE_HI_POS: [i8; 8] = [1, 20, 23, 25, 27, 46, 49, 127];
 
-/// The normal deviate of a byte sum `s` (0..=1020), as the kernels compute
-/// it: u = s − 510, N = u·(α' + β'u²) with α' = α/sd, β' = β/sd³.
+/// A symmetric 16-entry table from its positive half.
+const fn mirrored(pos: [i8; 8]) -> [i8; 16] {
+    let mut t = [0i8; 16];
+    let mut i = 0;
+    while i < 8 {
+        t[8 + i] = pos[i];
+        t[7 - i] = -pos[i];
+        i += 1;
+    }
+    t
+}
+
+/// The term of a pixel's sum from a low nibble (index: the nibble).
+pub const NIBBLE_LO: [i8; 16] = mirrored(NIBBLE_LO_POS);
+/// The term of a pixel's sum from a high nibble.
+pub const NIBBLE_HI: [i8; 16] = mirrored(NIBBLE_HI_POS);
+
+/// Standard deviation of a pixel's four-term sum (two terms of each table,
+/// independent, mean 0 by symmetry).
+pub fn nibble_sum_sd() -> f64 {
+    let m2 = |t: &[i8; 16]| t.iter().map(|&v| (v as f64).powi(2)).sum::<f64>() / 16.0;
+    (2.0 * m2(&NIBBLE_LO) + 2.0 * m2(&NIBBLE_HI)).sqrt()
+}
+
+/// The integer sum behind pixel `j` (0..8) of a random block: the table
+/// terms of the low and the high nibble of bytes 2j and 2j + 1.
 #[inline(always)]
-fn normal_of_sum(s: i32, alpha: f32, beta: f32) -> f32 {
-    let u = (s - IH_MEAN) as f32;
-    u * (u * u).mul_add(beta, alpha)
+pub fn nibble_sum(block: &[u8; 16], j: usize) -> i32 {
+    let (p, q) = (block[2 * j] as usize, block[2 * j + 1] as usize);
+    NIBBLE_LO[p & 15] as i32
+        + NIBBLE_LO[q & 15] as i32
+        + NIBBLE_HI[p >> 4] as i32
+        + NIBBLE_HI[q >> 4] as i32
 }
 
 /// Rounding to the nearest integer (ties to even) by adding 1.5·2²³, valid
 /// for |x| < 2²².
 const ROUND_MAGIC: f32 = 12_582_912.0;
+
+/// Xored into a row's key to seed its dropout generator (any constant
+/// unlike the AES keys' derivation).
+const DROPOUT_TAG: u64 = 0x5851_f42d_4c95_7f2d;
+
+/// SplitMix64 (Steele, Lea & Flood 2014): the dropout draws of one row.
+struct SplitMix(u64);
+
+impl SplitMix {
+    #[inline(always)]
+    fn next(&mut self) -> u64 {
+        self.0 = self.0.wrapping_add(0x9e37_79b9_7f4a_7c15);
+        mix64(self.0)
+    }
+}
+
+/// The binomial distribution of a row's dropped-pixel count, for one row
+/// width, as an inverse-CDF table.
+#[derive(Debug, Clone, PartialEq)]
+struct CountTable {
+    n: usize,
+    /// Entry k: P(count ≤ k)·2⁶⁴ (saturated), k = 0..=n.
+    cdf: Vec<u64>,
+    /// Entry j: the number of `cdf` entries ≤ j·2⁵⁶, where the search for a
+    /// draw r with r >> 56 = j starts.
+    guide: Vec<u32>,
+}
+
+impl CountTable {
+    /// The table for rows of `n` pixels, 0 < p < 1: the probabilities from
+    /// the mode outwards by their ratios, then normalised (no underflow of
+    /// qⁿ for long rows).
+    fn new(n: usize, p: f64) -> CountTable {
+        let q = 1.0 - p;
+        let mode = (((n as f64 + 1.0) * p).floor() as usize).min(n);
+        let mut w = vec![0.0f64; n + 1];
+        w[mode] = 1.0;
+        for k in mode..n {
+            w[k + 1] = w[k] * ((n - k) as f64 / (k + 1) as f64) * (p / q);
+            if w[k + 1] < 1e-300 {
+                break;
+            }
+        }
+        for k in (0..mode).rev() {
+            w[k] = w[k + 1] * ((k + 1) as f64 / (n - k) as f64) * (q / p);
+            if w[k] < 1e-300 {
+                break;
+            }
+        }
+        let total: f64 = w.iter().sum();
+        let mut c = 0.0;
+        let cdf: Vec<u64> = w
+            .iter()
+            .map(|&x| {
+                c += x / total;
+                // `as` saturates: the last entries reach u64::MAX.
+                (c * 18_446_744_073_709_551_616.0) as u64
+            })
+            .collect();
+        let guide = (0..256u64)
+            .map(|j| cdf.partition_point(|&c| c <= j << 56) as u32)
+            .collect();
+        CountTable { n, cdf, guide }
+    }
+
+    /// The count for the uniform draw `r`: the smallest k with r < cdf[k].
+    #[inline]
+    fn count(&self, r: u64) -> usize {
+        let mut k = self
+            .guide
+            .get((r >> 56) as usize)
+            .map_or(0, |&g| g as usize);
+        while self.cdf.get(k).is_some_and(|&c| c <= r) {
+            k += 1;
+        }
+        k.min(self.n)
+    }
+}
+
+/// Per-pixel dropout drawn per row (module doc, "Dropout").
+#[derive(Debug, Clone, PartialEq)]
+struct Dropout {
+    p: f64,
+    /// The count's table for the first row width asked for.
+    table: OnceLock<CountTable>,
+}
+
+impl Dropout {
+    fn new(p: f64) -> Dropout {
+        Dropout {
+            p: if p.is_nan() { 0.0 } else { p.clamp(0.0, 1.0) },
+            table: OnceLock::new(),
+        }
+    }
+
+    /// The number of dropped pixels of a row of `n` for the draw `r`.
+    fn count(&self, n: usize, r: u64) -> usize {
+        let t = self.table.get_or_init(|| CountTable::new(n, self.p));
+        if t.n == n {
+            t.count(r)
+        } else {
+            CountTable::new(n, self.p).count(r)
+        }
+    }
+
+    /// Zeroes the dropped pixels of a row whose stream key is `key`.
+    fn apply(&self, key: u64, out: &mut [f32]) {
+        let n = out.len();
+        if n == 0 || self.p <= 0.0 {
+            return;
+        }
+        if self.p >= 1.0 {
+            out.fill(0.0);
+            return;
+        }
+        let mut rng = SplitMix(mix64(key ^ DROPOUT_TAG));
+        let k = self.count(n, rng.next());
+        if k == 0 {
+            return;
+        }
+        // Draw the smaller of the dropped and the kept set.
+        let drop_drawn = 2 * k <= n;
+        let want = if drop_drawn { k } else { n - k };
+        let mut small = [0u64; 16];
+        let mut large = Vec::new();
+        let words = n.div_ceil(64);
+        let taken: &mut [u64] = if words <= small.len() {
+            &mut small[..words]
+        } else {
+            large.resize(words, 0u64);
+            &mut large
+        };
+        let mut got = 0;
+        while got < want {
+            // Uniform in 0..n (multiply-shift; its bias is below n/2⁶⁴).
+            let i = ((rng.next() as u128 * n as u128) >> 64) as usize;
+            let (wd, bit) = (i / 64, 1u64 << (i % 64));
+            if let Some(t) = taken.get_mut(wd) {
+                if *t & bit == 0 {
+                    *t |= bit;
+                    got += 1;
+                    if drop_drawn {
+                        if let Some(o) = out.get_mut(i) {
+                            *o = 0.0;
+                        }
+                    }
+                }
+            }
+        }
+        if !drop_drawn {
+            for (i, o) in out.iter_mut().enumerate() {
+                if taken[i / 64] >> (i % 64) & 1 == 0 {
+                    *o = 0.0;
+                }
+            }
+        }
+    }
+}
 
 /// The depth noise prepared for one camera range (f32, as the image).
 #[derive(Debug, Clone, PartialEq)]
@@ -203,11 +410,19 @@ pub struct DepthSampler {
     offset: f32,
     /// σ_g ≈ g0 + g1·z + g2·z² without the disparity steps (module doc).
     g: [f32; 3],
-    /// Fleishman's α', β' for the unscaled byte sum.
-    alpha: f32,
-    beta: f32,
-    /// A pixel drops out when its 16-bit draw is below this (0..=65 536).
-    drop16: u32,
+    /// The same divided by the sum's standard deviation: the factor of the
+    /// integer nibble sum.
+    gs: [f32; 3],
+    /// 1 / the sum's standard deviation (N = sum·inv_sd).
+    inv_sd: f32,
+    /// With the millimetre rounding, x = fma(d, 1000, 1.5·2²³) holds
+    /// 1.5·2²³ + k for the depth k mm: it is reported when its bits minus
+    /// `mm_lo` are at most `mm_span` (k_min ≤ k ≤ k_max, the millimetres
+    /// whose metres lie in [z_min, z_max]); `mm_any` is false when none do.
+    mm_lo: u32,
+    mm_span: u32,
+    mm_any: bool,
+    dropout: Dropout,
 }
 
 impl DepthSampler {
@@ -219,10 +434,27 @@ impl DepthSampler {
             let s = noise.sigma_m(z);
             (s * s - k_mm).max(0.0).sqrt()
         };
+        let g = fit_quadratic(sigma_g, z_min, z_max);
+        let sd = nibble_sum_sd();
+        let (z_min, z_max) = (z_min as f32, z_max as f32);
+        // The reported millimetres: the same test as on the metres, k·0.001
+        // in [z_min, z_max], as the output is k·0.001 (monotone in k).
+        let metres = |k: i32| k as f32 * 0.001;
+        const K_LIM: i32 = (1 << 22) - 1;
+        let mut k_min = ((z_min as f64 * 1000.0).floor() as i32 - 2).clamp(-K_LIM, K_LIM);
+        while k_min < K_LIM && metres(k_min) < z_min {
+            k_min += 1;
+        }
+        let mut k_max = ((z_max as f64 * 1000.0).ceil() as i32 + 2).clamp(-K_LIM, K_LIM);
+        while k_max > -K_LIM && metres(k_max) > z_max {
+            k_max -= 1;
+        }
+        let mm_any = k_min <= k_max && metres(k_min) >= z_min && metres(k_max) <= z_max;
+        let mm_lo = ROUND_MAGIC.to_bits().wrapping_add(k_min as u32);
         DepthSampler {
             noise,
-            z_min: z_min as f32,
-            z_max: z_max as f32,
+            z_min,
+            z_max,
             sa: (noise.axial_scale * noise.axial_a_m) as f32,
             sb: (noise.axial_scale * noise.axial_b_per_m) as f32,
             c: noise.axial_c_m as f32,
@@ -230,10 +462,13 @@ impl DepthSampler {
             k_step: (q * q / 12.0) as f32,
             step: q as f32,
             offset: noise.disparity_offset_per_m as f32,
-            g: fit_quadratic(sigma_g, z_min, z_max).map(|x| x as f32),
-            alpha: (FLEISHMAN_A / IH_SD) as f32,
-            beta: (FLEISHMAN_B / (IH_SD * IH_SD * IH_SD)) as f32,
-            drop16: (noise.dropout.clamp(0.0, 1.0) * 65_536.0).round() as u32,
+            g: g.map(|x| x as f32),
+            gs: g.map(|x| (x / sd) as f32),
+            inv_sd: (1.0 / sd) as f32,
+            mm_lo,
+            mm_span: if mm_any { (k_max - k_min) as u32 } else { 0 },
+            mm_any,
+            dropout: Dropout::new(noise.dropout),
         }
     }
 
@@ -276,6 +511,12 @@ impl DepthSampler {
         self.g[2].mul_add(z, self.g[1]).mul_add(z, self.g[0])
     }
 
+    /// [`Self::sigma_g_fit`] per unit of the integer nibble sum.
+    #[inline(always)]
+    fn sigma_g_per_unit(&self, z: f32) -> f32 {
+        self.gs[2].mul_add(z, self.gs[1]).mul_add(z, self.gs[0])
+    }
+
     /// Noise-free row: `out[i] = a[i] + b[i]·t`, no data (0) where NaN.
     pub fn clean_row(&self, a: &[f32], b: &[f32], t: f32, out: &mut [f32]) {
         #[cfg(target_arch = "x86_64")]
@@ -292,19 +533,31 @@ impl DepthSampler {
     /// Noisy depths of one image row (pixel `out[i]` from `a[i] + b[i]·t`,
     /// module doc), with the row's stream `key`.
     pub fn noisy_row(&self, key: u64, a: &[f32], b: &[f32], t: f32, out: &mut [f32]) {
-        let keys = RowKeys::new(key);
         let n = a.len().min(b.len()).min(out.len());
         let (a, b, out) = (&a[..n], &b[..n], &mut out[..n]);
+        if self.noise.quantize_mm && !self.mm_any {
+            // No millimetre value lies in the camera's range.
+            out.fill(0.0);
+            return;
+        }
+        let keys = RowKeys::new(key);
+        self.noisy_pixels(&keys, a, b, t, out);
+        self.dropout.apply(key, out);
+    }
+
+    /// The row's depths before the dropout, by the fastest kernel.
+    #[inline(always)]
+    fn noisy_pixels(&self, keys: &RowKeys, a: &[f32], b: &[f32], t: f32, out: &mut [f32]) {
         #[cfg(target_arch = "x86_64")]
         {
             if have_avx2_aes() {
                 // SAFETY: the CPU has AVX2, FMA and AES-NI (checked just
                 // above), the requirements of the target_feature function.
-                unsafe { self.noisy_row_avx2(&keys, a, b, t, out) };
+                unsafe { self.noisy_row_avx2(keys, a, b, t, out) };
                 return;
             }
         }
-        self.noisy_row_any(&keys, a, b, t, out, 0);
+        self.noisy_row_any(keys, a, b, t, out, 0);
     }
 
     /// The portable kernel for pixels `first..` of a row (`a`, `b`, `out`
@@ -344,36 +597,24 @@ impl DepthSampler {
             .zip(b.chunks(8))
             .zip(h0..)
         {
-            // Pixel 8h + j: bytes 4j'..4j'+4 of normal block 2h + j/4 (j' =
-            // j mod 4), bytes 2j, 2j + 1 of dropout block h.
-            let r = [keys.block(2 * h, 0), keys.block(2 * h + 1, 0)];
-            let dr = if self.drop16 > 0 {
-                keys.block(h, 1)
-            } else {
-                [0xff; 16]
-            };
+            // Pixel 8h + j: bytes 2j, 2j + 1 of block h.
+            let r = keys.block(h);
             for (j, ((o, &aa), &bb)) in oc.iter_mut().zip(ac).zip(bc).enumerate() {
-                let q = &r[j / 4][4 * (j % 4)..4 * (j % 4) + 4];
-                let s = q.iter().map(|&x| x as i32).sum();
-                let n = normal_of_sum(s, self.alpha, self.beta);
+                let s = nibble_sum(&r, j) as f32;
                 let z = bb.mul_add(t, aa);
-                let draw = u16::from_le_bytes([dr[2 * j], dr[2 * j + 1]]) as u32;
-                *o = if draw < self.drop16 {
-                    0.0
-                } else {
-                    self.pixel::<STEPS, MM>(z, n)
-                };
+                *o = self.pixel::<STEPS, MM>(z, s);
             }
         }
     }
 
-    /// One pixel's output from its noise-free depth z (NaN: none) and N.
+    /// One pixel's output from its noise-free depth z (NaN: none) and its
+    /// integer nibble sum s (as f32, exact).
     #[inline(always)]
-    fn pixel<const STEPS: bool, const MM: bool>(&self, z: f32, n: f32) -> f32 {
+    fn pixel<const STEPS: bool, const MM: bool>(&self, z: f32, s: f32) -> f32 {
         let mut d = if STEPS {
-            self.sigma_g(z).mul_add(n, z)
+            self.sigma_g(z).mul_add(s * self.inv_sd, z)
         } else {
-            self.sigma_g_fit(z).mul_add(n, z)
+            self.sigma_g_per_unit(z).mul_add(s, z)
         };
         if STEPS {
             let level = round_even((self.offset - 1.0 / d) / self.step);
@@ -381,9 +622,13 @@ impl DepthSampler {
             d = if wq > 0.0 { 1.0 / wq } else { f32::INFINITY };
         }
         if MM {
-            d = (d.mul_add(1000.0, ROUND_MAGIC) - ROUND_MAGIC) * 0.001;
-        }
-        if d >= self.z_min && d <= self.z_max {
+            let x = d.mul_add(1000.0, ROUND_MAGIC);
+            if x.to_bits().wrapping_sub(self.mm_lo) <= self.mm_span {
+                (x - ROUND_MAGIC) * 0.001
+            } else {
+                0.0
+            }
+        } else if d >= self.z_min && d <= self.z_max {
             d
         } else {
             0.0
@@ -401,10 +646,9 @@ impl DepthSampler {
         }
     }
 
-    /// The kernel with explicit AVX2: eight pixels (two AES blocks) per step,
-    /// the same operations in the same order as [`Self::row_kernel`] (with
-    /// the disparity steps, the pixels after N go through the portable
-    /// [`Self::pixel`]).
+    /// The kernel with explicit AVX2: eight pixels (one AES block) per step,
+    /// the same operations in the same order as [`Self::row_kernel`]
+    /// (blocks without data are zeros in both).
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx2,fma,aes")]
     unsafe fn row_avx2<const STEPS: bool, const MM: bool>(
@@ -420,11 +664,12 @@ impl DepthSampler {
         let [k0, k1, k2] = keys
             .k
             .map(|k| _mm_loadu_si128(k.as_ptr() as *const __m128i));
-        let ones8 = _mm256_set1_epi8(1);
-        let ones16 = _mm256_set1_epi16(1);
-        let mean = _mm256_set1_epi32(IH_MEAN);
-        let (alpha, beta) = (_mm256_set1_ps(self.alpha), _mm256_set1_ps(self.beta));
-        let [g0, g1, g2] = self.g.map(|x| _mm256_set1_ps(x));
+        let lo_tab = _mm_loadu_si128(NIBBLE_LO.as_ptr() as *const __m128i);
+        let hi_tab = _mm_loadu_si128(NIBBLE_HI.as_ptr() as *const __m128i);
+        let nib = _mm_set1_epi8(0x0f);
+        let ones8 = _mm_set1_epi8(1);
+        let [gs0, gs1, gs2] = self.gs.map(|x| _mm256_set1_ps(x));
+        let inv_sd = _mm256_set1_ps(self.inv_sd);
         let tv = _mm256_set1_ps(t);
         let (sa, sb, c) = (
             _mm256_set1_ps(self.sa),
@@ -444,45 +689,65 @@ impl DepthSampler {
             _mm256_set1_ps(ROUND_MAGIC),
             _mm256_set1_ps(0.001),
         );
-        let mut ctr = _mm_setr_epi32(0, 0, 0, 0);
+        // bits − mm_lo ≤ mm_span unsigned, as a signed compare of both
+        // sides shifted by 2³¹: (bits − (mm_lo ⊕ 2³¹)) < (mm_span ⊕ 2³¹) + 1.
+        let mm_lo = _mm256_set1_epi32((self.mm_lo ^ 0x8000_0000) as i32);
+        let mm_lim = _mm256_set1_epi32(((self.mm_span ^ 0x8000_0000) as i32).wrapping_add(1));
+        // K₀ + g, g the block counter (module doc).
+        let mut ctr = k0;
         let one = _mm_setr_epi32(1, 0, 0, 0);
-        let two = _mm_setr_epi32(2, 0, 0, 0);
-        let mut dctr = _mm_setr_epi32(0, 1, 0, 0);
-        let dropping = self.drop16 > 0;
-        let all_drop = self.drop16 > 0xffff;
-        // Unsigned 16-bit draw < drop16 as a signed compare of both ⊕ 0x8000.
-        let flip = _mm_set1_epi16(i16::MIN);
-        let thr = _mm_set1_epi16((self.drop16.min(0xffff) as u16 ^ 0x8000) as i16);
-        // Three passes per chunk of 32 pixels: the normal deviates, the
-        // noisy depths, then rounding, range and dropout. Each pass's
-        // dependency chain is a third as long as all together, so more
-        // iterations fit in the out-of-order window (Zen 1's FP scheduler
-        // is small): ~4 % less CPU than two passes of 64, images unchanged.
-        const CHUNK: usize = 32;
-        let mut nbuf = [_mm256_setzero_ps(); CHUNK / 8];
+        let pos_inf = _mm_set1_epi32(f32::INFINITY.to_bits() as i32);
+        // Passes over chunks of up to 64 pixels: whether any has data, the
+        // nibble sums, the noisy depths, then rounding and range. Short
+        // dependency chains per pass let many iterations wait in Zen 1's
+        // small FP scheduler at once (one pass: ~15 % slower).
+        const BLOCKS: usize = 8;
+        let mut buf = [_mm256_setzero_ps(); BLOCKS];
         let mut i = 0usize;
         while i + 8 <= n {
-            let m = ((n - i) / 8).min(CHUNK / 8);
-            for slot in nbuf.iter_mut().take(m) {
-                let x0 = _mm_xor_si128(k0, ctr);
-                let x1 = _mm_xor_si128(k0, _mm_add_epi32(ctr, one));
-                ctr = _mm_add_epi32(ctr, two);
-                let r0 = _mm_aesenc_si128(_mm_aesenc_si128(x0, k1), k2);
-                let r1 = _mm_aesenc_si128(_mm_aesenc_si128(x1, k1), k2);
-                let r = _mm256_set_m128i(r1, r0);
-                let s = _mm256_madd_epi16(_mm256_maddubs_epi16(r, ones8), ones16);
-                let u = _mm256_cvtepi32_ps(_mm256_sub_epi32(s, mean));
-                *slot = _mm256_mul_ps(u, _mm256_fmadd_ps(_mm256_mul_ps(u, u), beta, alpha));
+            let m = ((n - i) / 8).min(BLOCKS);
+            // A chunk is dead when every a is +NaN or +∞ (bits ≥ those of
+            // +∞ as signed integers): each of its pixels is no data (0).
+            let mut least = _mm256_set1_epi32(i32::MAX);
+            for k in 0..m {
+                // SAFETY (all loads and stores below): i + 8k + 8 <= n, the
+                // length of all three slices.
+                let av = _mm256_loadu_si256(a.as_ptr().add(i + 8 * k) as *const __m256i);
+                least = _mm256_min_epi32(least, av);
             }
-            for (k, slot) in nbuf.iter_mut().take(m).enumerate() {
-                let nrm = *slot;
-                // SAFETY (loads): i + 8k + 8 <= n, the length of all three.
+            let least = _mm_min_epi32(
+                _mm256_castsi256_si128(least),
+                _mm256_extracti128_si256::<1>(least),
+            );
+            let dead = _mm_movemask_ps(_mm_castsi128_ps(_mm_cmplt_epi32(least, pos_inf))) == 0;
+            if dead {
+                for k in 0..m {
+                    _mm256_storeu_ps(out.as_mut_ptr().add(i + 8 * k), zero);
+                }
+                ctr = _mm_add_epi32(ctr, _mm_setr_epi32(m as i32, 0, 0, 0));
+                i += 8 * m;
+                continue;
+            }
+            for slot in buf.iter_mut().take(m) {
+                let x = _mm_aesenc_si128(_mm_aesenc_si128(ctr, k1), k2);
+                ctr = _mm_add_epi32(ctr, one);
+                let lo = _mm_and_si128(x, nib);
+                let hi = _mm_and_si128(_mm_srli_epi16::<4>(x), nib);
+                let s16 = _mm_add_epi16(
+                    _mm_maddubs_epi16(ones8, _mm_shuffle_epi8(lo_tab, lo)),
+                    _mm_maddubs_epi16(ones8, _mm_shuffle_epi8(hi_tab, hi)),
+                );
+                *slot = _mm256_cvtepi32_ps(_mm256_cvtepi16_epi32(s16));
+            }
+            for (k, slot) in buf.iter_mut().take(m).enumerate() {
+                let s = *slot;
                 let av = _mm256_loadu_ps(a.as_ptr().add(i + 8 * k));
                 let bv = _mm256_loadu_ps(b.as_ptr().add(i + 8 * k));
                 let z = _mm256_fmadd_ps(bv, tv, av);
                 *slot = if STEPS {
-                    // σ_g exactly as Self::sigma_g, then the disparity
-                    // steps as Self::pixel, operation for operation.
+                    // σ_g exactly as Self::sigma_g, then the disparity steps
+                    // as Self::pixel, operation for operation.
+                    let nrm = _mm256_mul_ps(s, inv_sd);
                     let dz = _mm256_sub_ps(z, c);
                     let sig = _mm256_add_ps(sa, _mm256_mul_ps(_mm256_mul_ps(sb, dz), dz));
                     let z2 = _mm256_mul_ps(z, z);
@@ -501,35 +766,29 @@ impl DepthSampler {
                         _mm256_cmp_ps::<_CMP_GT_OQ>(wq, zero),
                     )
                 } else {
-                    let sg = _mm256_fmadd_ps(_mm256_fmadd_ps(g2, z, g1), z, g0);
-                    _mm256_fmadd_ps(sg, nrm, z)
+                    let sg = _mm256_fmadd_ps(_mm256_fmadd_ps(gs2, z, gs1), z, gs0);
+                    _mm256_fmadd_ps(sg, s, z)
                 };
             }
-            for &d0 in nbuf.iter().take(m) {
-                let mut d = d0;
-                if MM {
-                    d = _mm256_mul_ps(
-                        _mm256_sub_ps(_mm256_fmadd_ps(d, k1000, magic), magic),
-                        milli,
+            for (k, &d) in buf.iter().take(m).enumerate() {
+                let o = if MM {
+                    let x = _mm256_fmadd_ps(d, k1000, magic);
+                    let ok =
+                        _mm256_cmpgt_epi32(mm_lim, _mm256_sub_epi32(_mm256_castps_si256(x), mm_lo));
+                    _mm256_and_ps(
+                        _mm256_castsi256_ps(ok),
+                        _mm256_mul_ps(_mm256_sub_ps(x, magic), milli),
+                    )
+                } else {
+                    let ok = _mm256_and_ps(
+                        _mm256_cmp_ps::<_CMP_GE_OQ>(d, zmin),
+                        _mm256_cmp_ps::<_CMP_LE_OQ>(d, zmax),
                     );
-                }
-                let mut ok = _mm256_and_ps(
-                    _mm256_cmp_ps::<_CMP_GE_OQ>(d, zmin),
-                    _mm256_cmp_ps::<_CMP_LE_OQ>(d, zmax),
-                );
-                if dropping {
-                    let dr = _mm_aesenc_si128(_mm_aesenc_si128(_mm_xor_si128(k0, dctr), k1), k2);
-                    dctr = _mm_add_epi32(dctr, one);
-                    let mut m16 = _mm_cmplt_epi16(_mm_xor_si128(dr, flip), thr);
-                    if all_drop {
-                        m16 = _mm_set1_epi16(-1);
-                    }
-                    let m = _mm256_castsi256_ps(_mm256_cvtepi16_epi32(m16));
-                    ok = _mm256_andnot_ps(m, ok);
-                }
-                _mm256_storeu_ps(out.as_mut_ptr().add(i), _mm256_and_ps(ok, d));
-                i += 8;
+                    _mm256_and_ps(ok, d)
+                };
+                _mm256_storeu_ps(out.as_mut_ptr().add(i + 8 * k), o);
             }
+            i += 8 * m;
         }
         if i < n {
             self.noisy_row_any(keys, &a[i..n], &b[i..n], t, &mut out[i..n], i);
@@ -637,6 +896,32 @@ pub fn have_avx2_aes() -> bool {
 mod tests {
     use super::*;
 
+    /// Standard normal CDF (erfc by Numerical Recipes' Chebyshev fit,
+    /// relative error below 1.2e-7).
+    fn phi(x: f64) -> f64 {
+        let z = x.abs() / std::f64::consts::SQRT_2;
+        let t = 1.0 / (1.0 + 0.5 * z);
+        let p = [
+            -1.265_512_23,
+            1.000_023_68,
+            0.374_091_96,
+            0.096_784_18,
+            -0.186_288_06,
+            0.278_868_07,
+            -1.135_203_98,
+            1.488_515_87,
+            -0.822_152_23,
+            0.170_872_77,
+        ];
+        let poly = p.iter().rev().fold(0.0, |acc, &c| acc * t + c);
+        let erfc = t * (-z * z + poly).exp();
+        if x >= 0.0 {
+            1.0 - 0.5 * erfc
+        } else {
+            0.5 * erfc
+        }
+    }
+
     #[test]
     fn software_aes_round_is_aesenc() {
         // FIPS-197: S(0x00) = 0x63, S(0x53) = 0xed, S(0xff) = 0x16.
@@ -679,37 +964,57 @@ mod tests {
     }
 
     #[test]
-    fn fleishman_sum_of_bytes_has_normal_moments() {
-        // Exact distribution of the sum of four uniform bytes.
-        let mut pmf = vec![1.0f64; 256];
-        for _ in 0..3 {
-            let mut next = vec![0.0f64; pmf.len() + 255];
-            for (i, &p) in pmf.iter().enumerate() {
-                for x in &mut next[i..i + 256] {
-                    *x += p;
-                }
-            }
-            pmf = next;
+    fn nibble_sum_has_the_normal_moments_and_cdf() {
+        // Exact distribution of the four-term sum: all 16⁴ nibble choices.
+        let off = 4 * 128;
+        let mut pmf = vec![0.0f64; 2 * off + 1];
+        for (l1, l2, h1, h2) in (0..16usize).flat_map(|a| {
+            (0..16usize).flat_map(move |b| {
+                (0..16usize).flat_map(move |c| (0..16).map(move |d| (a, b, c, d)))
+            })
+        }) {
+            let s = NIBBLE_LO[l1] as i32
+                + NIBBLE_LO[l2] as i32
+                + NIBBLE_HI[h1] as i32
+                + NIBBLE_HI[h2] as i32;
+            pmf[(s + off as i32) as usize] += 1.0 / 65_536.0;
         }
-        let total: f64 = pmf.iter().sum();
-        let (alpha, beta) = (
-            (FLEISHMAN_A / IH_SD) as f32,
-            (FLEISHMAN_B / IH_SD.powi(3)) as f32,
-        );
-        let (mut m1, mut m2, mut m4, mut max) = (0.0, 0.0, 0.0, 0.0f64);
-        for (s, &p) in pmf.iter().enumerate() {
-            let n = normal_of_sum(s as i32, alpha, beta) as f64;
-            let p = p / total;
+        // The kernels' own sum of a block agrees with the definition.
+        let block: [u8; 16] = std::array::from_fn(|i| (i as u8).wrapping_mul(37).wrapping_add(11));
+        for j in 0..8 {
+            let (p, q) = (block[2 * j] as usize, block[2 * j + 1] as usize);
+            let s = NIBBLE_LO[p % 16] as i32
+                + NIBBLE_LO[q % 16] as i32
+                + NIBBLE_HI[p / 16] as i32
+                + NIBBLE_HI[q / 16] as i32;
+            assert_eq!(nibble_sum(&block, j), s);
+        }
+        let sd = nibble_sum_sd();
+        let (mut m1, mut m2, mut m4, mut reach, mut tail3) = (0.0, 0.0, 0.0, 0.0f64, 0.0);
+        let (mut cdf, mut ks) = (0.0, 0.0f64);
+        for (i, &p) in pmf.iter().enumerate() {
+            if p == 0.0 {
+                continue;
+            }
+            let n = (i as f64 - off as f64) / sd;
             m1 += p * n;
             m2 += p * n * n;
             m4 += p * n.powi(4);
-            max = max.max(n.abs());
+            reach = reach.max(n.abs());
+            if n.abs() > 3.0 {
+                tail3 += p;
+            }
+            // Both sides of the step at n.
+            ks = ks.max((cdf - phi(n)).abs());
+            cdf += p;
+            ks = ks.max((cdf - phi(n)).abs());
         }
-        assert!(m1.abs() < 1e-6, "mean {m1}");
-        assert!((m2 - 1.0).abs() < 1e-5, "variance {m2}");
-        assert!((m4 - 3.0).abs() < 1e-3, "fourth moment {m4}");
-        assert!((max - 4.04).abs() < 0.01, "reach {max}");
-        assert!((IH_SD * IH_SD - 21_845.0).abs() < 1e-9);
+        assert!(m1.abs() < 1e-12, "mean {m1}");
+        assert!((m2 - 1.0).abs() < 1e-12, "variance {m2}");
+        assert!((m4 - 3.0).abs() < 0.002, "kurtosis {m4}");
+        assert!(ks < 0.003, "largest CDF distance {ks}");
+        assert!((4.0..4.5).contains(&reach), "reach {reach}");
+        assert!((0.0015..0.0035).contains(&tail3), "P(|N| > 3) = {tail3}");
     }
 
     #[test]
@@ -724,6 +1029,18 @@ mod tests {
         }
     }
 
+    /// A test row: faces (b = 0) from 1 m to 4.8 m, no-data pixels (NaN)
+    /// alone and in a run of whole blocks, and an odd length for the
+    /// kernels' tails.
+    fn test_row() -> (Vec<f32>, Vec<f32>) {
+        let w = 637;
+        let mut a: Vec<f32> = (0..w).map(|i| 1.0 + i as f32 * 0.006).collect();
+        for i in (0..w).step_by(97).chain(100..181) {
+            a[i] = f32::NAN;
+        }
+        (a, vec![0.0f32; w])
+    }
+
     #[test]
     fn avx2_and_plain_rows_agree_and_follow_sigma() {
         let n = crate::NoiseConfig::preset("kobuki").unwrap().depth;
@@ -733,20 +1050,15 @@ mod tests {
         };
         for noise in [n, plain_mm, n.with_disparity_steps()] {
             let s = DepthSampler::new(noise, 0.8, 6.0);
-            // Faces (b = 0) from 1 m to 4.8 m, a few no-data pixels (NaN)
-            // and an odd length for the kernels' tails.
-            let w = 637;
-            let mut a: Vec<f32> = (0..w).map(|i| 1.0 + i as f32 * 0.006).collect();
-            for i in (0..w).step_by(97) {
-                a[i] = f32::NAN;
-            }
-            let b = vec![0.0f32; w];
+            let (a, b) = test_row();
+            let w = a.len();
             let (mut x, mut y) = (vec![0.0; w], vec![0.0; w]);
             let (mut s2, mut cnt, mut dropped) = (0.0, 0usize, 0usize);
             for row in 0..400u64 {
-                let keys = RowKeys::new(stream_key(3, 1, row));
-                s.noisy_row_any(&keys, &a, &b, 0.5, &mut x, 0);
-                s.noisy_row(stream_key(3, 1, row), &a, &b, 0.5, &mut y);
+                let key = stream_key(3, 1, row);
+                s.noisy_row_any(&RowKeys::new(key), &a, &b, 0.5, &mut x, 0);
+                s.dropout.apply(key, &mut x);
+                s.noisy_row(key, &a, &b, 0.5, &mut y);
                 for (i, ((&p, &q), &z0)) in x.iter().zip(&y).zip(&a).enumerate() {
                     assert_eq!(p.to_bits(), q.to_bits(), "row {row} pixel {i}: {p} vs {q}");
                     if z0.is_nan() {
@@ -754,6 +1066,11 @@ mod tests {
                     } else if p == 0.0 {
                         dropped += 1;
                     } else {
+                        assert!((0.8..=6.0).contains(&p), "{p} out of range");
+                        if noise.quantize_mm {
+                            let mm = (p as f64 * 1000.0).round();
+                            assert_eq!(p, (mm as f32) * 0.001, "{p} is not whole millimetres");
+                        }
                         let e = (p - z0) as f64 / noise.sigma_m(z0 as f64);
                         s2 += e * e;
                         cnt += 1;
@@ -777,7 +1094,104 @@ mod tests {
     }
 
     #[test]
-    fn neighbouring_pixels_and_rows_are_uncorrelated() {
+    fn kernels_agree_at_any_dropout_and_near_the_range_limits() {
+        let n = crate::NoiseConfig::preset("kobuki").unwrap().depth;
+        for quantize_mm in [true, false] {
+            let mut kept_without = 0.0;
+            for dropout in [0.0, 0.3, 0.7, 0.999] {
+                let noise = DepthNoise {
+                    dropout,
+                    quantize_mm,
+                    ..n
+                };
+                let s = DepthSampler::new(noise, 0.8, 6.0);
+                // Depths at both limits: about half of the noisy values
+                // fall beyond one.
+                let w = 203;
+                let a: Vec<f32> = (0..w).map(|i| if i % 2 == 0 { 0.8 } else { 6.0 }).collect();
+                let b = vec![0.0f32; w];
+                let (mut x, mut y) = (vec![0.0; w], vec![0.0; w]);
+                let (mut zeros, mut total) = (0usize, 0usize);
+                for row in 0..300u64 {
+                    let key = stream_key(5, 2, row);
+                    s.noisy_row_any(&RowKeys::new(key), &a, &b, 0.0, &mut x, 0);
+                    s.dropout.apply(key, &mut x);
+                    s.noisy_row(key, &a, &b, 0.0, &mut y);
+                    for (&p, &q) in x.iter().zip(&y) {
+                        assert_eq!(p.to_bits(), q.to_bits());
+                        assert!(p == 0.0 || (0.8..=6.0).contains(&p), "{p} out of range");
+                        zeros += (p == 0.0) as usize;
+                        total += 1;
+                    }
+                }
+                let kept = 1.0 - zeros as f64 / total as f64;
+                if dropout == 0.0 {
+                    assert!((0.45..0.7).contains(&kept), "kept {kept} at the limits");
+                    kept_without = kept;
+                } else {
+                    let expect = kept_without * (1.0 - dropout);
+                    assert!(
+                        (kept - expect).abs() < 0.1 * expect + 0.002,
+                        "dropout {dropout}: kept {kept}, expected {expect}"
+                    );
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn dropout_rate_and_count_spread_are_binomial() {
+        let n = crate::NoiseConfig::preset("kobuki").unwrap().depth;
+        let w = 640;
+        let a = vec![2.0f32; w];
+        let b = vec![0.0f32; w];
+        for p in [0.01, 0.05, 0.5, 0.99] {
+            let s = DepthSampler::new(DepthNoise { dropout: p, ..n }, 0.8, 6.0);
+            let rows = 3000u64;
+            let mut out = vec![0.0f32; w];
+            let (mut sum, mut sum2) = (0.0, 0.0);
+            let mut lag1 = 0.0;
+            for row in 0..rows {
+                s.noisy_row(stream_key(11, 7, row), &a, &b, 0.0, &mut out);
+                let k = out.iter().filter(|&&x| x == 0.0).count() as f64;
+                sum += k;
+                sum2 += k * k;
+                lag1 += out
+                    .windows(2)
+                    .map(|d| {
+                        (((d[0] == 0.0) as u8 as f64) - p) * (((d[1] == 0.0) as u8 as f64) - p)
+                    })
+                    .sum::<f64>();
+            }
+            let mean = sum / rows as f64;
+            let var = sum2 / rows as f64 - mean * mean;
+            let rate = mean / w as f64;
+            let q = 1.0 - p;
+            // The rarer of dropped and kept within 10 % of its probability.
+            let (got, want) = if p <= 0.5 { (rate, p) } else { (1.0 - rate, q) };
+            assert!((got / want - 1.0).abs() < 0.1, "p {p}: rate {rate}");
+            let bvar = w as f64 * p * q;
+            assert!(
+                (var / bvar - 1.0).abs() < 0.15,
+                "p {p}: count variance {var} vs {bvar}"
+            );
+            let r = lag1 / (rows as f64 * (w - 1) as f64) / (p * q);
+            assert!(r.abs() < 0.01, "p {p}: neighbours' dropout correlation {r}");
+        }
+        // No dropout and certain dropout.
+        let s = DepthSampler::new(DepthNoise { dropout: 0.0, ..n }, 0.8, 6.0);
+        let mut out = vec![0.0f32; w];
+        s.noisy_row(1, &a, &b, 0.0, &mut out);
+        assert!(out.iter().all(|&x| x > 0.0));
+        let mut all = DepthSampler::new(n, 0.8, 6.0);
+        all.dropout = Dropout::new(1.0);
+        all.noisy_row(1, &a, &b, 0.0, &mut out);
+        assert!(out.iter().all(|&x| x == 0.0));
+    }
+
+    /// N of 640 pixels × `rows` rows at depth 3 m (no rounding or dropout),
+    /// recovered from the kernels' output.
+    fn normals(seed: u64, frame: u64, rows: u64) -> (Vec<Vec<f64>>, DepthSampler) {
         let n = crate::NoiseConfig::preset("kobuki").unwrap().depth;
         let n = DepthNoise {
             dropout: 0.0,
@@ -789,13 +1203,49 @@ mod tests {
         let a = vec![3.0f32; w];
         let b = vec![0.0f32; w];
         let sg = s.sigma_g_fit(3.0) as f64;
-        let rows: Vec<Vec<f64>> = (0..300u64)
+        let rows = (0..rows)
             .map(|r| {
                 let mut o = vec![0.0; w];
-                s.noisy_row(stream_key(9, 4, r), &a, &b, 0.0, &mut o);
+                s.noisy_row(stream_key(seed, frame, r), &a, &b, 0.0, &mut o);
                 o.iter().map(|&x| (x as f64 - 3.0) / sg).collect()
             })
             .collect();
+        (rows, s)
+    }
+
+    #[test]
+    fn kernel_normals_have_the_normal_marginal() {
+        let (rows, _) = normals(21, 3, 2000);
+        let mut v: Vec<f64> = rows.into_iter().flatten().collect();
+        let m = v.len() as f64;
+        let mean = v.iter().sum::<f64>() / m;
+        let var = v.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / m;
+        let kurt = v.iter().map(|x| (x - mean).powi(4)).sum::<f64>() / m / (var * var);
+        assert!(mean.abs() < 0.005, "mean {mean}");
+        assert!((var - 1.0).abs() < 0.01, "variance {var}");
+        assert!((kurt - 3.0).abs() < 0.03, "kurtosis {kurt}");
+        v.sort_by(f64::total_cmp);
+        let mut ks = 0.0f64;
+        let mut i = 0;
+        while i < v.len() {
+            let mut j = i;
+            while j < v.len() && v[j] == v[i] {
+                j += 1;
+            }
+            let f = phi(v[i]);
+            ks = ks
+                .max((i as f64 / m - f).abs())
+                .max((j as f64 / m - f).abs());
+            i = j;
+        }
+        assert!(ks <= 0.005, "KS distance {ks}");
+    }
+
+    #[test]
+    fn neighbouring_pixels_rows_and_frames_are_uncorrelated() {
+        let (rows, _) = normals(9, 4, 300);
+        let (next, _) = normals(9, 5, 300);
+        let w = rows[0].len();
         let corr = |f: &dyn Fn(usize, usize) -> Option<(f64, f64)>| {
             let (mut sxy, mut m) = (0.0, 0usize);
             for r in 0..rows.len() {
@@ -808,12 +1258,31 @@ mod tests {
             }
             sxy / m as f64
         };
-        // Lags 1 (same block), 4 (next block), 8, and the next row.
+        // Lags 1 (same bytes' neighbour), 2, 4, 8 (next block), the next
+        // row and the same pixel in the next frame.
         for lag in [1usize, 2, 4, 8] {
             let c = corr(&|r, c| (c + lag < w).then(|| (rows[r][c], rows[r][c + lag])));
             assert!(c.abs() < 0.01, "lag {lag}: {c}");
         }
         let c = corr(&|r, c| (r + 1 < rows.len()).then(|| (rows[r][c], rows[r + 1][c])));
         assert!(c.abs() < 0.01, "next row: {c}");
+        let c = corr(&|r, c| Some((rows[r][c], next[r][c])));
+        assert!(c.abs() < 0.01, "next frame: {c}");
+    }
+
+    #[test]
+    fn same_seed_gives_the_same_image() {
+        let n = crate::NoiseConfig::preset("kobuki").unwrap().depth;
+        let s = DepthSampler::new(n, 0.8, 6.0);
+        let (a, b) = test_row();
+        let w = a.len();
+        let row = |seed, frame| {
+            let mut o = vec![0.0f32; w];
+            s.noisy_row(stream_key(seed, frame, 17), &a, &b, 0.5, &mut o);
+            o.iter().map(|x| x.to_bits()).collect::<Vec<_>>()
+        };
+        assert_eq!(row(1, 2), row(1, 2));
+        assert_ne!(row(1, 2), row(1, 3));
+        assert_ne!(row(1, 2), row(2, 2));
     }
 }

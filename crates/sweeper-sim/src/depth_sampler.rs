@@ -231,6 +231,25 @@ pub fn nibble_sum(block: &[u8; 16], j: usize) -> i32 {
         + NIBBLE_HI[q >> 4] as i32
 }
 
+/// The least bits (as i32) of a positive NaN: a row or chunk whose a all
+/// compare at least this is all NaN, all no data.
+const NAN_BITS_MIN: i32 = 0x7f80_0001;
+
+/// True when every a of a row is a (positive) NaN: a min-reduction of the
+/// bits the compiler vectorises, no early exit.
+#[inline]
+fn row_is_dead(a: &[f32]) -> bool {
+    let mut least = [i32::MAX; 8];
+    let mut chunks = a.chunks_exact(8);
+    for c in &mut chunks {
+        for (l, &x) in least.iter_mut().zip(c) {
+            *l = (*l).min(x.to_bits() as i32);
+        }
+    }
+    let tail = chunks.remainder().iter().map(|x| x.to_bits() as i32);
+    least.into_iter().chain(tail).min().unwrap_or(i32::MAX) >= NAN_BITS_MIN
+}
+
 /// Rounding to the nearest integer (ties to even) by adding 1.5·2²³, valid
 /// for |x| < 2²².
 const ROUND_MAGIC: f32 = 12_582_912.0;
@@ -540,6 +559,11 @@ impl DepthSampler {
             out.fill(0.0);
             return;
         }
+        if row_is_dead(a) {
+            // No pixel sees anything: no keys, noise or dropout to draw.
+            out.fill(0.0);
+            return;
+        }
         let keys = RowKeys::new(key);
         self.noisy_pixels(&keys, a, b, t, out);
         self.dropout.apply(key, out);
@@ -696,7 +720,7 @@ impl DepthSampler {
         // K₀ + g, g the block counter (module doc).
         let mut ctr = k0;
         let one = _mm_setr_epi32(1, 0, 0, 0);
-        let pos_inf = _mm_set1_epi32(f32::INFINITY.to_bits() as i32);
+        let nan_min = _mm_set1_epi32(NAN_BITS_MIN);
         // Passes over chunks of up to 64 pixels: whether any has data, the
         // nibble sums, the noisy depths, then rounding and range. Short
         // dependency chains per pass let many iterations wait in Zen 1's
@@ -706,8 +730,8 @@ impl DepthSampler {
         let mut i = 0usize;
         while i + 8 <= n {
             let m = ((n - i) / 8).min(BLOCKS);
-            // A chunk is dead when every a is +NaN or +∞ (bits ≥ those of
-            // +∞ as signed integers): each of its pixels is no data (0).
+            // A chunk is dead when every a is a positive NaN (bits at least
+            // NAN_BITS_MIN as signed integers): each pixel is no data (0).
             let mut least = _mm256_set1_epi32(i32::MAX);
             for k in 0..m {
                 // SAFETY (all loads and stores below): i + 8k + 8 <= n, the
@@ -719,7 +743,7 @@ impl DepthSampler {
                 _mm256_castsi256_si128(least),
                 _mm256_extracti128_si256::<1>(least),
             );
-            let dead = _mm_movemask_ps(_mm_castsi128_ps(_mm_cmplt_epi32(least, pos_inf))) == 0;
+            let dead = _mm_movemask_ps(_mm_castsi128_ps(_mm_cmplt_epi32(least, nan_min))) == 0;
             if dead {
                 for k in 0..m {
                     _mm256_storeu_ps(out.as_mut_ptr().add(i + 8 * k), zero);
@@ -1030,12 +1054,12 @@ mod tests {
     }
 
     /// A test row: faces (b = 0) from 1 m to 4.8 m, no-data pixels (NaN)
-    /// alone and in a run of whole blocks, and an odd length for the
-    /// kernels' tails.
+    /// alone and in a run of whole blocks covering the chunk 128..192, and
+    /// an odd length for the kernels' tails.
     fn test_row() -> (Vec<f32>, Vec<f32>) {
         let w = 637;
         let mut a: Vec<f32> = (0..w).map(|i| 1.0 + i as f32 * 0.006).collect();
-        for i in (0..w).step_by(97).chain(100..181) {
+        for i in (0..w).step_by(97).chain(100..200) {
             a[i] = f32::NAN;
         }
         (a, vec![0.0f32; w])
@@ -1135,6 +1159,33 @@ mod tests {
                         "dropout {dropout}: kept {kept}, expected {expect}"
                     );
                 }
+            }
+        }
+    }
+
+    #[test]
+    fn rows_without_data_are_zero_and_odd_values_agree() {
+        let n = crate::NoiseConfig::preset("kobuki").unwrap().depth;
+        let s = DepthSampler::new(n, 0.8, 6.0);
+        let w = 300;
+        let b = vec![0.0f32; w];
+        let dead = vec![f32::NAN; w];
+        assert!(row_is_dead(&dead) && !row_is_dead(&[f32::NAN, 1.0]));
+        let mut out = vec![1.0f32; w];
+        s.noisy_row(7, &dead, &b, 0.0, &mut out);
+        assert!(out.iter().all(|&x| x == 0.0));
+        // Negative NaN, infinities, zero and a depth: both kernels alike,
+        // nothing out of range.
+        let odd = [-f32::NAN, f32::INFINITY, f32::NEG_INFINITY, 0.0, 2.0];
+        let a: Vec<f32> = (0..w).map(|i| odd[i % odd.len()]).collect();
+        let (mut x, mut y) = (vec![0.0; w], vec![0.0; w]);
+        for key in 0..20 {
+            s.noisy_row_any(&RowKeys::new(key), &a, &b, 0.0, &mut x, 0);
+            s.dropout.apply(key, &mut x);
+            s.noisy_row(key, &a, &b, 0.0, &mut y);
+            for (&p, &q) in x.iter().zip(&y) {
+                assert_eq!(p.to_bits(), q.to_bits());
+                assert!(p == 0.0 || (0.8..=6.0).contains(&p), "{p}");
             }
         }
     }

@@ -4,26 +4,31 @@
 //!
 //! # Speed
 //! The sensors walk many rays per frame (the Kinect 640, one per image
-//! column; the lidar 360), each a dozen steps long, and a step is a short
-//! serial chain (load the cell, two exit distances, a floor, the next cell
-//! index). [`walk_hits_many`] therefore keeps [`LANES`] rays in flight in
-//! lockstep, so their chains overlap in the processor, and a lane that ends
-//! takes the next ray at once (no lane idles until the last few rays). A
-//! step has no data-dependent branch: the cell step and the jump across a
-//! square are one computation (a cell step is a jump across a 1×1 square),
-//! the exit distance of a column is (c − o)·a with per-ray o and a (the
-//! direction's sign folded in), the next cell is selected, and a crossing is
-//! always stored and kept only when its cell is not empty. The one
-//! unpredictable branch left is "some lane ended", about once per ray.
-//! Measured on a shared 2-core Zen 1 VM (load ≈ 1), conference-room lap
-//! poses, CPU per frame: the walk of the Kinect's 640 columns ≈ 170 µs,
-//! ≈ 1.6× less than the previous lockstep walk measured in the same run.
+//! column; the lidar 360), each about 19 steps long (the Kinect on a
+//! conference-room lap), and a step is a serial chain of ~50 cycles (load
+//! the cell's clearance, two exit distances, a floor, the next cell's
+//! index). [`walk_hits_many`] therefore walks [`LANES`] rays in lockstep,
+//! their arithmetic in one array per quantity so it runs on all lanes at
+//! once (AVX2 when the CPU has it, the same operations in the same order
+//! otherwise: the same results), and a lane that ends takes the next ray at
+//! once. A step has no data-dependent branch: the cell step and the jump
+//! across a square are one computation (a cell step is a jump across a 1×1
+//! square), the exit distance of a column is (c − o)·a + k·j with per-ray
+//! o, a, j (the direction's sign folded in), the next cell is the floor of
+//! the exit point nudged along the ray, and a crossing is always stored (in
+//! place, in its lane's buffer) and kept only when its cell is not empty.
+//! The one unpredictable branch left is "some lane ended", about once per
+//! ray. Rays are set up all first. Measured on a shared 2-core Zen 1 VM,
+//! conference-room lap poses, CPU per frame, against the previous walk
+//! (four lanes, a branch per step kind) in the same run: the Kinect's 640
+//! columns ≈ 155 µs instead of ≈ 290 µs (1.8–1.9×), the rows-only render's
+//! ≈ 93 µs instead of ≈ 145 µs (1.5–1.6×).
 
 use crate::world::{Extent, World};
 use std::ops::ControlFlow;
 
 /// Rays [`walk_hits_many`] walks at once.
-pub const LANES: usize = 4;
+pub const LANES: usize = 8;
 
 /// One cell a ray crosses: its indices and the distances (metres from the ray
 /// start, along the ray) where the ray enters and leaves it.
@@ -251,7 +256,7 @@ impl<'a> Cells<'a> {
 
 /// A ray of the jumping walk and where it stands: the cell and the ray
 /// parameter (cells) where it entered it. Only what a step reads.
-#[derive(Clone, Copy)]
+#[derive(Debug, Clone, Copy)]
 #[repr(C)]
 struct Walker {
     col: i64,
@@ -265,7 +270,7 @@ struct Walker {
     /// Ray length per column / row crossed (0 along an axis never left).
     jx: f64,
     jy: f64,
-    /// Start + 1 + the nudge along the direction ([`Walker::step`]), cells.
+    /// Start + the nudge along the direction ([`Walker::step`]), cells.
     px: f64,
     py: f64,
     /// Unit direction in the grid frame.
@@ -287,8 +292,8 @@ impl Walker {
             ay: ray.ay,
             jx: fin(ray.t_dx),
             jy: fin(ray.t_dy),
-            px: ray.gx + 1.0 + NUDGE_CELLS * sign(ray.dx),
-            py: ray.gy + 1.0 + NUDGE_CELLS * sign(ray.dy),
+            px: ray.gx + NUDGE_CELLS * sign(ray.dx),
+            py: ray.gy + NUDGE_CELLS * sign(ray.dy),
             dx: ray.dx,
             dy: ray.dy,
             max_cells: ray.max_cells,
@@ -323,9 +328,8 @@ impl Walker {
         let tx = (col as f64 - self.ox) * self.ax + k * self.jx;
         let ty = (row as f64 - self.oy) * self.ay + k * self.jy;
         let t_exit = fmin(tx, ty);
-        // ⌊p⌋ = trunc(p + 1) − 1 for p ≥ −1 (px, py include the 1).
-        self.col = cell_of(self.px + t_exit * self.dx) - 1;
-        self.row = cell_of(self.py + t_exit * self.dy) - 1;
+        self.col = floor_i64(self.px + t_exit * self.dx);
+        self.row = floor_i64(self.py + t_exit * self.dy);
         let t_out = fmax(t_exit, t);
         self.t = t_out;
         let crossing = CellCrossing {
@@ -403,14 +407,15 @@ pub struct RaySpec {
 /// their cells' extents. Reuse one across calls: its storage is kept.
 #[derive(Debug, Clone, Default)]
 pub struct RayHits {
-    /// Every ray's crossings, each ray's contiguous (rays in the order
-    /// they ended).
-    all: Vec<(CellCrossing, Extent)>,
-    /// Per ray: its range in `all`.
-    spans: Vec<(u32, u32)>,
-    /// Per lane: room for the crossings of the ray it walks (as many as a
-    /// walk has steps), written at every step.
+    /// Per ray: the lane that walked it and its range in that lane's
+    /// crossings.
+    spans: Vec<(u32, u32, u32)>,
+    /// Per lane: the crossings of the rays it walked, one ray after the
+    /// other, and room after them for the ray it walks (a slot is written
+    /// at every step, so as many as a walk has steps).
     lane: [Vec<(CellCrossing, Extent)>; LANES],
+    /// The rays that start in the grid, set up, with their indices.
+    walkers: Vec<(Walker, usize)>,
 }
 
 impl RayHits {
@@ -418,7 +423,7 @@ impl RayHits {
     pub fn ray(&self, j: usize) -> &[(CellCrossing, Extent)] {
         self.spans
             .get(j)
-            .and_then(|&(a, b)| self.all.get(a as usize..b as usize))
+            .and_then(|&(l, a, b)| self.lane.get(l as usize)?.get(a as usize..b as usize))
             .unwrap_or(&[])
     }
     /// Number of rays of the last walk.
@@ -428,14 +433,20 @@ impl RayHits {
     pub fn is_empty(&self) -> bool {
         self.spans.is_empty()
     }
-    /// Moves lane `j`'s first `n` crossings to ray `id`'s span.
-    fn finish(&mut self, j: usize, n: usize, id: usize) {
-        let a = self.all.len();
-        if let Some(l) = self.lane.get(j) {
-            self.all.extend_from_slice(l.get(..n).unwrap_or(l));
+    /// Makes room in lane `j` for a ray's `room` slots from `base`.
+    #[inline(always)]
+    fn room(&mut self, j: usize, base: usize, room: usize) {
+        if let Some(l) = self.lane.get_mut(j) {
+            if l.len() < base + room {
+                l.resize(base + room, NO_CROSSING);
+            }
         }
+    }
+    /// Ray `id` walked by lane `j` has its `n` crossings from `base`.
+    #[inline(always)]
+    fn finish(&mut self, j: usize, base: usize, n: usize, id: usize) {
         if let Some(s) = self.spans.get_mut(id) {
-            *s = (a as u32, self.all.len() as u32);
+            *s = (j as u32, base as u32, (base + n) as u32);
         }
     }
 }
@@ -462,60 +473,208 @@ pub fn walk_hits_many(
     stop: impl Fn(&Extent) -> bool,
     out: &mut RayHits,
 ) {
-    let g = Cells::of(world);
-    out.all.clear();
-    out.spans.clear();
-    out.spans.resize(rays.len(), (0, 0));
-    // A walk has at most w + h + 2 steps, each writing one slot.
-    let room = world.width() + world.height() + 4;
-    for l in out.lane.iter_mut() {
-        if l.len() < room {
-            l.resize(room, NO_CROSSING);
+    #[cfg(target_arch = "x86_64")]
+    {
+        if std::arch::is_x86_feature_detected!("avx2") {
+            // SAFETY: the CPU has AVX2 (checked just above), the only
+            // requirement of calling a `target_feature(enable = "avx2")` fn.
+            unsafe { walk_many_avx2(world, rays, stop, out) };
+            return;
         }
     }
-    // The next ray to start, skipping those that cannot.
-    let mut next = 0usize;
-    let mut take = || {
-        while let Some(s) = rays.get(next) {
-            next += 1;
-            if let Some(ray) = Ray::with_dir(world, s.x, s.y, s.dir, s.max_m) {
-                return Some((Walker::start(&ray), next - 1));
-            }
+    walk_many::<false>(world, rays, stop, out)
+}
+
+/// [`walk_many`] compiled for AVX2: the lanes' arithmetic four at a time,
+/// the floor in one instruction (same results: no fused multiply-add).
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+unsafe fn walk_many_avx2(
+    world: &World,
+    rays: &[RaySpec],
+    stop: impl Fn(&Extent) -> bool,
+    out: &mut RayHits,
+) {
+    walk_many::<true>(world, rays, stop, out)
+}
+
+/// The lanes of [`walk_many`], one array per quantity (as [`Walker`]'s
+/// fields), so a step's arithmetic runs on all lanes at once.
+#[derive(Clone, Copy)]
+struct Lanes {
+    /// The cells (integer-valued) and entry ray parameters.
+    c: [f64; LANES],
+    r: [f64; LANES],
+    t: [f64; LANES],
+    max: [f64; LANES],
+    ox: [f64; LANES],
+    ax: [f64; LANES],
+    oy: [f64; LANES],
+    ay: [f64; LANES],
+    jx: [f64; LANES],
+    jy: [f64; LANES],
+    px: [f64; LANES],
+    py: [f64; LANES],
+    dx: [f64; LANES],
+    dy: [f64; LANES],
+}
+
+impl Lanes {
+    /// Lane j takes the ray `w` from its start.
+    #[inline(always)]
+    fn set(&mut self, j: usize, w: &Walker) {
+        if j < LANES {
+            self.c[j] = w.col as f64;
+            self.r[j] = w.row as f64;
+            self.t[j] = w.t;
+            self.max[j] = w.max_cells;
+            self.ox[j] = w.ox;
+            self.ax[j] = w.ax;
+            self.oy[j] = w.oy;
+            self.ay[j] = w.ay;
+            self.jx[j] = w.jx;
+            self.jy[j] = w.jy;
+            self.px[j] = w.px;
+            self.py[j] = w.py;
+            self.dx[j] = w.dx;
+            self.dy[j] = w.dy;
         }
-        None
-    };
+    }
+
+    /// Lane j's ray where it stands, to finish it alone.
+    fn get(&self, j: usize) -> Walker {
+        let j = j.min(LANES - 1);
+        Walker {
+            col: self.c[j] as i64,
+            t: self.t[j],
+            row: self.r[j] as i64,
+            ox: self.ox[j],
+            ax: self.ax[j],
+            oy: self.oy[j],
+            ay: self.ay[j],
+            jx: self.jx[j],
+            jy: self.jy[j],
+            px: self.px[j],
+            py: self.py[j],
+            dx: self.dx[j],
+            dy: self.dy[j],
+            max_cells: self.max[j],
+        }
+    }
+}
+
+/// [`walk_hits_many`]'s body: the lanes step together as [`Walker::step`]
+/// does, same operations in the same order (so the same results); `ROUND`:
+/// floor in one instruction (SSE4.1 and up).
+// Lane loops index several lane arrays: the form the vectorizer takes.
+#[allow(clippy::needless_range_loop)]
+#[inline(always)]
+fn walk_many<const ROUND: bool>(
+    world: &World,
+    rays: &[RaySpec],
+    stop: impl Fn(&Extent) -> bool,
+    out: &mut RayHits,
+) {
+    let g = Cells::of(world);
+    let (wf, hf) = (g.w as f64, g.h as f64);
+    out.spans.clear();
+    out.spans.resize(rays.len(), (0, 0, 0));
+    // A walk has at most w + h + 2 steps, each writing one slot.
+    let room = world.width() + world.height() + 4;
+    // Every ray set up first (independent work, no serial chain), those
+    // that cannot start skipped.
+    let mut walkers = std::mem::take(&mut out.walkers);
+    walkers.clear();
+    walkers.extend(rays.iter().enumerate().filter_map(|(i, s)| {
+        Ray::with_dir(world, s.x, s.y, s.dir, s.max_m).map(|r| (Walker::start(&r), i))
+    }));
+    let mut queue = walkers.iter();
     let parked = Walker::start(&PARKED);
-    let mut lanes = [parked; LANES];
+    let mut l = Lanes {
+        c: [0.0; LANES],
+        r: [0.0; LANES],
+        t: [0.0; LANES],
+        max: [0.0; LANES],
+        ox: [0.0; LANES],
+        ax: [0.0; LANES],
+        oy: [0.0; LANES],
+        ay: [0.0; LANES],
+        jx: [0.0; LANES],
+        jy: [0.0; LANES],
+        px: [0.0; LANES],
+        py: [0.0; LANES],
+        dx: [0.0; LANES],
+        dy: [0.0; LANES],
+    };
     // Per lane: its ray (usize::MAX: none) and crossings so far.
     let mut ids = [usize::MAX; LANES];
     let mut n = [0usize; LANES];
+    // Per lane: where its ray's crossings start.
+    let mut base = [0usize; LANES];
     let mut live = 0;
-    for (lane, id) in lanes.iter_mut().zip(ids.iter_mut()) {
-        match take() {
-            Some((wk, i)) => {
-                (*lane, *id) = (wk, i);
-                live += 1;
-            }
-            None => break,
-        }
+    for j in 0..LANES {
+        let (w, id) = queue.next().copied().unwrap_or((parked, usize::MAX));
+        l.set(j, &w);
+        ids[j] = id;
+        live += (id != usize::MAX) as usize;
+        out.room(j, 0, room);
     }
+    // The index of a cell must be exact in i32 for the conversion below.
+    let small = (g.w as u64) * (g.h as u64) < (1 << 31);
     // All lanes busy: lockstep, refilling lanes as their rays end.
-    while live == LANES {
+    while live == LANES && small {
+        // The cells' clearances and extents.
+        let mut k = [0.0; LANES];
+        let mut e = [Extent::EMPTY; LANES];
+        for j in 0..LANES {
+            let i = l.r[j] * wf + l.c[j];
+            // SAFETY: every lane's cell is in the grid (checked by its
+            // previous step or the start), so i is an integer in
+            // [0, w·h) ⊂ [0, 2³¹) (`small`).
+            let i = unsafe { i.to_int_unchecked::<i32>() } as usize;
+            k[j] = JUMP_CELLS[g.clear.get(i).copied().unwrap_or(1) as usize];
+            e[j] = g.ext.get(i).copied().unwrap_or(Extent::EMPTY);
+        }
+        let mut t_exit = [0.0; LANES];
+        for j in 0..LANES {
+            let tx = (l.c[j] - l.ox[j]) * l.ax[j] + k[j] * l.jx[j];
+            let ty = (l.r[j] - l.oy[j]) * l.ay[j] + k[j] * l.jy[j];
+            t_exit[j] = fmin(tx, ty);
+        }
+        let (c0, r0, t0) = (l.c, l.r, l.t);
+        let mut t_out = [0.0; LANES];
+        for j in 0..LANES {
+            l.c[j] = floor::<ROUND>(l.px[j] + t_exit[j] * l.dx[j]);
+            l.r[j] = floor::<ROUND>(l.py[j] + t_exit[j] * l.dy[j]);
+            t_out[j] = fmax(t_exit[j], t0[j]);
+        }
+        l.t = t_out;
         let mut ended = 0u32;
-        for (j, ((wk, slots), n)) in lanes
-            .iter_mut()
-            .zip(out.lane.iter_mut())
-            .zip(n.iter_mut())
-            .enumerate()
-        {
-            let (c, e, go) = wk.step(&g);
-            let hit = !e.is_empty();
+        for j in 0..LANES {
+            let (c, r) = (l.c[j], l.r[j]);
+            let go = (c >= 0.0) & (c < wf) & (r >= 0.0) & (r < hf) & (t_out[j] < l.max[j]);
+            let hit = !e[j].is_empty();
             // Written always, kept when the cell is not empty (no branch).
-            if let Some(slot) = slots.get_mut(*n) {
-                *slot = (c, e);
+            if let Some(slot) = out.lane[j].get_mut(base[j] + n[j]) {
+                // SAFETY: c0, r0 are the lane's in-grid cell (integers).
+                let (col, row) = unsafe {
+                    (
+                        c0[j].to_int_unchecked::<i32>(),
+                        r0[j].to_int_unchecked::<i32>(),
+                    )
+                };
+                *slot = (
+                    CellCrossing {
+                        col: col as i64,
+                        row: row as i64,
+                        enter_m: t0[j] * g.res,
+                        exit_m: fmin(t_out[j], l.max[j]) * g.res,
+                    },
+                    e[j],
+                );
             }
-            *n += hit as usize;
-            ended |= (!(go & !(hit & stop(&e))) as u32) << j;
+            n[j] += hit as usize;
+            ended |= (!(go & !(hit & stop(&e[j]))) as u32) << j;
         }
         if ended == 0 {
             continue;
@@ -524,10 +683,15 @@ pub fn walk_hits_many(
             if ended & (1 << j) == 0 {
                 continue;
             }
-            out.finish(j, n[j], ids[j]);
+            out.finish(j, base[j], n[j], ids[j]);
+            base[j] += n[j];
             n[j] = 0;
-            match take() {
-                Some((wk, i)) => (lanes[j], ids[j]) = (wk, i),
+            match queue.next() {
+                Some((w, id)) => {
+                    l.set(j, w);
+                    ids[j] = *id;
+                    out.room(j, base[j], room);
+                }
                 None => {
                     // Park the lane; the rest finish one by one below.
                     ids[j] = usize::MAX;
@@ -536,17 +700,14 @@ pub fn walk_hits_many(
             }
         }
     }
-    // The last rays, one at a time.
-    for (j, ((&(mut wk), &id), &n)) in lanes.iter().zip(&ids).zip(&n).enumerate() {
-        if id == usize::MAX {
-            continue;
-        }
-        let mut k = n;
+    // The last rays (or all of them in a huge grid), one at a time.
+    let mut alone = |j: usize, mut wk: Walker, id: usize, b: usize, mut k: usize| {
+        out.room(j, b, room);
         loop {
             let (c, e, go) = wk.step(&g);
             let hit = !e.is_empty();
             if hit {
-                if let Some(slot) = out.lane[j].get_mut(k) {
+                if let Some(slot) = out.lane[j].get_mut(b + k) {
                     *slot = (c, e);
                     k += 1;
                 }
@@ -555,7 +716,28 @@ pub fn walk_hits_many(
                 break;
             }
         }
-        out.finish(j, k, id);
+        out.finish(j, b, k, id);
+        b + k
+    };
+    for j in 0..LANES {
+        if ids[j] != usize::MAX {
+            base[j] = alone(j, l.get(j), ids[j], base[j], n[j]);
+        }
+    }
+    for &(w, id) in queue {
+        base[0] = alone(0, w, id, base[0], 0);
+    }
+    out.walkers = walkers;
+}
+
+/// ⌊x⌋ as a float (x well inside the i64 range): one instruction with
+/// `ROUND`, else by truncation; exact either way.
+#[inline(always)]
+fn floor<const ROUND: bool>(x: f64) -> f64 {
+    if ROUND {
+        x.floor()
+    } else {
+        floor_i64(x) as f64
     }
 }
 
@@ -599,17 +781,6 @@ fn fmax(a: f64, b: f64) -> f64 {
     } else {
         b
     }
-}
-
-/// ⌊p⌋ of a position p ≥ 0 (cells, + 1), clamped to [0, 2³¹]: one
-/// truncating conversion, without the range checks of `as` (they were a
-/// tenth of a step's instructions).
-#[inline(always)]
-fn cell_of(p: f64) -> i64 {
-    // fmax(NaN, 0) is 0: the value is finite and in range whatever p is.
-    let p = fmin(fmax(p, 0.0), 2147483648.0);
-    // SAFETY: p is finite and within i64's range (clamped just above).
-    unsafe { p.to_int_unchecked::<i64>() }
 }
 
 /// −1, 0 or 1 by the sign of d (0 for ±0).
@@ -794,6 +965,12 @@ mod tests {
                 let stop = |e: &Extent| stop_at_walls && wall(e);
                 walk_hits_many(&world, &specs, stop, &mut out);
                 assert_eq!(out.len(), n);
+                // The portable body gives what the CPU's fastest one does.
+                let mut portable = RayHits::default();
+                walk_many::<false>(&world, &specs, stop, &mut portable);
+                for j in 0..n {
+                    assert_eq!(out.ray(j), portable.ray(j), "ray {j} of {n}");
+                }
                 let mut outside = 0;
                 for (j, s) in specs.iter().enumerate() {
                     let want = one_by_one(&world, s, stop);

@@ -411,8 +411,8 @@ pub struct RayHits {
     /// crossings.
     spans: Vec<(u32, u32, u32)>,
     /// Per lane: the crossings of the rays it walked, one ray after the
-    /// other, and room after them for the ray it walks (a slot is written
-    /// at every step, so as many as a walk has steps).
+    /// other, then slots written by the ray it walks (one at every step,
+    /// kept when its cell is not empty).
     lane: [Vec<(CellCrossing, Extent)>; LANES],
     /// The rays that start in the grid, set up, with their indices.
     walkers: Vec<(Walker, usize)>,
@@ -433,12 +433,23 @@ impl RayHits {
     pub fn is_empty(&self) -> bool {
         self.spans.is_empty()
     }
-    /// Makes room in lane `j` for a ray's `room` slots from `base`.
+    /// Writes slot `i` of lane `j`.
     #[inline(always)]
-    fn room(&mut self, j: usize, base: usize, room: usize) {
+    fn put(&mut self, j: usize, i: usize, x: (CellCrossing, Extent)) {
+        match self.lane.get_mut(j).and_then(|l| l.get_mut(i)) {
+            Some(slot) => *slot = x,
+            None => self.grow(j, i, x),
+        }
+    }
+    /// [`RayHits::put`] past the end of the lane's slots (rare: the
+    /// slots are kept across calls).
+    #[cold]
+    #[inline(never)]
+    fn grow(&mut self, j: usize, i: usize, x: (CellCrossing, Extent)) {
         if let Some(l) = self.lane.get_mut(j) {
-            if l.len() < base + room {
-                l.resize(base + room, NO_CROSSING);
+            l.resize((i + 1).max(2 * l.len()).max(64), NO_CROSSING);
+            if let Some(slot) = l.get_mut(i) {
+                *slot = x;
             }
         }
     }
@@ -579,8 +590,6 @@ fn walk_many<const ROUND: bool>(
     let (wf, hf) = (g.w as f64, g.h as f64);
     out.spans.clear();
     out.spans.resize(rays.len(), (0, 0, 0));
-    // A walk has at most w + h + 2 steps, each writing one slot.
-    let room = world.width() + world.height() + 4;
     // Every ray set up first (independent work, no serial chain), those
     // that cannot start skipped.
     let mut walkers = std::mem::take(&mut out.walkers);
@@ -617,7 +626,6 @@ fn walk_many<const ROUND: bool>(
         l.set(j, &w);
         ids[j] = id;
         live += (id != usize::MAX) as usize;
-        out.room(j, 0, room);
     }
     // The index of a cell must be exact in i32 for the conversion below.
     let small = (g.w as u64) * (g.h as u64) < (1 << 31);
@@ -655,24 +663,23 @@ fn walk_many<const ROUND: bool>(
             let go = (c >= 0.0) & (c < wf) & (r >= 0.0) & (r < hf) & (t_out[j] < l.max[j]);
             let hit = !e[j].is_empty();
             // Written always, kept when the cell is not empty (no branch).
-            if let Some(slot) = out.lane[j].get_mut(base[j] + n[j]) {
-                // SAFETY: c0, r0 are the lane's in-grid cell (integers).
-                let (col, row) = unsafe {
-                    (
-                        c0[j].to_int_unchecked::<i32>(),
-                        r0[j].to_int_unchecked::<i32>(),
-                    )
-                };
-                *slot = (
-                    CellCrossing {
-                        col: col as i64,
-                        row: row as i64,
-                        enter_m: t0[j] * g.res,
-                        exit_m: fmin(t_out[j], l.max[j]) * g.res,
-                    },
-                    e[j],
-                );
-            }
+            // SAFETY: c0, r0 are the lane's in-grid cell (integers).
+            let (col, row) = unsafe {
+                (
+                    c0[j].to_int_unchecked::<i32>(),
+                    r0[j].to_int_unchecked::<i32>(),
+                )
+            };
+            let x = (
+                CellCrossing {
+                    col: col as i64,
+                    row: row as i64,
+                    enter_m: t0[j] * g.res,
+                    exit_m: fmin(t_out[j], l.max[j]) * g.res,
+                },
+                e[j],
+            );
+            out.put(j, base[j] + n[j], x);
             n[j] += hit as usize;
             ended |= (!(go & !(hit & stop(&e[j]))) as u32) << j;
         }
@@ -690,7 +697,6 @@ fn walk_many<const ROUND: bool>(
                 Some((w, id)) => {
                     l.set(j, w);
                     ids[j] = *id;
-                    out.room(j, base[j], room);
                 }
                 None => {
                     // Park the lane; the rest finish one by one below.
@@ -702,15 +708,12 @@ fn walk_many<const ROUND: bool>(
     }
     // The last rays (or all of them in a huge grid), one at a time.
     let mut alone = |j: usize, mut wk: Walker, id: usize, b: usize, mut k: usize| {
-        out.room(j, b, room);
         loop {
             let (c, e, go) = wk.step(&g);
             let hit = !e.is_empty();
             if hit {
-                if let Some(slot) = out.lane[j].get_mut(b + k) {
-                    *slot = (c, e);
-                    k += 1;
-                }
+                out.put(j, b + k, (c, e));
+                k += 1;
             }
             if !go || (hit && stop(&e)) {
                 break;

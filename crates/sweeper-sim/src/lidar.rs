@@ -12,8 +12,15 @@ use crate::world::World;
 use rand::Rng;
 use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, StandardNormal};
+use std::cell::RefCell;
 use sweeper_map::Pose2;
 use sweeper_sense::LaserScan;
+
+thread_local! {
+    /// The beams' walk storage, kept across scans (setting up a fresh one
+    /// each scan cost about a tenth of it).
+    static WALK: RefCell<RayHits> = RefCell::new(RayHits::default());
+}
 
 /// A lidar's geometry. Defaults: a 360-beam, 0.12–12 m, 10 Hz scanner (the
 /// class of RPLIDAR A2 / YDLIDAR on TurtleBots) mounted at the robot centre
@@ -81,14 +88,18 @@ impl LidarConfig {
                 }
             })
             .collect();
-        let mut hits = RayHits::default();
-        walk_hits_many(world, &specs, |e| e.contains_height(h), &mut hits);
-        for i in 0..n {
-            let hit = hits
-                .ray(i)
-                .iter()
-                .find(|(_, e)| e.contains_height(h))
-                .map(|(c, _)| c.enter_m);
+        let hits: Vec<Option<f64>> = WALK.with_borrow_mut(|walk| {
+            walk_hits_many(world, &specs, |e| e.contains_height(h), walk);
+            (0..n)
+                .map(|i| {
+                    walk.ray(i)
+                        .iter()
+                        .find(|(_, e)| e.contains_height(h))
+                        .map(|(c, _)| c.enter_m)
+                })
+                .collect()
+        });
+        for (i, hit) in hits.into_iter().enumerate() {
             // Draw the same numbers for every beam so one beam's outcome
             // never shifts another's noise.
             let nrm: f64 = StandardNormal.sample(rng);

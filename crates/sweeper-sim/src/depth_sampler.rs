@@ -20,19 +20,21 @@
 //! A pixel's N is the sum of four table terms, one per random nibble (4
 //! bits): two from the 16-entry table [`NIBBLE_LO`] (the low nibbles of the
 //! pixel's two random bytes), two from [`NIBBLE_HI`] (their high nibbles),
-//! divided by the sum's standard deviation. The tables are symmetric
-//! integers chosen (by a search over integer tables) so that the exact
-//! distribution of the sum, 16⁴ equally likely outcomes, is as close to the
-//! normal as such a sum gets: kurtosis 3.000, largest CDF distance from the
-//! standard normal 0.0024 (about half of it the steps of a lattice of
-//! σ/119), reach ±4.27σ, P(|N| > 3) = 0.0023 (normal: 0.0027) — all tested
-//! on the exact distribution, and on the kernels' output. Its known
-//! weaknesses: the values lie on that lattice and the tails beyond ±3σ
-//! are lighter and beyond ±4.27σ empty; the Kinect's own error is no
-//! closer to a Gaussian. A pixel's N then costs two byte shuffles (the
-//! table look-ups, in registers: no memory access, no gather) and an
-//! integer add per four pixels, and σ_g/sd multiplies the integer sum
-//! directly.
+//! divided by the sum's standard deviation (119.1). The tables are
+//! symmetric integer tables found by a simulated-annealing search that
+//! minimised the largest CDF distance of the sum's exact distribution (16⁴
+//! equally likely outcomes) from the normal, at kurtosis 3. That
+//! distribution (tested exactly, and on the kernels' output): mean 0,
+//! variance 1, kurtosis 3.0004, E[N⁶] 14.89 (normal: 15), largest CDF
+//! distance 0.0024 (Fleishman's cubic of four bytes used before: 0.0021),
+//! P(|N| > 2) = 0.0461 (0.0455), P(|N| > 3) = 0.00266 (0.0027). Its known
+//! weaknesses: N takes values on a lattice of steps σ/119 (about half of
+//! the CDF distance is those steps), it never exceeds ±4.27σ (a normal
+//! does with probability 2·10⁻⁵; the cubic reached ±4.04σ), and the tail
+//! between ±3σ and the reach follows the normal only on average. Per eight
+//! pixels N costs one AES block, two byte shuffles (the table look-ups, in
+//! registers: no memory access, no gather), two byte-pair sums and an add,
+//! and σ_g/119.1 multiplies the integer sum directly (no cubic).
 //!
 //! # Random numbers
 //! The nibbles come from AES rounds in counter mode: block g of a row (its
@@ -724,7 +726,7 @@ impl DepthSampler {
         // Passes over chunks of up to 64 pixels: whether any has data, the
         // nibble sums, the noisy depths, then rounding and range. Short
         // dependency chains per pass let many iterations wait in Zen 1's
-        // small FP scheduler at once (one pass: ~15 % slower).
+        // small FP scheduler at once (one pass: ~18 % slower).
         const BLOCKS: usize = 8;
         let mut buf = [_mm256_setzero_ps(); BLOCKS];
         let mut i = 0usize;

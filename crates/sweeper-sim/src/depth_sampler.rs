@@ -561,29 +561,27 @@ impl DepthSampler {
             out.fill(0.0);
             return;
         }
-        if row_is_dead(a) {
-            // No pixel sees anything: no keys, noise or dropout to draw.
-            out.fill(0.0);
-            return;
-        }
         let keys = RowKeys::new(key);
-        self.noisy_pixels(&keys, a, b, t, out);
-        self.dropout.apply(key, out);
+        // A row without any data is all zeros: no dropout to draw.
+        if self.noisy_pixels(&keys, a, b, t, out) {
+            self.dropout.apply(key, out);
+        }
     }
 
-    /// The row's depths before the dropout, by the fastest kernel.
+    /// The row's depths before the dropout, by the fastest kernel; false
+    /// when no pixel has data (every a a positive NaN).
     #[inline(always)]
-    fn noisy_pixels(&self, keys: &RowKeys, a: &[f32], b: &[f32], t: f32, out: &mut [f32]) {
+    fn noisy_pixels(&self, keys: &RowKeys, a: &[f32], b: &[f32], t: f32, out: &mut [f32]) -> bool {
         #[cfg(target_arch = "x86_64")]
         {
             if have_avx2_aes() {
                 // SAFETY: the CPU has AVX2, FMA and AES-NI (checked just
                 // above), the requirements of the target_feature function.
-                unsafe { self.noisy_row_avx2(keys, a, b, t, out) };
-                return;
+                return unsafe { self.noisy_row_avx2(keys, a, b, t, out) };
             }
         }
         self.noisy_row_any(keys, a, b, t, out, 0);
+        !row_is_dead(a)
     }
 
     /// The portable kernel for pixels `first..` of a row (`a`, `b`, `out`
@@ -663,7 +661,14 @@ impl DepthSampler {
 
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx2,fma,aes")]
-    unsafe fn noisy_row_avx2(&self, keys: &RowKeys, a: &[f32], b: &[f32], t: f32, out: &mut [f32]) {
+    unsafe fn noisy_row_avx2(
+        &self,
+        keys: &RowKeys,
+        a: &[f32],
+        b: &[f32],
+        t: f32,
+        out: &mut [f32],
+    ) -> bool {
         match (self.step > 0.0, self.noise.quantize_mm) {
             (false, false) => self.row_avx2::<false, false>(keys, a, b, t, out),
             (false, true) => self.row_avx2::<false, true>(keys, a, b, t, out),
@@ -674,7 +679,8 @@ impl DepthSampler {
 
     /// The kernel with explicit AVX2: eight pixels (one AES block) per step,
     /// the same operations in the same order as [`Self::row_kernel`]
-    /// (blocks without data are zeros in both).
+    /// (blocks without data are zeros in both); false when no pixel has
+    /// data.
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx2,fma,aes")]
     unsafe fn row_avx2<const STEPS: bool, const MM: bool>(
@@ -684,7 +690,7 @@ impl DepthSampler {
         b: &[f32],
         t: f32,
         out: &mut [f32],
-    ) {
+    ) -> bool {
         use std::arch::x86_64::*;
         let n = out.len().min(a.len()).min(b.len());
         let [k0, k1, k2] = keys
@@ -730,6 +736,7 @@ impl DepthSampler {
         const BLOCKS: usize = 8;
         let mut buf = [_mm256_setzero_ps(); BLOCKS];
         let mut i = 0usize;
+        let mut any_data = false;
         while i + 8 <= n {
             let m = ((n - i) / 8).min(BLOCKS);
             // A chunk is dead when every a is a positive NaN (bits at least
@@ -746,6 +753,7 @@ impl DepthSampler {
                 _mm256_extracti128_si256::<1>(least),
             );
             let dead = _mm_movemask_ps(_mm_castsi128_ps(_mm_cmplt_epi32(least, nan_min))) == 0;
+            any_data |= !dead;
             if dead {
                 for k in 0..m {
                     _mm256_storeu_ps(out.as_mut_ptr().add(i + 8 * k), zero);
@@ -818,7 +826,9 @@ impl DepthSampler {
         }
         if i < n {
             self.noisy_row_any(keys, &a[i..n], &b[i..n], t, &mut out[i..n], i);
+            any_data |= !row_is_dead(&a[i..n]);
         }
+        any_data
     }
 }
 

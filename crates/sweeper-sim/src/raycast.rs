@@ -74,6 +74,7 @@ impl Ray {
 
     /// The ray along the world-frame unit vector `dir` (turned into the
     /// grid's frame here; no trigonometry when the grid is not rotated).
+    #[inline(always)]
     fn with_dir(world: &World, x: f64, y: f64, dir: (f64, f64), max_m: f64) -> Option<Ray> {
         let yaw = world.grid().origin().yaw;
         let d = if yaw == 0.0 {
@@ -85,7 +86,9 @@ impl Ray {
         Ray::with_grid_dir(world, x, y, d, max_m)
     }
 
-    /// None also when the direction is not finite or zero.
+    /// None also when the direction is not finite or zero. (Inlined: a
+    /// ray built in memory and read back as a walker stalled.)
+    #[inline(always)]
     fn with_grid_dir(
         world: &World,
         x: f64,
@@ -275,6 +278,7 @@ struct Walker {
 }
 
 impl Walker {
+    #[inline(always)]
     fn start(ray: &Ray) -> Walker {
         let fin = |t: f64| if t.is_finite() { t } else { 0.0 };
         Walker {
@@ -580,9 +584,11 @@ fn walk_many<const ROUND: bool>(
     // that cannot start skipped.
     let mut walkers = std::mem::take(&mut out.walkers);
     walkers.clear();
-    walkers.extend(rays.iter().enumerate().filter_map(|(i, s)| {
-        Ray::with_dir(world, s.x, s.y, s.dir, s.max_m).map(|r| (Walker::start(&r), i))
-    }));
+    for (i, s) in rays.iter().enumerate() {
+        if let Some(r) = Ray::with_dir(world, s.x, s.y, s.dir, s.max_m) {
+            walkers.push((Walker::start(&r), i));
+        }
+    }
     let mut queue = walkers.iter();
     let parked = Walker::start(&PARKED);
     let mut l = Lanes {

@@ -650,10 +650,14 @@ fn walk_many<const ROUND: bool>(
             t_out[j] = fmax(t_exit[j], t0[j]);
         }
         l.t = t_out;
-        let mut ended = 0u32;
+        // Whether each lane's ray goes on: in the grid, before its end.
+        let mut go = [false; LANES];
         for j in 0..LANES {
             let (c, r) = (l.c[j], l.r[j]);
-            let go = (c >= 0.0) & (c < wf) & (r >= 0.0) & (r < hf) & (t_out[j] < l.max[j]);
+            go[j] = (c >= 0.0) & (c < wf) & (r >= 0.0) & (r < hf) & (t_out[j] < l.max[j]);
+        }
+        let mut ended = [0u8; LANES];
+        for j in 0..LANES {
             let hit = !e[j].is_empty();
             // Written always, kept when the cell is not empty (no branch).
             if let Some(slot) = out.lane[j].get_mut(base[j] + n[j]) {
@@ -675,13 +679,13 @@ fn walk_many<const ROUND: bool>(
                 );
             }
             n[j] += hit as usize;
-            ended |= (!(go & !(hit & stop(&e[j]))) as u32) << j;
+            ended[j] = (!go[j] | (hit & stop(&e[j]))) as u8;
         }
-        if ended == 0 {
+        if ended.iter().fold(0, |a, &b| a | b) == 0 {
             continue;
         }
         for j in 0..LANES {
-            if ended & (1 << j) == 0 {
+            if ended[j] == 0 {
                 continue;
             }
             out.finish(j, base[j], n[j], ids[j]);

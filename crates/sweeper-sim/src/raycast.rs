@@ -4,20 +4,33 @@
 //!
 //! # Speed
 //! The sensors walk many rays per frame (the Kinect 640, one per image
-//! column; the lidar 360), each a dozen steps long, and a step is a short
-//! serial chain (load the cell, two exit distances, a floor, the next cell
-//! index). [`walk_hits_many`] therefore keeps [`LANES`] rays in flight in
-//! lockstep, so their chains overlap in the processor, and a lane that ends
-//! takes the next ray at once (no lane idles until the last few rays). A
-//! step has no data-dependent branch: the cell step and the jump across a
-//! square are one computation (a cell step is a jump across a 1×1 square),
-//! the exit distance of a column is (c − o)·a with per-ray o and a (the
-//! direction's sign folded in), the next cell is selected, and a crossing is
-//! always stored and kept only when its cell is not empty. The one
-//! unpredictable branch left is "some lane ended", about once per ray.
-//! Measured on a shared 2-core Zen 1 VM (load ≈ 1), conference-room lap
-//! poses, CPU per frame: the walk of the Kinect's 640 columns ≈ 170 µs,
-//! ≈ 1.6× less than the previous lockstep walk measured in the same run.
+//! column; the lidar 360), about 19 steps each for the Kinect on a
+//! conference-room lap, and a step is a serial chain of ~50 cycles (load
+//! the cell's clearance, two exit distances, a floor, the next cell's
+//! index). [`walk_hits_many`] therefore walks [`LANES`] rays in lockstep,
+//! their arithmetic in one array per quantity so it runs on all lanes at
+//! once (AVX2 when the CPU has it; otherwise the same operations in the
+//! same order, so the same results, tested), and a lane that ends takes the
+//! next ray at once. A step has no data-dependent branch: the cell step and
+//! the jump across a square are one computation (a cell step is a jump
+//! across a 1×1 square), the exit distance of a column is (c − o)·a + k·j
+//! with per-ray o, a, j (the direction's sign folded in), the next cell is
+//! the floor of the exit point nudged along the ray, and a crossing is
+//! always written (in place, in its lane's buffer) and kept only when its
+//! cell is not empty. The one unpredictable branch left is "some lane
+//! ended", about once per ray. Rays are all set up first. Values built in
+//! memory and read back wider than written (a store-forwarding stall, up to
+//! half the time in earlier versions) are avoided.
+//!
+//! Measured on the shared 2-core Zen 1 VM (other core busy, load ≈ 2), CPU
+//! per frame against the previous walk (four lanes, a branch per kind of
+//! step) in the same run: the Kinect's 640 columns with the full image's
+//! stop ≈ 150–165 µs instead of ≈ 285–345 µs on lap poses (1.9–2.1×), with
+//! the rows-only render's ≈ 85–98 µs instead of ≈ 145–171 µs (1.65–1.75×);
+//! `cargo bench -p sweeper-sim --bench sim` (one pose): noise-free full
+//! frame 358 → 259 µs, rows-only frame 233 → 142 µs, 360-beam lidar scan
+//! 105 → 64 µs. Noise-free full images are bit-identical to the previous
+//! walk's (checked on 200 lap poses).
 
 use crate::world::{Extent, World};
 use std::ops::ControlFlow;
@@ -307,8 +320,10 @@ impl Walker {
     /// (the ray is inside the grid and not at its end). The crossing matters
     /// only when the extent is not empty.
     ///
-    /// Branch-free, and short, as the step is the serial chain of the
-    /// walk: the square's exit distance is the nearer of its far column's
+    /// [`walk_many`] runs the same operations on its arrays of lanes (so
+    /// this one ray at a time walk, used for the last rays and by
+    /// [`walk_hits`], gives the same crossings, tested). Short, as the
+    /// step is the serial chain of the walk: the square's exit distance is the nearer of its far column's
     /// and far row's, each the current cell's plus k cell lengths; the next
     /// cell is the one the ray is in there, nudged [`NUDGE_CELLS`] along
     /// the ray, so the face crossed is passed for certain (rounding errs by

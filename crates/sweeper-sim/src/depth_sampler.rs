@@ -256,6 +256,13 @@ fn row_is_dead(a: &[f32]) -> bool {
 /// for |x| < 2²².
 const ROUND_MAGIC: f32 = 12_582_912.0;
 
+/// The millimetre rounding: x = fma(d, 1000, 2²³) is 2²³ + k for the
+/// nearest k mm (0 ≤ k < 2²³), and fma(x, 0.001, −2²³·0.001) is then
+/// k·0.001 rounded once: 2²³·0.001 (f32) is exact (0.001 as f32 has a
+/// 24-bit mantissa; tested), so the fma subtracts it exactly.
+const MM_BASE: f32 = 8_388_608.0;
+const MM_BASE_M: f32 = MM_BASE * 0.001;
+
 /// Xored into a row's key to seed its dropout generator (any constant
 /// unlike the AES keys' derivation).
 const DROPOUT_TAG: u64 = 0x5851_f42d_4c95_7f2d;
@@ -436,8 +443,8 @@ pub struct DepthSampler {
     gs: [f32; 3],
     /// 1 / the sum's standard deviation (N = sum·inv_sd).
     inv_sd: f32,
-    /// With the millimetre rounding, x = fma(d, 1000, 1.5·2²³) holds
-    /// 1.5·2²³ + k for the depth k mm: it is reported when its bits minus
+    /// With the millimetre rounding, x = fma(d, 1000, 2²³) holds 2²³ + k
+    /// for the depth k mm ([`MM_BASE`]): it is reported when its bits minus
     /// `mm_lo` are at most `mm_span` (k_min ≤ k ≤ k_max, the millimetres
     /// whose metres lie in [z_min, z_max]); `mm_any` is false when none do.
     mm_lo: u32,
@@ -459,19 +466,20 @@ impl DepthSampler {
         let sd = nibble_sum_sd();
         let (z_min, z_max) = (z_min as f32, z_max as f32);
         // The reported millimetres: the same test as on the metres, k·0.001
-        // in [z_min, z_max], as the output is k·0.001 (monotone in k).
+        // in [z_min, z_max], as the output is k·0.001 (monotone in k); no
+        // negative depth is ever reported.
         let metres = |k: i32| k as f32 * 0.001;
-        const K_LIM: i32 = (1 << 22) - 1;
-        let mut k_min = ((z_min as f64 * 1000.0).floor() as i32 - 2).clamp(-K_LIM, K_LIM);
+        const K_LIM: i32 = (1 << 23) - 1;
+        let mut k_min = ((z_min as f64 * 1000.0).floor() as i32 - 2).clamp(0, K_LIM);
         while k_min < K_LIM && metres(k_min) < z_min {
             k_min += 1;
         }
-        let mut k_max = ((z_max as f64 * 1000.0).ceil() as i32 + 2).clamp(-K_LIM, K_LIM);
-        while k_max > -K_LIM && metres(k_max) > z_max {
+        let mut k_max = ((z_max as f64 * 1000.0).ceil() as i32 + 2).clamp(0, K_LIM);
+        while k_max > 0 && metres(k_max) > z_max {
             k_max -= 1;
         }
         let mm_any = k_min <= k_max && metres(k_min) >= z_min && metres(k_max) <= z_max;
-        let mm_lo = ROUND_MAGIC.to_bits().wrapping_add(k_min as u32);
+        let mm_lo = MM_BASE.to_bits().wrapping_add(k_min as u32);
         DepthSampler {
             noise,
             z_min,
@@ -646,9 +654,9 @@ impl DepthSampler {
             d = if wq > 0.0 { 1.0 / wq } else { f32::INFINITY };
         }
         if MM {
-            let x = d.mul_add(1000.0, ROUND_MAGIC);
+            let x = d.mul_add(1000.0, MM_BASE);
             if x.to_bits().wrapping_sub(self.mm_lo) <= self.mm_span {
-                (x - ROUND_MAGIC) * 0.001
+                x.mul_add(0.001, -MM_BASE_M)
             } else {
                 0.0
             }
@@ -721,6 +729,7 @@ impl DepthSampler {
             _mm256_set1_ps(ROUND_MAGIC),
             _mm256_set1_ps(0.001),
         );
+        let (mm_base, neg_base_m) = (_mm256_set1_ps(MM_BASE), _mm256_set1_ps(-MM_BASE_M));
         // bits − mm_lo ≤ mm_span unsigned, as a signed compare of both
         // sides shifted by 2³¹: (bits − (mm_lo ⊕ 2³¹)) < (mm_span ⊕ 2³¹) + 1.
         let mm_lo = _mm256_set1_epi32((self.mm_lo ^ 0x8000_0000) as i32);
@@ -806,12 +815,12 @@ impl DepthSampler {
             }
             for (k, &d) in buf.iter().take(m).enumerate() {
                 let o = if MM {
-                    let x = _mm256_fmadd_ps(d, k1000, magic);
+                    let x = _mm256_fmadd_ps(d, k1000, mm_base);
                     let ok =
                         _mm256_cmpgt_epi32(mm_lim, _mm256_sub_epi32(_mm256_castps_si256(x), mm_lo));
                     _mm256_and_ps(
                         _mm256_castsi256_ps(ok),
-                        _mm256_mul_ps(_mm256_sub_ps(x, magic), milli),
+                        _mm256_fmadd_ps(x, milli, neg_base_m),
                     )
                 } else {
                     let ok = _mm256_and_ps(
@@ -1172,6 +1181,17 @@ mod tests {
                     );
                 }
             }
+        }
+    }
+
+    #[test]
+    fn millimetre_rounding_is_exact() {
+        // 2²³·0.001 is exact in f32, so fma(2²³ + k, 0.001, −that) is k·0.001
+        // rounded once, for every millimetre the camera can report.
+        assert_eq!(MM_BASE as f64 * 0.001f32 as f64, MM_BASE_M as f64);
+        for k in 0..20_000u32 {
+            let x = MM_BASE + k as f32;
+            assert_eq!(x.mul_add(0.001, -MM_BASE_M), k as f32 * 0.001, "{k} mm");
         }
     }
 

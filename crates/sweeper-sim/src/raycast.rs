@@ -671,9 +671,16 @@ fn walk_many<const ROUND: bool>(
             let (c, r) = (l.c[j], l.r[j]);
             go[j] = (c >= 0.0) & (c < wf) & (r >= 0.0) & (r < hf) & (t_out[j] < l.max[j]);
         }
+        // Hits and stops, each in its own loop (vectorizable).
+        let mut hit = [false; LANES];
+        for j in 0..LANES {
+            hit[j] = !e[j].is_empty();
+        }
         let mut ended = [0u8; LANES];
         for j in 0..LANES {
-            let hit = !e[j].is_empty();
+            ended[j] = (!go[j] | (hit[j] & stop(&e[j]))) as u8;
+        }
+        for j in 0..LANES {
             // Written always, kept when the cell is not empty (no branch).
             if let Some(slot) = out.lane[j].get_mut(base[j] + n[j]) {
                 // SAFETY: c0, r0 are the lane's in-grid cell (integers).
@@ -693,8 +700,7 @@ fn walk_many<const ROUND: bool>(
                     e[j],
                 );
             }
-            n[j] += hit as usize;
-            ended[j] = (!go[j] | (hit & stop(&e[j]))) as u8;
+            n[j] += hit[j] as usize;
         }
         if ended.iter().fold(0, |a, &b| a | b) == 0 {
             continue;

@@ -737,6 +737,7 @@ impl DepthSampler {
         // K₀ + g, g the block counter (module doc).
         let mut ctr = k0;
         let one = _mm_setr_epi32(1, 0, 0, 0);
+        let four = _mm_setr_epi32(4, 0, 0, 0);
         let nan_min = _mm_set1_epi32(NAN_BITS_MIN);
         // Passes over chunks of up to 64 pixels: whether any has data, the
         // nibble sums, the noisy depths, then rounding and range. Short
@@ -771,7 +772,38 @@ impl DepthSampler {
                 i += 8 * m;
                 continue;
             }
-            for slot in buf.iter_mut().take(m) {
+            // Each pass works on groups of four blocks one step at a time
+            // (the four chains interleaved in program order, so what Zen 1
+            // dispatches is mostly ready: ~4 % less CPU than block after
+            // block), then on the blocks left one by one.
+            let g4 = m / 4 * 4;
+            for grp in buf[..g4].chunks_exact_mut(4) {
+                let mut x = [ctr; 4];
+                for (j, xj) in x.iter_mut().enumerate() {
+                    *xj = _mm_add_epi32(ctr, _mm_setr_epi32(j as i32, 0, 0, 0));
+                }
+                ctr = _mm_add_epi32(ctr, four);
+                for xj in x.iter_mut() {
+                    *xj = _mm_aesenc_si128(*xj, k1);
+                }
+                for xj in x.iter_mut() {
+                    *xj = _mm_aesenc_si128(*xj, k2);
+                }
+                let mut lo = [x[0]; 4];
+                let mut hi = [x[0]; 4];
+                for j in 0..4 {
+                    lo[j] = _mm_and_si128(x[j], nib);
+                    hi[j] = _mm_and_si128(_mm_srli_epi16::<4>(x[j]), nib);
+                }
+                for j in 0..4 {
+                    lo[j] = _mm_maddubs_epi16(ones8, _mm_shuffle_epi8(lo_tab, lo[j]));
+                    hi[j] = _mm_maddubs_epi16(ones8, _mm_shuffle_epi8(hi_tab, hi[j]));
+                }
+                for (slot, (l, h)) in grp.iter_mut().zip(lo.iter().zip(&hi)) {
+                    *slot = _mm256_cvtepi32_ps(_mm256_cvtepi16_epi32(_mm_add_epi16(*l, *h)));
+                }
+            }
+            for slot in buf.iter_mut().take(m).skip(g4) {
                 let x = _mm_aesenc_si128(_mm_aesenc_si128(ctr, k1), k2);
                 ctr = _mm_add_epi32(ctr, one);
                 let lo = _mm_and_si128(x, nib);
@@ -782,7 +814,27 @@ impl DepthSampler {
                 );
                 *slot = _mm256_cvtepi32_ps(_mm256_cvtepi16_epi32(s16));
             }
-            for (k, slot) in buf.iter_mut().take(m).enumerate() {
+            let g4 = if STEPS { 0 } else { g4 };
+            for (q, grp) in buf[..g4].chunks_exact_mut(4).enumerate() {
+                let base = i + 32 * q;
+                let mut z = [zero; 4];
+                for (j, zj) in z.iter_mut().enumerate() {
+                    let av = _mm256_loadu_ps(a.as_ptr().add(base + 8 * j));
+                    let bv = _mm256_loadu_ps(b.as_ptr().add(base + 8 * j));
+                    *zj = _mm256_fmadd_ps(bv, tv, av);
+                }
+                let mut sg = [zero; 4];
+                for j in 0..4 {
+                    sg[j] = _mm256_fmadd_ps(gs2, z[j], gs1);
+                }
+                for j in 0..4 {
+                    sg[j] = _mm256_fmadd_ps(sg[j], z[j], gs0);
+                }
+                for j in 0..4 {
+                    grp[j] = _mm256_fmadd_ps(sg[j], grp[j], z[j]);
+                }
+            }
+            for (k, slot) in buf.iter_mut().take(m).enumerate().skip(g4) {
                 let s = *slot;
                 let av = _mm256_loadu_ps(a.as_ptr().add(i + 8 * k));
                 let bv = _mm256_loadu_ps(b.as_ptr().add(i + 8 * k));

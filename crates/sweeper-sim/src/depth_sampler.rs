@@ -25,7 +25,7 @@
 //! minimised the largest CDF distance of the sum's exact distribution (16⁴
 //! equally likely outcomes) from the normal, at kurtosis 3. That
 //! distribution (tested exactly, and on the kernels' output): mean 0,
-//! variance 1, kurtosis 3.0004, E[N⁶] 14.89 (normal: 15), largest CDF
+//! variance 1, kurtosis 3.0004, E(N⁶) = 14.89 (normal: 15), largest CDF
 //! distance 0.0024 (Fleishman's cubic of four bytes used before: 0.0021),
 //! P(|N| > 2) = 0.0461 (0.0455), P(|N| > 3) = 0.00266 (0.0027). Its known
 //! weaknesses: N takes values on a lattice of steps σ/119 (about half of
@@ -65,13 +65,22 @@
 //! drawing its noise (counter mode: the other blocks' noise is unchanged).
 //!
 //! # Speed
-//! Full 640×480 kobuki frame of the conference-room bench pose, CPU per
-//! frame, same run, load ~1.8 (2 cores shared): before (Fleishman cubic of
-//! four bytes, a 16-bit dropout draw per pixel, every pixel computed)
-//! 844–850 µs noisy against 354–361 µs noise-free, i.e. ~490 µs of noise;
-//! now 557 µs against 345–364 µs, ~200 µs of noise (2.4× less). Rows full
-//! of data (no chunk skipped), the kernel alone: 450 → 296 µs per 480 rows
-//! of 640 (clean rows: 45 µs).
+//! Same-run A/B against the previous kernel (Fleishman cubic of four bytes,
+//! a 16-bit dropout draw per pixel, every pixel computed), everything else
+//! equal, `cargo bench -p sweeper-sim --bench sim`, CPU per frame, 2-core
+//! Zen 1 VM at load ~1: the full 640×480 kobuki frame of the bench pose
+//! 631 → 367 µs against 220 µs noise-free (noise 411 → 150 µs, 2.7× less:
+//! half its pixels see nothing and are skipped); the conference-room lap
+//! with the full image 664 → 483 µs per frame (1/50 → 1/69 of the
+//! simulated time; noise ~410 → ~230 µs, 1.8× less: most of its pixels see
+//! something); with the disparity steps 1312 → 748 µs; rows only 115 →
+//! 113 µs. Rows full of data, the kernel alone (480 rows of 640): 449 →
+//! ~298 µs with the dropout, 378 → ~272 µs without (noise-free rows:
+//! 45 µs), i.e. 1.5× less per pixel with data. Per 8 pixels with data the
+//! kernel takes ~20 cycles; llvm-mca's Zen 1 model puts its throughput
+//! bound near 10: the three passes wait on latency in the small FP
+//! scheduler more than on execution ports (fewer or cheaper operations —
+//! one FMA less, other i16→f32 conversions — measured no faster).
 
 use crate::noise::DepthNoise;
 use std::sync::OnceLock;

@@ -812,7 +812,8 @@ impl DepthSampler {
                     *slot = _mm256_cvtepi32_ps(_mm256_cvtepi16_epi32(_mm_add_epi16(*l, *h)));
                 }
             }
-            for slot in buf.iter_mut().take(m).skip(g4) {
+            // (Index loops: `skip` compiled to an out-of-line `nth` here.)
+            for slot in buf[g4..m].iter_mut() {
                 let x = _mm_aesenc_si128(_mm_aesenc_si128(ctr, k1), k2);
                 ctr = _mm_add_epi32(ctr, one);
                 let lo = _mm_and_si128(x, nib);
@@ -843,7 +844,7 @@ impl DepthSampler {
                     grp[j] = _mm256_fmadd_ps(sg[j], grp[j], z[j]);
                 }
             }
-            for (k, slot) in buf.iter_mut().take(m).enumerate().skip(g4) {
+            for (k, slot) in (g4..m).zip(buf[g4..m].iter_mut()) {
                 let s = *slot;
                 let av = _mm256_loadu_ps(a.as_ptr().add(i + 8 * k));
                 let bv = _mm256_loadu_ps(b.as_ptr().add(i + 8 * k));

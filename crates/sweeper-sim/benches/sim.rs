@@ -165,7 +165,7 @@ fn lap(c: &mut Criterion) {
         black_box(lidar.scan(&world, &pose, &noise.lidar, &mut rng));
     }
     eprintln!(
-        "lidar_360 yardstick: {:.0} µs CPU per scan (~90 µs with the lockstep jumping walk on a lightly loaded 2-core VM; ~133 µs before it)",
+        "lidar_360 yardstick: {:.0} µs CPU per scan (~60–65 µs with the branch-free walk on a lightly loaded 2-core VM; ~90 µs with the lockstep walk before it)",
         (cpu_seconds() - c0) / n as f64 * 1e6
     );
     // Print the ratio once per render mode (CPU and wall time / simulated time).

@@ -7,7 +7,7 @@
 //! assumes). All pixels of image column u lie in one vertical plane, so one
 //! 2D ray per column finds everything the column can see (row v's ray is at
 //! height h − z·(v − cy)/fy at depth z). The ray jumps across empty space
-//! ([`crate::raycast::walk_hits`]); each run of crossed cells with one extent is a solid
+//! ([`crate::raycast::walk_hits_many`]); each run of crossed cells with one extent is a solid
 //! whose face (at the depth where the ray enters it), top and underside
 //! claim intervals of still-unfilled rows, found from the rows' slopes and
 //! settled exactly at their ends. A column is thus a handful of runs: a face
@@ -29,7 +29,7 @@
 //! # Noise
 //! Nguyen et al. 2012's σ(z) = 0.0012 + 0.0019(z − 0.4)² m, millimetres,
 //! missing returns, and optionally the Kinect's disparity steps, per pixel
-//! with a near-normal deviate from four random bytes (see
+//! with a near-normal deviate from four table terms of random nibbles (see
 //! [`crate::depth_sampler`]). Random numbers come from counter-mode AES
 //! rounds keyed per (seed, frame, row), so a pixel's noise does not depend on
 //! which other pixels were rendered.
@@ -42,22 +42,20 @@
 //! depth-to-scan, as on the robot.
 //!
 //! # Speed, and why the full image is not the default
-//! Rays are walked four columns at a time ([`walk_hits_lanes`]) so their
-//! serial walks overlap. A conference-room lap with the full image and the
-//! `kobuki` noise costs about 0.80–0.81 ms of CPU per frame (1/41–1/42 of
-//! the simulated time on a shared 2-core Zen 1 VM; 0.85 ms, 1/39, before
-//! the three-pass kernel and the sincos-free ray start; 1.35 ms, 1/25,
-//! before the AES noise kernel and the lockstep walk), about half of it
-//! drawing the noise of 307 200 pixels and a quarter walking the rays; the
-//! issue's target, 1/100, needs ≈ 330 µs per frame for everything. Even at its
-//! throughput bound the noise kernel does not fit beside the walk: one
-//! 8-pixel step (6 AES rounds, 9 FMAs/multiplies, byte sums, compares) is
-//! ≈ 10–12 cycles in llvm-mca's Zen 1 model, ≥ 200 µs per image at 2 GHz
-//! (measured: ≈ 400–450 µs), and the walk and fill of the noise-free
-//! image alone take ≈ 310 µs. The rows-only render meets the target
-//! (≈ 0.18 ms per frame, 1/181–1/183, ray casting dominating).
-//! `cargo bench -p sweeper-sim --bench sim` prints both, and the CPU time
-//! per frame of each sensor setting.
+//! All 640 columns' rays are walked together, eight in lockstep
+//! ([`walk_hits_many`]), so their serial walks overlap. A conference-room
+//! lap with the full image and the `kobuki` noise costs about 475–500 µs of
+//! CPU per frame, 1/67–1/70 of the simulated time on a shared 2-core Zen 1
+//! VM (0.80 ms, 1/42, before the branch-free walk and the nibble-table
+//! noise kernel; 1.35 ms, 1/25, before the AES noise kernel). Of a lap
+//! frame about half is the noise of 307 200 pixels (≈ 20 cycles per 8
+//! pixels, see [`crate::depth_sampler`]), a quarter the walk and a sixth
+//! tracing the columns' runs; the noise-free lap alone costs ≈ 265 µs per
+//! frame. The target, 1/100, needs ≈ 333 µs per frame for
+//! everything, so the full image misses it on this machine. The rows-only
+//! render meets it (≈ 116–124 µs per frame, 1/269–1/286, ray casting
+//! dominating). `cargo bench -p sweeper-sim --bench sim` prints both laps,
+//! and the CPU time per frame of each sensor setting.
 
 use crate::depth_sampler::{stream_key, DepthSampler};
 use crate::noise::DepthNoise;
@@ -480,7 +478,7 @@ fn claim(sc: &mut Scratch, a: u32, b: u32, seen: Seen) {
 
 /// Splits a column's rows `rows` into runs of what they see (module doc),
 /// from the non-empty crossings of its ray in order (`hits`, from
-/// [`walk_hits_lanes`]); rows left in `sc.unfilled` see no obstacle.
+/// [`walk_hits_many`]); rows left in `sc.unfilled` see no obstacle.
 fn trace_column(
     hits: &[(CellCrossing, Extent)],
     k: f64,

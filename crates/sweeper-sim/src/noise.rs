@@ -280,8 +280,9 @@ impl NoiseConfig {
     ///   real wheel odometry); Kinect noise as Nguyen 2012 with 1 mm
     ///   rounding and 1 % dropout, without the disparity steps (with them,
     ///   `disparity_step_per_m` = [`DepthNoise::KINECT_DISPARITY_STEP_PER_M`],
-    ///   `sweeper demo --disparity-steps` maps as well: seeds 1–5 trajectory
-    ///   RMSE 0.06–0.17 m, map agreement 95.5–97.9 %); lidar
+    ///   `sweeper demo --disparity-steps` maps almost as well: seeds 1–5
+    ///   trajectory RMSE 0.09–0.19 m, map agreement 95.3–97.0 %, against
+    ///   0.08–0.11 m and 96.4–97.7 % without them); lidar
     ///   σ = 1 cm (the ±1 %-of-range figure
     ///   of low-cost 12 m lidars such as RPLIDAR A2, at 1 m), 1 % dropout. One
     ///   lap of the conference room (≈ 32 m) then drifts about 2.5–3.3 % of the

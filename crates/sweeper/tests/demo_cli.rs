@@ -78,7 +78,7 @@ fn demo_maps_the_room_from_disparity_stepped_kinect_scans() {
     let (_, s) = run_demo(dir.path(), &["--disparity-steps"]);
     let num = |k: &str| num(&s, k);
     assert_eq!(s["disparity_steps"], serde_json::Value::Bool(true), "{s}");
-    // Seeds 1-5 give 0.06-0.17 m and 95.5-97.9 %.
+    // Seeds 1-5 give 0.09-0.19 m and 95.3-97.0 %.
     assert!(num("slam_ate_rmse_m") < 0.25, "{s}");
     assert!(num("map_agreement") >= 0.95, "{s}");
 }

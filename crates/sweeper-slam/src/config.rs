@@ -138,33 +138,62 @@ pub const PARAM_NAMES: &[&str] = &[
     "freeThresh",
 ];
 
+/// One `name=value` parameter, parsed into what its name asks for; every
+/// failure is the same one-line error naming the pair (shared by
+/// [`SlamConfig::set`] and the loop-closure parameters).
+pub(crate) struct ParamValue<'a> {
+    pub key: &'a str,
+    pub value: &'a str,
+}
+
+impl ParamValue<'_> {
+    pub fn bad(&self) -> SlamError {
+        SlamError::Param(format!("{}={}: not a valid value", self.key, self.value))
+    }
+    /// A number: finite, or also ±∞ when `allow_inf`.
+    pub fn number(&self, allow_inf: bool) -> Result<f64, SlamError> {
+        self.value
+            .trim()
+            .parse::<f64>()
+            .ok()
+            .filter(|v| v.is_finite() || (allow_inf && !v.is_nan()))
+            .ok_or_else(|| self.bad())
+    }
+    /// A number > 0.
+    pub fn positive(&self, allow_inf: bool) -> Result<f64, SlamError> {
+        self.number(allow_inf)
+            .and_then(|v| if v > 0.0 { Ok(v) } else { Err(self.bad()) })
+    }
+    /// A finite number >= 0.
+    pub fn non_negative(&self) -> Result<f64, SlamError> {
+        self.number(false)
+            .and_then(|v| if v >= 0.0 { Ok(v) } else { Err(self.bad()) })
+    }
+    /// A whole number >= 0.
+    pub fn count(&self) -> Result<usize, SlamError> {
+        self.value.trim().parse::<usize>().map_err(|_| self.bad())
+    }
+    /// 1/true or 0/false.
+    pub fn flag(&self) -> Result<bool, SlamError> {
+        match self.value.trim() {
+            "1" | "true" => Ok(true),
+            "0" | "false" => Ok(false),
+            _ => Err(self.bad()),
+        }
+    }
+}
+
 impl SlamConfig {
     /// Sets one parameter by its GMapping name (see [`PARAM_NAMES`]).
     pub fn set(&mut self, key: &str, value: &str) -> Result<(), SlamError> {
-        let bad = || SlamError::Param(format!("{key}={value}: not a valid value"));
-        let num = || -> Result<f64, SlamError> {
-            value
-                .trim()
-                .parse::<f64>()
-                .ok()
-                .filter(|v| v.is_finite() || key == "maxRange")
-                .ok_or_else(bad)
-        };
-        let pos = || -> Result<f64, SlamError> {
-            num().and_then(|v| if v > 0.0 { Ok(v) } else { Err(bad()) })
-        };
-        let nonneg = || -> Result<f64, SlamError> {
-            num().and_then(|v| if v >= 0.0 { Ok(v) } else { Err(bad()) })
-        };
-        let count =
-            || -> Result<usize, SlamError> { value.trim().parse::<usize>().map_err(|_| bad()) };
-        let flag = || -> Result<bool, SlamError> {
-            match value.trim() {
-                "1" | "true" => Ok(true),
-                "0" | "false" => Ok(false),
-                _ => Err(bad()),
-            }
-        };
+        let p = ParamValue { key, value };
+        let bad = || p.bad();
+        // maxRange may be infinite (no limit); every other number is finite.
+        let num = || p.number(key == "maxRange");
+        let pos = || p.positive(key == "maxRange");
+        let nonneg = || p.non_negative();
+        let count = || p.count();
+        let flag = || p.flag();
         match key {
             "particles" => {
                 self.particles = count()?;

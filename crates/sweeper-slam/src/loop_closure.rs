@@ -166,32 +166,19 @@ pub const LOOP_PARAM_NAMES: &[&str] = &[
 impl LoopClosureConfig {
     /// Sets one parameter by name (see [`LOOP_PARAM_NAMES`]).
     pub fn set(&mut self, key: &str, value: &str) -> Result<(), SlamError> {
-        let bad = || SlamError::Param(format!("{key}={value}: not a valid value"));
-        let pos = || -> Result<f64, SlamError> {
-            value
-                .trim()
-                .parse::<f64>()
-                .ok()
-                .filter(|v| v.is_finite() && *v > 0.0)
-                .ok_or_else(bad)
-        };
+        let p = crate::config::ParamValue { key, value };
+        let pos = || p.positive(false);
+        let non_neg = || p.non_negative();
+        let flag = || p.flag();
         match key {
-            "loopClosure" => {
-                self.enabled = match value.trim() {
-                    "1" | "true" => true,
-                    "0" | "false" => false,
-                    _ => return Err(bad()),
-                }
-            }
+            "loopClosure" => self.enabled = flag()?,
             "loopMinScore" => self.min_score = pos()?,
             "loopSearchRadius" => self.search_radius_m = pos()?,
             "loopWindowXY" => self.window_xy_m = pos()?,
             "loopWindowYaw" => self.window_yaw_rad = pos()?,
             "loopMinTravel" => self.min_travel_m = pos()?,
             "loopSigma" => self.sigma_m = pos()?,
-            "loopSubmapNodes" => {
-                self.submap_half_nodes = value.trim().parse::<usize>().map_err(|_| bad())?
-            }
+            "loopSubmapNodes" => self.submap_half_nodes = p.count()?,
             "loopOdomSigmaXY" => self.odom_sigma_xy_m = pos()?,
             "loopOdomSigmaYaw" => self.odom_sigma_yaw_rad = pos()?,
             "loopClosureSigmaXY" => self.loop_sigma_xy_m = pos()?,
@@ -199,35 +186,15 @@ impl LoopClosureConfig {
             "loopHuber" => self.huber_c = pos()?,
             "loopLocalMinScore" => self.local_min_score = pos()?,
             "loopNearWindow" => {
-                let v: f64 = value.trim().parse().map_err(|_| bad())?;
-                if !(v.is_finite() && v >= 0.0) {
-                    return Err(bad());
-                }
+                let v = non_neg()?;
                 self.near_window_xy_m = v;
                 self.near_window_yaw_rad = v / 5.0;
             }
-            "loopMinFov" => {
-                let v: f64 = value.trim().parse().map_err(|_| bad())?;
-                if !(v.is_finite() && v >= 0.0) {
-                    return Err(bad());
-                }
-                self.min_fov_rad = v;
-            }
-            "loopSecondPass" => {
-                self.second_pass = match value.trim() {
-                    "1" | "true" => true,
-                    "0" | "false" => false,
-                    _ => return Err(bad()),
-                }
-            }
-            "loopLocalNodes" => {
-                self.local_nodes = value.trim().parse::<usize>().map_err(|_| bad())?
-            }
+            "loopMinFov" => self.min_fov_rad = non_neg()?,
+            "loopSecondPass" => self.second_pass = flag()?,
+            "loopLocalNodes" => self.local_nodes = p.count()?,
             "loopScanWindow" => {
-                let v: f64 = value.trim().parse().map_err(|_| bad())?;
-                if !(v.is_finite() && v >= 0.0) {
-                    return Err(bad());
-                }
+                let v = non_neg()?;
                 self.scan_window_xy_m = v;
                 self.scan_window_yaw_rad = v / 4.0;
             }

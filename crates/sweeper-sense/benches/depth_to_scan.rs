@@ -2,13 +2,15 @@
 //! with scan_height 480, < 20 µs with scan_height 1, one core).
 //!
 //! Uses the real TUM Freiburg 2 frame from ../shared/data/depth/ when present
-//! (a synthetic wall otherwise). Run: `cargo bench -p sweeper-sense --bench depth_to_scan`.
+//! (a synthetic wall otherwise); the millimetre rows (ROS 16UC1) use the same
+//! frame rescaled to mm. Run: `cargo bench -p sweeper-sense --bench depth_to_scan`.
 
 use criterion::{criterion_group, criterion_main, Criterion};
 use std::hint::black_box;
 use std::path::Path;
 use sweeper_sense::depth::{
-    depth_to_scan, read_depth_file, CameraIntrinsics, DepthImage, DepthToScan, DepthToScanConfig,
+    depth_to_scan, read_depth_file, CameraIntrinsics, DepthImage, DepthImageMm, DepthToScan,
+    DepthToScanConfig,
 };
 
 fn frame() -> DepthImage {
@@ -31,6 +33,8 @@ fn bench(c: &mut Criterion) {
         .expect("valid intrinsics");
     let img = frame();
     let raw = sweeper_sense::depth::file::to_u16(&img, 5000.0).expect("scale");
+    // The frame as an OpenNI driver would publish it: millimetres.
+    let mm = DepthImageMm::new(640, 480, raw.iter().map(|&r| r / 5).collect()).expect("size");
     for h in [480u32, 1] {
         let cfg = DepthToScanConfig::default().with_scan_height(h);
         // depth_to_scan keeps the last prepared conversion, so this is the
@@ -46,6 +50,25 @@ fn bench(c: &mut Criterion) {
                     .expect("converts")
             })
         });
+        c.bench_function(
+            &format!("DepthToScan::convert_mm 640x480 scan_height {h}"),
+            |b| {
+                b.iter(|| {
+                    conv.convert_mm_into(black_box(&mm), &mut scan)
+                        .expect("converts")
+                })
+            },
+        );
+        // What convert_mm saves: turning the whole image into metres first.
+        c.bench_function(
+            &format!("DepthImageMm::to_metres + convert 640x480 scan_height {h}"),
+            |b| {
+                b.iter(|| {
+                    conv.convert_into(&black_box(&mm).to_metres(), &mut scan)
+                        .expect("converts")
+                })
+            },
+        );
     }
     let cfg = DepthToScanConfig::default();
     c.bench_function(

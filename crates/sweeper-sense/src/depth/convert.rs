@@ -34,6 +34,7 @@
 
 use super::camera::CameraIntrinsics;
 use super::depth_image::DepthImage;
+use super::depth_image_mm::{mm_to_m, DepthImageMm};
 use super::error::DepthError;
 use crate::LaserScan;
 use std::ops::Range;
@@ -121,6 +122,14 @@ pub struct DepthToScan {
     /// Smallest depth of each column that can reach range_min (rounded down,
     /// and never below the smallest positive f32 so 0 never passes).
     col_zmin: Vec<f32>,
+    /// The same threshold for millimetre images: the smallest mm ≥ 1 whose
+    /// [`mm_to_m`] is ≥ `col_zmin` (so mm ≥ it ⇔ metres ≥ `col_zmin`), or
+    /// u16::MAX when no u16 qualifies (then `col_mm_max_counts` is false).
+    col_mm_min: Vec<u16>,
+    /// Whether a 65535 mm pixel of the column passes `col_zmin` and is not
+    /// beyond range_max: only then can a millimetre column minimum of
+    /// u16::MAX (also pass 1's "nothing passed") be a real return.
+    col_mm_max_counts: Vec<bool>,
 }
 
 /// Bearing (laser frame) of column `u`: −atan2(u − cx, fx).
@@ -137,6 +146,24 @@ fn f32_at_or_below(x: f64) -> f32 {
     } else {
         f32::from_bits(f.to_bits() - 1)
     }
+}
+
+/// The smallest millimetre depth ≥ 1 whose metres reach `zmin_m` (> 0), or
+/// `None` when even u16::MAX falls short. Exact: starts from ⌈1000·zmin⌉ and
+/// steps to the boundary with [`mm_to_m`] itself.
+fn mm_threshold(zmin_m: f32) -> Option<u16> {
+    if mm_to_m(u16::MAX) < zmin_m {
+        return None;
+    }
+    let mut t = (zmin_m as f64 * 1000.0).ceil().clamp(1.0, u16::MAX as f64) as u16;
+    while t > 1 && mm_to_m(t - 1) >= zmin_m {
+        t -= 1;
+    }
+    // Terminates: mm_to_m(u16::MAX) >= zmin_m.
+    while mm_to_m(t) < zmin_m {
+        t += 1;
+    }
+    Some(t)
 }
 
 /// Resolves the row selection against an image height.
@@ -236,6 +263,8 @@ impl DepthToScan {
         let mut col_beam = Vec::with_capacity(w);
         let mut col_k = Vec::with_capacity(w);
         let mut col_zmin = Vec::with_capacity(w);
+        let mut col_mm_min = Vec::with_capacity(w);
+        let mut col_mm_max_counts = Vec::with_capacity(w);
         for u in 0..w {
             let theta = column_angle(u as f64, camera);
             let n = ((theta - angle_min) / angle_increment + INDEX_GUARD).floor();
@@ -243,7 +272,11 @@ impl DepthToScan {
             let t = (u as f64 - camera.cx) / camera.fx;
             let k = (1.0 + t * t).sqrt();
             col_k.push(k);
-            col_zmin.push(f32_at_or_below(rmin / k).max(f32::from_bits(1)));
+            let zmin = f32_at_or_below(rmin / k).max(f32::from_bits(1));
+            col_zmin.push(zmin);
+            let mm_min = mm_threshold(zmin);
+            col_mm_min.push(mm_min.unwrap_or(u16::MAX));
+            col_mm_max_counts.push(mm_min.is_some() && mm_to_m(u16::MAX) as f64 * k <= rmax);
         }
         Ok(Self {
             camera: *camera,
@@ -258,6 +291,8 @@ impl DepthToScan {
             col_beam,
             col_k,
             col_zmin,
+            col_mm_min,
+            col_mm_max_counts,
         })
     }
 
@@ -303,23 +338,82 @@ impl DepthToScan {
     /// Converts one depth image into `scan`, reusing its buffer (geometry
     /// fields are overwritten).
     pub fn convert_into(&self, image: &DepthImage, scan: &mut LaserScan) -> Result<(), DepthError> {
-        if image.width() != self.camera.width || image.height() != self.camera.height {
-            return Err(DepthError::SizeMismatch {
-                image_width: image.width(),
-                image_height: image.height(),
-                camera_width: self.camera.width,
-                camera_height: self.camera.height,
-            });
-        }
+        self.check_size(image.width(), image.height())?;
         let w = self.camera.width as usize;
         let data = image.data();
         // Pass 1: per column, the smallest depth that can be in range. Range
         // is z·k with k fixed per column, so the nearest range of a column is
         // k times its smallest depth ≥ range_min/k; the upper limit can wait.
-        let mut zmin = vec![f32::INFINITY; w];
+        let mut zmin = vec![<f32 as DepthPixel>::NONE; w];
         let rows = self.rows.start as usize..self.rows.end as usize;
         column_minima(&mut zmin, &self.col_zmin, data, w, rows);
-        // Pass 2: columns → beams, exact range test in f64.
+        // +∞ is never a valid depth, so "nothing passed" is unambiguous.
+        self.ranges_from_minima(&zmin, data, w, |_| false, scan);
+        Ok(())
+    }
+
+    /// Converts one 16-bit millimetre image (ROS 16UC1, what the Kinect's
+    /// OpenNI driver publishes): the same scan, bit for bit, as
+    /// [`Self::convert`] of [`DepthImageMm::to_metres`].
+    pub fn convert_mm(&self, image: &DepthImageMm) -> Result<LaserScan, DepthError> {
+        let mut scan = self.empty_scan();
+        self.convert_mm_into(image, &mut scan)?;
+        Ok(scan)
+    }
+
+    /// [`Self::convert_mm`] into `scan`, reusing its buffer (geometry fields
+    /// are overwritten). Never builds the metre image: pass 1 takes the
+    /// per-column minimum in u16 against the millimetre threshold, and only
+    /// the minima become metres. Because [`mm_to_m`] is monotone, the metres
+    /// of the smallest passing millimetre value are the smallest passing
+    /// metres (min-then-convert = convert-then-min), and mm ≥ the threshold
+    /// exactly when its metres pass the f32 threshold; pass 2 is shared.
+    pub fn convert_mm_into(
+        &self,
+        image: &DepthImageMm,
+        scan: &mut LaserScan,
+    ) -> Result<(), DepthError> {
+        self.check_size(image.width(), image.height())?;
+        let w = self.camera.width as usize;
+        let data = image.data();
+        let mut mm_min = vec![<u16 as DepthPixel>::NONE; w];
+        let rows = self.rows.start as usize..self.rows.end as usize;
+        column_minima(&mut mm_min, &self.col_mm_min, data, w, rows.clone());
+        // A minimum of u16::MAX is "nothing passed" unless a 65535 mm pixel
+        // could be a return (range_max ≳ 65 m) and the column holds one.
+        let max_is_data = |u: usize| {
+            self.col_mm_max_counts.get(u).copied().unwrap_or(false)
+                && rows.clone().any(|v| data.get(v * w + u) == Some(&u16::MAX))
+        };
+        self.ranges_from_minima(&mm_min, data, w, max_is_data, scan);
+        Ok(())
+    }
+
+    /// The image must have the camera's size.
+    fn check_size(&self, width: u32, height: u32) -> Result<(), DepthError> {
+        if width != self.camera.width || height != self.camera.height {
+            return Err(DepthError::SizeMismatch {
+                image_width: width,
+                image_height: height,
+                camera_width: self.camera.width,
+                camera_height: self.camera.height,
+            });
+        }
+        Ok(())
+    }
+
+    /// Pass 2, shared by both encodings: column minima → beams, exact range
+    /// test in f64. `none_is_data(u)` says whether a minimum equal to
+    /// `P::NONE` is nevertheless a real pixel of column `u`.
+    #[inline(always)]
+    fn ranges_from_minima<P: DepthPixel>(
+        &self,
+        minima: &[P],
+        data: &[P],
+        w: usize,
+        none_is_data: impl Fn(usize) -> bool,
+        scan: &mut LaserScan,
+    ) {
         scan.angle_min = self.angle_min;
         scan.angle_max = self.angle_max;
         scan.angle_increment = self.angle_increment;
@@ -327,12 +421,15 @@ impl DepthToScan {
         scan.range_max = self.range_max_m;
         scan.ranges.clear();
         scan.ranges.resize(self.beams, f32::INFINITY);
-        for (u, &z) in zmin.iter().enumerate() {
-            if !z.is_finite() {
+        for ((u, &m), (&k, &n)) in minima
+            .iter()
+            .enumerate()
+            .zip(self.col_k.iter().zip(&self.col_beam))
+        {
+            if m.is_none() && !none_is_data(u) {
                 continue;
             }
-            let k = self.col_k[u];
-            let mut r = z as f64 * k;
+            let mut r = m.metres() as f64 * k;
             if r < self.range_min_m {
                 // The rounded-down threshold let in a depth a hair below
                 // range_min: redo this column exactly.
@@ -344,24 +441,22 @@ impl DepthToScan {
             if r > self.range_max_m {
                 continue;
             }
-            let n = self.col_beam[u] as usize;
             let rf = r as f32;
-            if let Some(slot) = scan.ranges.get_mut(n) {
+            if let Some(slot) = scan.ranges.get_mut(n as usize) {
                 if rf < *slot {
                     *slot = rf;
                 }
             }
         }
-        Ok(())
     }
 
     /// Nearest range in [range_min, range_max] of column `u` over the rows
     /// used, evaluated pixel by pixel.
-    fn exact_column(&self, data: &[f32], u: usize, w: usize) -> Option<f64> {
-        let k = self.col_k[u];
+    fn exact_column<P: DepthPixel>(&self, data: &[P], u: usize, w: usize) -> Option<f64> {
+        let k = *self.col_k.get(u)?;
         let mut best: Option<f64> = None;
         for v in self.rows.clone() {
-            let z = *data.get(v as usize * w + u)?;
+            let z = data.get(v as usize * w + u)?.metres();
             if !DepthImage::is_valid_depth(z) {
                 continue;
             }
@@ -374,10 +469,92 @@ impl DepthToScan {
     }
 }
 
+/// A depth pixel encoding the conversion works on: metres in f32 or
+/// millimetres in u16 (ROS 32FC1 / 16UC1). Pass 1 and pass 2 are written
+/// once over it.
+trait DepthPixel: Copy {
+    /// Pass 1's accumulator start, "no pixel passed".
+    const NONE: Self;
+    /// Whether a pass-1 minimum is [`Self::NONE`].
+    fn is_none(self) -> bool;
+    /// The depth in metres.
+    fn metres(self) -> f32;
+    /// `self` if it passes the column threshold `lo`, else NONE
+    /// (branch-free).
+    fn gate(self, lo: Self) -> Self;
+    /// The smaller of two gated values (one vector min instruction).
+    fn min2(self, other: Self) -> Self;
+}
+
+impl DepthPixel for f32 {
+    const NONE: Self = f32::INFINITY;
+
+    #[inline(always)]
+    fn is_none(self) -> bool {
+        // Only NONE (+∞) can come out of pass 1; NaN never passes the gate.
+        !self.is_finite()
+    }
+
+    #[inline(always)]
+    fn metres(self) -> f32 {
+        self
+    }
+
+    /// NaN, 0 and negative depths fail `z >= lo` (lo > 0), so holes never
+    /// count.
+    #[inline(always)]
+    fn gate(self, lo: Self) -> Self {
+        if self >= lo {
+            self
+        } else {
+            f32::INFINITY
+        }
+    }
+
+    /// min without NaN handling (neither argument is NaN here), so it
+    /// compiles to one vector min instruction.
+    #[inline(always)]
+    fn min2(self, other: Self) -> Self {
+        if other < self {
+            other
+        } else {
+            self
+        }
+    }
+}
+
+impl DepthPixel for u16 {
+    const NONE: Self = u16::MAX;
+
+    #[inline(always)]
+    fn is_none(self) -> bool {
+        self == Self::NONE
+    }
+
+    #[inline(always)]
+    fn metres(self) -> f32 {
+        mm_to_m(self)
+    }
+
+    /// Holes (0) fail `mm >= lo` (lo ≥ 1).
+    #[inline(always)]
+    fn gate(self, lo: Self) -> Self {
+        if self >= lo {
+            self
+        } else {
+            u16::MAX
+        }
+    }
+
+    #[inline(always)]
+    fn min2(self, other: Self) -> Self {
+        self.min(other)
+    }
+}
+
 /// Smallest depth ≥ `lo[u]` per column `u` over `rows` of the row-major
-/// `data` (`w` columns), folded into `acc`. NaN, 0 and negative depths fail
-/// `z >= lo` (lo > 0), so holes never count.
-fn column_minima(acc: &mut [f32], lo: &[f32], data: &[f32], w: usize, rows: Range<usize>) {
+/// `data` (`w` columns), folded into `acc` (see [`DepthPixel::gate`]).
+fn column_minima<P: DepthPixel>(acc: &mut [P], lo: &[P], data: &[P], w: usize, rows: Range<usize>) {
     #[cfg(target_arch = "x86_64")]
     {
         if std::arch::is_x86_feature_detected!("avx2") {
@@ -390,44 +567,30 @@ fn column_minima(acc: &mut [f32], lo: &[f32], data: &[f32], w: usize, rows: Rang
     column_minima_body(acc, lo, data, w, rows);
 }
 
-/// [`column_minima_body`] compiled for AVX2 (8 columns per instruction).
+/// [`column_minima_body`] compiled for AVX2 (8 f32 or 16 u16 columns per
+/// instruction).
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
-unsafe fn column_minima_avx2(
-    acc: &mut [f32],
-    lo: &[f32],
-    data: &[f32],
+unsafe fn column_minima_avx2<P: DepthPixel>(
+    acc: &mut [P],
+    lo: &[P],
+    data: &[P],
     w: usize,
     rows: Range<usize>,
 ) {
     column_minima_body(acc, lo, data, w, rows);
 }
 
-/// The depth if it passes the threshold, +∞ otherwise (branch-free).
-#[inline(always)]
-fn gate(z: f32, lo: f32) -> f32 {
-    if z >= lo {
-        z
-    } else {
-        f32::INFINITY
-    }
-}
-
-/// min without NaN handling (neither argument is NaN here), so it compiles to
-/// one vector min instruction.
-#[inline(always)]
-fn min2(a: f32, b: f32) -> f32 {
-    if b < a {
-        b
-    } else {
-        a
-    }
-}
-
 /// Plain Rust written so the compiler vectorises it: four rows per sweep
 /// keep the accumulator traffic at a quarter.
 #[inline(always)]
-fn column_minima_body(acc: &mut [f32], lo: &[f32], data: &[f32], w: usize, rows: Range<usize>) {
+fn column_minima_body<P: DepthPixel>(
+    acc: &mut [P],
+    lo: &[P],
+    data: &[P],
+    w: usize,
+    rows: Range<usize>,
+) {
     let (Some(acc), Some(lo)) = (acc.get_mut(..w), lo.get(..w)) else {
         return;
     };
@@ -440,18 +603,18 @@ fn column_minima_body(acc: &mut [f32], lo: &[f32], data: &[f32], w: usize, rows:
         };
         let quads = r0.iter().zip(r1).zip(r2).zip(r3);
         for ((a, &l), (((&z0, &z1), &z2), &z3)) in acc.iter_mut().zip(lo).zip(quads) {
-            let m = min2(
-                min2(gate(z0, l), gate(z1, l)),
-                min2(gate(z2, l), gate(z3, l)),
-            );
-            *a = min2(*a, m);
+            let m = z0
+                .gate(l)
+                .min2(z1.gate(l))
+                .min2(z2.gate(l).min2(z3.gate(l)));
+            *a = a.min2(m);
         }
         v += 4;
     }
     while v < rows.end {
         let Some(r) = row(v) else { return };
         for ((a, &l), &z) in acc.iter_mut().zip(lo).zip(r) {
-            *a = min2(*a, gate(z, l));
+            *a = a.min2(z.gate(l));
         }
         v += 1;
     }
@@ -778,6 +941,310 @@ mod tests {
             column_minima(&mut dispatched, &lo, &data, w, rows.clone());
             assert_eq!(plain, naive, "rows {rows:?}");
             assert_eq!(dispatched, naive, "rows {rows:?}");
+        }
+    }
+
+    /// A small deterministic generator (no test dependency needed).
+    struct Lcg(u64);
+
+    impl Lcg {
+        fn next(&mut self) -> u32 {
+            self.0 = self
+                .0
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (self.0 >> 33) as u32
+        }
+
+        /// Uniform in lo..=hi (clamped to u16).
+        fn mm_near(&mut self, centre: f64, spread: i64) -> u16 {
+            let d = (self.next() as i64 % (2 * spread + 1)) - spread;
+            (centre.round() as i64 + d).clamp(0, u16::MAX as i64) as u16
+        }
+    }
+
+    /// Random millimetre images for `conv`: holes, uniform values, 65535,
+    /// and values within a few mm of 0.8 m, 6 m, each column's threshold
+    /// and each column's range_min / range_max boundaries.
+    fn random_mm(conv: &DepthToScan, rng: &mut Lcg) -> DepthImageMm {
+        let (w, h) = (conv.camera.width, conv.camera.height);
+        let mut img = DepthImageMm::filled(w, h, 0);
+        for v in 0..h {
+            for u in 0..w {
+                let c = u as usize;
+                let k = conv.col_k[c];
+                let mm = match rng.next() % 12 {
+                    0 | 1 => 0,
+                    2 => (rng.next() % 65536) as u16,
+                    3 => u16::MAX - (rng.next() % 2) as u16,
+                    4 => rng.mm_near(800.0, 3),
+                    5 => rng.mm_near(6000.0, 3),
+                    6 | 7 => rng.mm_near(conv.col_mm_min[c] as f64, 2),
+                    8 => rng.mm_near(conv.range_min_m / k * 1000.0, 2),
+                    9 | 10 => rng.mm_near(conv.range_max_m / k * 1000.0, 2),
+                    _ => (rng.next() % 7000) as u16,
+                };
+                img.set(u, v, mm);
+            }
+        }
+        img
+    }
+
+    fn assert_same_scan_bits(a: &LaserScan, b: &LaserScan, what: &str) {
+        assert_eq!(a.angle_min.to_bits(), b.angle_min.to_bits(), "{what}");
+        assert_eq!(a.angle_max.to_bits(), b.angle_max.to_bits(), "{what}");
+        assert_eq!(a.angle_increment.to_bits(), b.angle_increment.to_bits());
+        assert_eq!(a.range_min.to_bits(), b.range_min.to_bits(), "{what}");
+        assert_eq!(a.range_max.to_bits(), b.range_max.to_bits(), "{what}");
+        assert_eq!(a.ranges.len(), b.ranges.len(), "{what}");
+        for (i, (x, y)) in a.ranges.iter().zip(&b.ranges).enumerate() {
+            assert_eq!(x.to_bits(), y.to_bits(), "{what}: beam {i}: {x} vs {y}");
+        }
+    }
+
+    #[test]
+    fn mm_thresholds_are_exact() {
+        let k = cam();
+        for (rmin, rmax) in [
+            (0.8, 6.0),
+            (0.45, 10.0),
+            (0.0, 2.0),
+            (1e-4, 3.0),
+            (65.6, 80.0),
+        ] {
+            let cfg = DepthToScanConfig {
+                range_min_m: rmin,
+                range_max_m: rmax,
+                ..DepthToScanConfig::default()
+            };
+            let conv = DepthToScan::new(&k, &cfg).unwrap();
+            for u in 0..640 {
+                let (zmin, t) = (conv.col_zmin[u], conv.col_mm_min[u]);
+                match mm_threshold(zmin) {
+                    Some(t2) => {
+                        assert_eq!(t, t2);
+                        assert!(t >= 1 && mm_to_m(t) >= zmin);
+                        assert!(t == 1 || mm_to_m(t - 1) < zmin, "column {u}");
+                    }
+                    None => {
+                        assert!(mm_to_m(u16::MAX) < zmin);
+                        assert_eq!(t, u16::MAX);
+                        assert!(!conv.col_mm_max_counts[u]);
+                    }
+                }
+            }
+        }
+        // Every u16 against a ladder of thresholds, by brute force.
+        for zmin in [
+            f32::from_bits(1),
+            1e-4,
+            0.0005,
+            0.0015,
+            0.8,
+            0.80049,
+            6.0,
+            65.535,
+            65.5351,
+        ] {
+            let brute = (1..=u16::MAX).find(|&mm| mm_to_m(mm) >= zmin);
+            assert_eq!(mm_threshold(zmin), brute, "{zmin}");
+        }
+    }
+
+    #[test]
+    fn u16_column_minima_kernels_agree_with_a_plain_loop() {
+        let (w, h) = (53usize, 13usize);
+        let mut rng = Lcg(99);
+        let data: Vec<u16> = (0..w * h)
+            .map(|_| match rng.next() % 6 {
+                0 => 0,
+                1 => u16::MAX,
+                _ => (rng.next() % 9000) as u16,
+            })
+            .collect();
+        let lo: Vec<u16> = (0..w).map(|u| 1 + u as u16 * 97).collect();
+        for rows in [0..h, 2..9, 3..4, 5..5, 1..12] {
+            let mut naive = vec![u16::MAX; w];
+            for v in rows.clone() {
+                for u in 0..w {
+                    let z = data[v * w + u];
+                    if z >= lo[u] && z < naive[u] {
+                        naive[u] = z;
+                    }
+                }
+            }
+            let mut plain = vec![u16::MAX; w];
+            column_minima_body(&mut plain, &lo, &data, w, rows.clone());
+            let mut dispatched = vec![u16::MAX; w];
+            column_minima(&mut dispatched, &lo, &data, w, rows.clone());
+            assert_eq!(plain, naive, "rows {rows:?}");
+            assert_eq!(dispatched, naive, "rows {rows:?}");
+        }
+    }
+
+    #[test]
+    fn convert_mm_is_convert_of_to_metres_bit_for_bit() {
+        // Small cameras (many images) and the full TUM camera.
+        let small = CameraIntrinsics::new(37, 11, 30.0, 30.5, 20.3, 4.7).unwrap();
+        let tiny = CameraIntrinsics::new(5, 3, 4.0, 4.0, 1.1, 1.2).unwrap();
+        let full = cam();
+        let rows_for = |h: u32| {
+            vec![
+                ScanRows::Centered { scan_height: 1 },
+                ScanRows::Centered { scan_height: h },
+                ScanRows::Centered {
+                    scan_height: (h / 2).max(1),
+                },
+                ScanRows::Ros { scan_height: 1 },
+                ScanRows::Ros {
+                    scan_height: (h / 3).max(1),
+                },
+                ScanRows::Band {
+                    first_row: 0,
+                    rows: h,
+                },
+                ScanRows::Band {
+                    first_row: h / 3,
+                    rows: 3.min(h - h / 3),
+                },
+                ScanRows::Band {
+                    first_row: h - 1,
+                    rows: 1,
+                },
+            ]
+        };
+        let limits = [
+            (0.8, 6.0),
+            (0.45, 10.0),
+            (0.0, 2.0),
+            (0.3, 70.0),
+            (0.5, 200.0),
+        ];
+        let mut rng = Lcg(2026);
+        let mut compared = 0usize;
+        let mut returns = 0usize;
+        for (camera, images) in [(tiny, 40), (small, 12), (full, 1)] {
+            let w = camera.width as usize;
+            for rows in rows_for(camera.height) {
+                for beams in [None, Some(2), Some(w / 3 + 2), Some(3 * w)] {
+                    for (rmin, rmax) in limits {
+                        let cfg = DepthToScanConfig {
+                            range_min_m: rmin,
+                            range_max_m: rmax,
+                            rows,
+                            beams,
+                        };
+                        let Ok(conv) = DepthToScan::new(&camera, &cfg) else {
+                            // Only ROS row choices may be refused here.
+                            assert!(matches!(rows, ScanRows::Ros { .. }));
+                            continue;
+                        };
+                        let mut scan_mm = conv.empty_scan();
+                        for _ in 0..images {
+                            let img = random_mm(&conv, &mut rng);
+                            let want = conv.convert(&img.to_metres()).unwrap();
+                            let got = conv.convert_mm(&img).unwrap();
+                            assert_same_scan_bits(&got, &want, &format!("{cfg:?}"));
+                            // The reusing form, with a dirty buffer.
+                            scan_mm.ranges.iter_mut().for_each(|r| *r = 0.5);
+                            conv.convert_mm_into(&img, &mut scan_mm).unwrap();
+                            assert_same_scan_bits(&scan_mm, &want, "convert_mm_into");
+                            compared += 1;
+                            returns += want.ranges.iter().filter(|r| r.is_finite()).count();
+                        }
+                    }
+                }
+            }
+        }
+        // The test exercises real returns, not empty scans.
+        assert!(compared > 1000, "{compared}");
+        assert!(
+            returns > 10 * compared,
+            "{returns} returns in {compared} scans"
+        );
+    }
+
+    #[test]
+    fn convert_mm_edge_cases() {
+        let k = CameraIntrinsics::new(4, 3, 500.0, 500.0, 0.5, 1.0).unwrap();
+        let band = |rmin, rmax| DepthToScanConfig {
+            range_min_m: rmin,
+            range_max_m: rmax,
+            rows: ScanRows::Band {
+                first_row: 0,
+                rows: 3,
+            },
+            beams: None,
+        };
+        let check = |cfg: &DepthToScanConfig, img: &DepthImageMm| {
+            let conv = DepthToScan::new(&k, cfg).unwrap();
+            let got = conv.convert_mm(img).unwrap();
+            let want = conv.convert(&img.to_metres()).unwrap();
+            assert_same_scan_bits(&got, &want, &format!("{cfg:?} {:?}", img.data()));
+            got
+        };
+        // 65535 mm (the pass-1 "nothing" value) as a real return when
+        // range_max allows it, and ignored when it does not.
+        let mut img = DepthImageMm::filled(4, 3, 0);
+        img.set(1, 2, u16::MAX);
+        img.set(2, 0, u16::MAX);
+        img.set(2, 1, 3000);
+        let far = check(&band(0.5, 100.0), &img);
+        let conv = DepthToScan::new(&k, &band(0.5, 100.0)).unwrap();
+        let b1 = conv.column_beam(1).unwrap();
+        assert!((far.ranges[b1] - 65.535).abs() < 1e-3, "{}", far.ranges[b1]);
+        let b2 = conv.column_beam(2).unwrap();
+        assert!((far.ranges[b2] - 3.0).abs() < 1e-3);
+        let near = check(&band(0.5, 10.0), &img);
+        assert_eq!(near.ranges[b1], f32::INFINITY);
+        // A range_min no u16 reaches: nothing, not 65535.
+        assert!(check(&band(66.0, 100.0), &img)
+            .ranges
+            .iter()
+            .all(|r| *r == f32::INFINITY));
+        // The exact-column path: range_min a hair above 1 m · k of column
+        // 1, so 1000 mm passes the rounded-down threshold but is out of
+        // range and the farther 1500 mm pixel is the return.
+        let k1 = DepthToScan::new(&k, &band(0.5, 10.0)).unwrap().col_k[1];
+        let rmin = k1 * (1.0 + 1e-9);
+        let conv = DepthToScan::new(&k, &band(rmin, 10.0)).unwrap();
+        assert_eq!(conv.col_mm_min[1], 1000);
+        let mut img = DepthImageMm::filled(4, 3, 0);
+        img.set(1, 0, 1000);
+        img.set(1, 2, 1500);
+        let s = check(&band(rmin, 10.0), &img);
+        assert_eq!(
+            s.ranges[conv.column_beam(1).unwrap()],
+            (1.5f32 as f64 * k1) as f32
+        );
+        // Empty and all-holes images.
+        assert!(check(&band(0.0, 5.0), &DepthImageMm::filled(4, 3, 0))
+            .ranges
+            .iter()
+            .all(|r| *r == f32::INFINITY));
+        check(&band(0.0, 5.0), &DepthImageMm::filled(4, 3, 1));
+    }
+
+    #[test]
+    fn convert_mm_size_mismatch_is_the_same_error() {
+        let k = cam();
+        let conv = DepthToScan::new(&k, &DepthToScanConfig::default()).unwrap();
+        for (w, h) in [(320, 240), (640, 479), (641, 480), (0, 0)] {
+            let img = DepthImageMm::filled(w, h, 1000);
+            let e_mm = conv.convert_mm(&img).unwrap_err();
+            let e_m = conv.convert(&img.to_metres()).unwrap_err();
+            assert!(matches!(
+                e_mm,
+                DepthError::SizeMismatch {
+                    image_width,
+                    image_height,
+                    camera_width: 640,
+                    camera_height: 480,
+                } if (image_width, image_height) == (w, h)
+            ));
+            assert_eq!(e_mm.to_string(), e_m.to_string());
+            let mut scan = conv.empty_scan();
+            assert!(conv.convert_mm_into(&img, &mut scan).is_err());
         }
     }
 

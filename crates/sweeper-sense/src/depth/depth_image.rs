@@ -64,13 +64,20 @@ impl DepthImage {
                 height,
             });
         }
-        let mut data_m = Vec::with_capacity(expected);
+        Ok(Self::from_u16_trusted(width, height, raw, units_per_m))
+    }
+
+    /// [`Self::from_u16`] for callers that guarantee `raw.len()` =
+    /// width·height and a finite positive scale (e.g. a `DepthImageMm`).
+    pub(crate) fn from_u16_trusted(width: u32, height: u32, raw: &[u16], units_per_m: f64) -> Self {
+        debug_assert_eq!(raw.len(), width as usize * height as usize);
+        let mut data_m = Vec::with_capacity(raw.len());
         scale_u16(&mut data_m, raw, units_per_m);
-        Ok(Self {
+        Self {
             width,
             height,
             data_m,
-        })
+        }
     }
 
     pub fn width(&self) -> u32 {

@@ -19,6 +19,7 @@
 pub mod camera;
 pub mod convert;
 pub mod depth_image;
+pub mod depth_image_mm;
 pub mod error;
 pub mod file;
 pub mod kinect;
@@ -26,6 +27,7 @@ pub mod kinect;
 pub use camera::CameraIntrinsics;
 pub use convert::{depth_to_scan, DepthToScan, DepthToScanConfig, ScanRows};
 pub use depth_image::DepthImage;
+pub use depth_image_mm::{mm_to_m, DepthImageMm};
 pub use error::DepthError;
 pub use file::{read_depth_file, DepthFileFormat};
 pub use kinect::{KinectResolution, KinectV1};

@@ -18,7 +18,7 @@ use std::hint::black_box;
 use std::time::Instant;
 use sweeper_map::Pose2;
 use sweeper_sense::depth::depth_to_scan;
-use sweeper_sim::kinect::{Kinect, KinectConfig, KinectRender};
+use sweeper_sim::kinect::{Kinect, KinectConfig, KinectImage, KinectRender};
 use sweeper_sim::lidar::LidarConfig;
 use sweeper_sim::noise::DepthNoise;
 use sweeper_sim::record::{record, RecordConfig};
@@ -113,18 +113,18 @@ fn sensors(c: &mut Criterion) {
         b.iter(|| {
             frame += 1;
             k.render(&world, &pose, &DepthNoise::OFF, frame);
-            black_box(k.image().data()[0])
+            black_box(matches!(k.image(), KinectImage::Millimetres(_)))
         })
     });
     g.bench_function("kinect_full_render_noisy", |b| {
         b.iter(|| {
             frame += 1;
             k.render(&world, &pose, &noise.depth, frame);
-            black_box(k.image().data()[0])
+            black_box(matches!(k.image(), KinectImage::Millimetres(_)))
         })
     });
     let cfg = KinectConfig::default();
-    let image = k.image().clone();
+    let image = k.image().to_metres();
     g.bench_function("depth_to_scan_of_the_full_image", |b| {
         b.iter(|| black_box(depth_to_scan(&image, &cfg.camera, &cfg.scan).unwrap()))
     });

@@ -85,6 +85,9 @@
 use crate::noise::DepthNoise;
 use std::sync::OnceLock;
 
+mod mm;
+pub use mm::{ctrl_of, metres_to_mm, MmNoise, MmParams, MmRow, CTRL_FACE};
+
 /// SplitMix64's output function.
 #[inline(always)]
 pub fn mix64(mut z: u64) -> u64 {
@@ -376,14 +379,15 @@ impl Dropout {
         }
     }
 
-    /// Zeroes the dropped pixels of a row whose stream key is `key`.
-    fn apply(&self, key: u64, out: &mut [f32]) {
+    /// Zeroes the dropped pixels of a row whose stream key is `key` (depths
+    /// in metres or millimetres: 0 is no data in both).
+    fn apply<T: Copy + Default>(&self, key: u64, out: &mut [T]) {
         let n = out.len();
         if n == 0 || self.p <= 0.0 {
             return;
         }
         if self.p >= 1.0 {
-            out.fill(0.0);
+            out.fill(T::default());
             return;
         }
         let mut rng = SplitMix(mix64(key ^ DROPOUT_TAG));
@@ -414,7 +418,7 @@ impl Dropout {
                     got += 1;
                     if drop_drawn {
                         if let Some(o) = out.get_mut(i) {
-                            *o = 0.0;
+                            *o = T::default();
                         }
                     }
                 }
@@ -423,7 +427,7 @@ impl Dropout {
         if !drop_drawn {
             for (i, o) in out.iter_mut().enumerate() {
                 if taken[i / 64] >> (i % 64) & 1 == 0 {
-                    *o = 0.0;
+                    *o = T::default();
                 }
             }
         }
@@ -460,6 +464,8 @@ pub struct DepthSampler {
     mm_span: u32,
     mm_any: bool,
     dropout: Dropout,
+    /// The integer millimetre kernel's noise ([`mm`]), when it has one.
+    mm: Option<MmNoise>,
 }
 
 impl DepthSampler {
@@ -489,7 +495,7 @@ impl DepthSampler {
         }
         let mm_any = k_min <= k_max && metres(k_min) >= z_min && metres(k_max) <= z_max;
         let mm_lo = MM_BASE.to_bits().wrapping_add(k_min as u32);
-        DepthSampler {
+        let mut sampler = DepthSampler {
             noise,
             z_min,
             z_max,
@@ -507,7 +513,10 @@ impl DepthSampler {
             mm_span: if mm_any { (k_max - k_min) as u32 } else { 0 },
             mm_any,
             dropout: Dropout::new(noise.dropout),
-        }
+            mm: None,
+        };
+        sampler.mm = MmNoise::new(&sampler);
+        sampler
     }
 
     /// True when the noise changes anything (otherwise use [`Self::clean_row`]).

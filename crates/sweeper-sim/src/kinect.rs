@@ -57,14 +57,16 @@
 //! dominating). `cargo bench -p sweeper-sim --bench sim` prints both laps,
 //! and the CPU time per frame of each sensor setting.
 
-use crate::depth_sampler::{stream_key, DepthSampler};
+use crate::depth_sampler::{
+    ctrl_of, metres_to_mm, stream_key, DepthSampler, MmParams, MmRow, CTRL_FACE,
+};
 use crate::noise::DepthNoise;
 use crate::raycast::{walk_hits_many, CellCrossing, RayHits, RaySpec};
 use crate::world::{Extent, World};
 use sweeper_map::Pose2;
 use sweeper_sense::depth::{
-    CameraIntrinsics, DepthError, DepthImage, DepthToScan, DepthToScanConfig, KinectResolution,
-    KinectV1,
+    CameraIntrinsics, DepthError, DepthImage, DepthImageMm, DepthToScan, DepthToScanConfig,
+    KinectResolution, KinectV1,
 };
 use sweeper_sense::LaserScan;
 
@@ -137,12 +139,149 @@ struct Scratch {
     planes: Vec<(u32, Option<(usize, usize)>)>,
 }
 
-/// A column starts seeing something at a row: depth = a + b·(1/slope).
+/// A column starts seeing something at a row: depth = a + b·(1/slope);
+/// `plane` is the frame's index of the horizontal surface seen (1, 2, …;
+/// 0 for a face).
 #[derive(Debug, Clone, Copy)]
 struct Start {
     col: u32,
     a: f32,
     b: f32,
+    plane: u16,
+}
+
+/// The last frame's image: in millimetres when the noise rounds to them
+/// (ROS 16UC1, as the OpenNI driver publishes it), else in metres.
+#[derive(Debug, Clone, Copy)]
+pub enum KinectImage<'a> {
+    Metres(&'a DepthImage),
+    Millimetres(&'a DepthImageMm),
+}
+
+impl KinectImage<'_> {
+    /// The image in metres (a copy; millimetres as every 16-bit image is
+    /// read, [`sweeper_sense::depth::mm_to_m`]).
+    pub fn to_metres(&self) -> DepthImage {
+        match self {
+            KinectImage::Metres(m) => (*m).clone(),
+            KinectImage::Millimetres(mm) => mm.to_metres(),
+        }
+    }
+
+    /// Number of pixels with data.
+    pub fn valid_count(&self) -> usize {
+        match self {
+            KinectImage::Metres(m) => m.valid_count(),
+            KinectImage::Millimetres(mm) => mm.valid_count(),
+        }
+    }
+}
+
+/// The integer millimetre kernel's per-column state while the image is
+/// filled row by row ([`crate::depth_sampler::MmRow`]).
+#[derive(Debug, Clone, Default)]
+struct MmColumns {
+    z_mm: Vec<u16>,
+    frac: Vec<i16>,
+    scale: Vec<i16>,
+    plane: Vec<u16>,
+    ctrl: Vec<u16>,
+    /// Per surface index: b = h − height, and how many columns see it in
+    /// the current row.
+    plane_b: Vec<f32>,
+    active: Vec<u32>,
+    /// The current row's surface table.
+    table: Vec<MmParams>,
+}
+
+impl MmColumns {
+    fn reset(&mut self, w: usize, planes: &[(u32, Option<(usize, usize)>)]) {
+        self.z_mm.clear();
+        self.z_mm.resize(w, 0);
+        self.frac.clear();
+        self.frac.resize(w, 0);
+        self.scale.clear();
+        self.scale.resize(w, 0);
+        self.plane.clear();
+        self.plane.resize(w, 0);
+        self.ctrl.clear();
+        self.ctrl.resize(w, CTRL_FACE);
+        self.plane_b.clear();
+        self.plane_b.push(0.0);
+        self.plane_b
+            .extend(planes.iter().map(|&(key, _)| f32::from_bits(key)));
+        self.active.clear();
+        self.active.resize(self.plane_b.len(), 0);
+    }
+
+    /// Column `u` sees nothing from now on.
+    fn end(&mut self, u: usize) {
+        if let Some(p) = self.plane.get_mut(u) {
+            if let Some(a) = self.active.get_mut(*p as usize) {
+                *a = a.saturating_sub((*p != 0) as u32);
+            }
+            *p = 0;
+        }
+        for (x, v) in [(&mut self.z_mm, 0u16), (&mut self.ctrl, CTRL_FACE)] {
+            if let Some(x) = x.get_mut(u) {
+                *x = v;
+            }
+        }
+        for x in [&mut self.frac, &mut self.scale] {
+            if let Some(x) = x.get_mut(u) {
+                *x = 0;
+            }
+        }
+    }
+
+    /// Column `u` starts seeing `s`.
+    fn start(&mut self, s: &Start, sampler: &DepthSampler) {
+        let u = s.col as usize;
+        let (p, d) = if s.plane == 0 {
+            (0, sampler.mm_params(s.a))
+        } else {
+            (s.plane, MmParams::default())
+        };
+        if let (Some(z), Some(f), Some(sc), Some(pl), Some(c)) = (
+            self.z_mm.get_mut(u),
+            self.frac.get_mut(u),
+            self.scale.get_mut(u),
+            self.plane.get_mut(u),
+            self.ctrl.get_mut(u),
+        ) {
+            (*z, *f, *sc, *pl, *c) = (d.z_mm, d.frac, d.scale, p, ctrl_of(p));
+            if let Some(a) = self.active.get_mut(p as usize) {
+                *a += (p != 0) as u32;
+            }
+        }
+    }
+
+    /// The row's surface table for inverse slope `t`: up to the last
+    /// surface some column sees (empty when none does).
+    fn fill_table(&mut self, t: f32, sampler: &DepthSampler) {
+        self.table.clear();
+        let Some(last) = self.active.iter().rposition(|&a| a > 0) else {
+            return;
+        };
+        self.table.resize(last + 1, MmParams::default());
+        for p in 1..=last {
+            if self.active[p] > 0 {
+                // The depth the f32 kernel computes: fma(b, t, 0) = b·t.
+                self.table[p] = sampler.mm_params(self.plane_b[p] * t);
+            }
+        }
+    }
+
+    fn row(&self) -> MmRow<'_> {
+        MmRow {
+            z_mm: &self.z_mm,
+            frac: &self.frac,
+            scale: &self.scale,
+            plane: &self.plane,
+            ctrl: &self.ctrl,
+            planes: &self.table,
+        }
+    }
 }
 
 /// The camera and its conversion, with buffers reused frame to frame.
@@ -151,6 +290,13 @@ pub struct Kinect {
     config: KinectConfig,
     converter: DepthToScan,
     image: DepthImage,
+    image_mm: DepthImageMm,
+    /// True when the last frame was rendered in millimetres.
+    in_mm: bool,
+    mm: MmColumns,
+    /// One row in metres, for noises rounded to millimetres by the f32
+    /// kernel.
+    row_m: Vec<f32>,
     /// Rows rendered.
     rows: std::ops::Range<u32>,
     /// Per row: (v − cy)/fy and its inverse (0 where infinite: no surface
@@ -213,6 +359,10 @@ impl Kinect {
             .collect();
         Ok(Kinect {
             image: DepthImage::filled(w, h, 0.0),
+            image_mm: DepthImageMm::filled(w, h, 0),
+            in_mm: false,
+            mm: MmColumns::default(),
+            row_m: vec![0.0; w as usize],
             converter,
             rows,
             row_slope,
@@ -237,9 +387,14 @@ impl Kinect {
         &self.config
     }
 
-    /// The depth image of the last [`Kinect::render`].
-    pub fn image(&self) -> &DepthImage {
-        &self.image
+    /// The depth image of the last [`Kinect::render`]: millimetres when
+    /// the noise rounds to them (the `kobuki` presets), metres otherwise.
+    pub fn image(&self) -> KinectImage<'_> {
+        if self.in_mm {
+            KinectImage::Millimetres(&self.image_mm)
+        } else {
+            KinectImage::Metres(&self.image)
+        }
     }
 
     /// Renders frame number `frame` from robot pose `robot` into the image:
@@ -314,9 +469,31 @@ impl Kinect {
                 (&mut self.starts, &mut self.ends),
             );
         }
+        self.in_mm = noisy && noise.quantize_mm;
+        if self.in_mm && sampler.mm().is_some() {
+            // The integer millimetre kernel (crate::depth_sampler's `mm`).
+            let mm = &mut self.mm;
+            mm.reset(w, &self.scratch.planes);
+            let data = self.image_mm.data_mut();
+            for v in r0..r1 {
+                for &u in &self.ends[v] {
+                    mm.end(u as usize);
+                }
+                for s in &self.starts[v] {
+                    mm.start(s, sampler);
+                }
+                mm.fill_table(self.row_inv_slope[v], sampler);
+                let Some(out) = data.get_mut(v * w..(v + 1) * w) else {
+                    continue;
+                };
+                let key = stream_key(self.seed, frame, v as u64);
+                sampler.noisy_row_mm(key, &mm.row(), out);
+            }
+            return;
+        }
         self.a.fill(f32::NAN);
         self.b.fill(0.0);
-        let data = self.image.data_mut();
+        let (data, data_mm) = (self.image.data_mut(), self.image_mm.data_mut());
         for v in r0..r1 {
             // Runs ending here first: a run may start where another ends.
             for &u in &self.ends[v] {
@@ -334,11 +511,19 @@ impl Kinect {
                 }
             }
             let inv = self.row_inv_slope[v];
+            let key = stream_key(self.seed, frame, v as u64);
+            if self.in_mm {
+                // Millimetres through the f32 kernel (the disparity steps).
+                if let Some(out) = data_mm.get_mut(v * w..(v + 1) * w) {
+                    sampler.noisy_row(key, &self.a, &self.b, inv, &mut self.row_m);
+                    metres_to_mm(&self.row_m, out);
+                }
+                continue;
+            }
             let Some(out) = data.get_mut(v * w..(v + 1) * w) else {
                 continue;
             };
             if noisy {
-                let key = stream_key(self.seed, frame, v as u64);
                 sampler.noisy_row(key, &self.a, &self.b, inv, out);
             } else {
                 sampler.clean_row(&self.a, &self.b, inv, out);
@@ -357,7 +542,12 @@ impl Kinect {
         self.render(world, robot, noise, frame);
         let mut scan = self.converter.empty_scan();
         // The image always matches the converter's camera, so this cannot fail.
-        if self.converter.convert_into(&self.image, &mut scan).is_err() {
+        let converted = if self.in_mm {
+            self.converter.convert_mm_into(&self.image_mm, &mut scan)
+        } else {
+            self.converter.convert_into(&self.image, &mut scan)
+        };
+        if converted.is_err() {
             scan.ranges.fill(f32::INFINITY);
         }
         scan
@@ -546,13 +736,13 @@ fn column_events(
         }
     }
     for run in runs.iter() {
-        let (v0, v1, a, b) = match run.seen {
+        let (v0, v1, a, b, plane) = match run.seen {
             Seen::Face(z) => {
                 let z = z as f32;
                 if !sampler.in_range(z) {
                     continue;
                 }
-                (run.v0 as usize, run.v1 as usize, z, 0.0)
+                (run.v0 as usize, run.v1 as usize, z, 0.0, 0)
             }
             Seen::Plane(p) => {
                 let b = (hc - p) as f32;
@@ -560,8 +750,8 @@ fn column_events(
                 // image that can see it (rows looking down at a surface
                 // below the camera, up at one above), once per frame.
                 let key = b.to_bits();
-                let span = match planes.iter().find(|x| x.0 == key) {
-                    Some(&(_, span)) => span,
+                let (index, span) = match planes.iter().position(|x| x.0 == key) {
+                    Some(i) => (i + 1, planes[i].1),
                     None => {
                         let half = if b > 0.0 {
                             first_down as usize..row_inv_slope.len()
@@ -570,7 +760,7 @@ fn column_events(
                         };
                         let span = plane_rows_in_range(sampler, b, row_inv_slope, half);
                         planes.push((key, span));
-                        span
+                        (planes.len(), span)
                     }
                 };
                 let Some((lo, hi)) = span else { continue };
@@ -578,11 +768,16 @@ fn column_events(
                 if v0 >= v1 {
                     continue;
                 }
-                (v0, v1, 0.0, b)
+                (v0, v1, 0.0, b, index.min(u16::MAX as usize) as u16)
             }
         };
         if let (Some(s), Some(e)) = (starts.get_mut(v0), ends.get_mut(v1)) {
-            s.push(Start { col: u, a, b });
+            s.push(Start {
+                col: u,
+                a,
+                b,
+                plane,
+            });
             e.push(u);
         }
     }

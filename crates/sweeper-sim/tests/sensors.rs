@@ -162,6 +162,7 @@ fn kinect_full_noisy_image_is_the_same_for_the_same_seed_only() {
         c.render(&world, &p, &noise, k as u64);
         let bits = |x: &Kinect| {
             x.image()
+                .to_metres()
                 .data()
                 .iter()
                 .map(|v| v.to_bits())
@@ -199,7 +200,13 @@ fn kinect_noise_follows_nguyen_sigma() {
     for (k, p) in poses(&world, 6, 13).into_iter().enumerate() {
         clean.render(&world, &p, &DepthNoise::OFF, k as u64);
         noisy.render(&world, &p, &noise, k as u64);
-        for (&z0, &z1) in clean.image().data().iter().zip(noisy.image().data()) {
+        for (&z0, &z1) in clean
+            .image()
+            .to_metres()
+            .data()
+            .iter()
+            .zip(noisy.image().to_metres().data())
+        {
             // Pixels well inside the range, so noise cannot push them out.
             if !(z0 > 1.0 && z0 < 5.0) {
                 continue;
@@ -248,7 +255,13 @@ fn full_kinect_image_with_disparity_steps_has_nguyen_sigma_per_pixel() {
     for (k, p) in poses(&world, 6, 17).into_iter().enumerate() {
         clean.render(&world, &p, &DepthNoise::OFF, k as u64);
         noisy.render(&world, &p, &noise, k as u64);
-        for (&z0, &z1) in clean.image().data().iter().zip(noisy.image().data()) {
+        for (&z0, &z1) in clean
+            .image()
+            .to_metres()
+            .data()
+            .iter()
+            .zip(noisy.image().to_metres().data())
+        {
             let z = z0 as f64;
             let Some(b) = bands.iter().position(|&(lo, hi)| z >= lo && z < hi) else {
                 continue;
@@ -290,7 +303,7 @@ fn full_kinect_image_with_disparity_steps_has_nguyen_sigma_per_pixel() {
     // less than 0.03.
     let (q, w0) = (noise.disparity_step_per_m, noise.disparity_offset_per_m);
     let mut on_step = 0;
-    for &z1 in noisy.image().data() {
+    for &z1 in noisy.image().to_metres().data() {
         let z = z1 as f64;
         if z > 2.5 && z < 5.0 {
             let d = (w0 - 1.0 / z) / q;
@@ -354,7 +367,7 @@ fn full_kinect_image_matches_marching_each_pixel_ray() {
     let (mut checked, mut bad) = (0, 0);
     for (k, p) in poses(&world, 8, 31).into_iter().enumerate() {
         kinect.render(&world, &p, &DepthNoise::OFF, k as u64);
-        let img = kinect.image().clone();
+        let img = kinect.image().to_metres();
         let sensor = p.compose(&cfg.offset);
         for _ in 0..400 {
             let u = rng.random_range(0..cam.width);

@@ -22,6 +22,12 @@
 //! its pixels; a range outside [range_min, range_max], a zero, NaN, infinite or
 //! negative depth is no return, and a beam without any return is +∞ (REP 117).
 //!
+//! # Encodings
+//! Like depthimage_to_laserscan, both ROS depth encodings convert: 32FC1
+//! metres ([`DepthImage`], [`DepthToScan::convert`]) and 16UC1 millimetres
+//! ([`DepthImageMm`], [`DepthToScan::convert_mm`]), the latter giving exactly
+//! the scan of its metre image ([`mm_to_m`] per pixel) without building it.
+//!
 //! # Differences from depthimage_to_laserscan (documented on purpose)
 //! - ROS leaves beams with no data as NaN; we use +∞ as REP 117 and
 //!   [`LaserScan`] ask.

@@ -58,7 +58,7 @@
 //! and the CPU time per frame of each sensor setting.
 
 use crate::depth_sampler::{
-    ctrl_of, metres_to_mm, stream_key, DepthSampler, MmParams, MmRow, CTRL_FACE,
+    ctrl_of, metres_to_mm, stream_key, DepthSampler, MmParams, MmRow, CHUNK, CTRL_FACE,
 };
 use crate::noise::DepthNoise;
 use crate::raycast::{walk_hits_many, CellCrossing, RayHits, RaySpec};
@@ -192,6 +192,10 @@ struct MmColumns {
     active: Vec<u32>,
     /// The current row's surface table.
     table: Vec<MmParams>,
+    /// Per chunk of [`CHUNK`] columns, how many faces' outputs can leave
+    /// the range, and per column whether its face is one.
+    near: Vec<u32>,
+    near_col: Vec<bool>,
 }
 
 impl MmColumns {
@@ -212,6 +216,10 @@ impl MmColumns {
             .extend(planes.iter().map(|&(key, _)| f32::from_bits(key)));
         self.active.clear();
         self.active.resize(self.plane_b.len(), 0);
+        self.near.clear();
+        self.near.resize(w.div_ceil(CHUNK), 0);
+        self.near_col.clear();
+        self.near_col.resize(w, false);
     }
 
     /// Column `u` sees nothing from now on.
@@ -221,6 +229,12 @@ impl MmColumns {
                 *a = a.saturating_sub((*p != 0) as u32);
             }
             *p = 0;
+        }
+        if let Some(nc) = self.near_col.get_mut(u) {
+            if let Some(k) = self.near.get_mut(u / CHUNK) {
+                *k -= *nc as u32;
+            }
+            *nc = false;
         }
         for (x, v) in [(&mut self.z_mm, 0u16), (&mut self.ctrl, CTRL_FACE)] {
             if let Some(x) = x.get_mut(u) {
@@ -254,6 +268,11 @@ impl MmColumns {
                 *a += (p != 0) as u32;
             }
         }
+        let near = sampler.mm().is_some_and(|m| m.may_leave_range(d));
+        if let (Some(nc), Some(k)) = (self.near_col.get_mut(u), self.near.get_mut(u / CHUNK)) {
+            *nc = near;
+            *k += near as u32;
+        }
     }
 
     /// The row's surface table for inverse slope `t`: up to the last
@@ -280,6 +299,7 @@ impl MmColumns {
             plane: &self.plane,
             ctrl: &self.ctrl,
             planes: &self.table,
+            near: &self.near,
         }
     }
 }

@@ -8,7 +8,7 @@ use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use sweeper_map::Pose2;
 use sweeper_sense::depth::DepthToScan;
-use sweeper_sim::kinect::{Kinect, KinectConfig, KinectRender};
+use sweeper_sim::kinect::{Kinect, KinectConfig, KinectImage, KinectRender};
 use sweeper_sim::lidar::LidarConfig;
 use sweeper_sim::noise::{DepthNoise, LidarNoise};
 use sweeper_sim::worlds::{conference_room, ConferenceRoomConfig};
@@ -229,6 +229,62 @@ fn kinect_noise_follows_nguyen_sigma() {
     assert!(mean.abs() < 0.01, "normalized residual mean {mean}");
     assert!((sd - 1.0).abs() < 0.02, "normalized residual σ {sd}");
     assert!((drop - 0.03).abs() < 0.003, "dropout {drop}");
+}
+
+#[test]
+fn kobuki_kinect_image_is_millimetres_with_nguyen_sigma() {
+    // The kobuki preset renders a 16-bit millimetre image (ROS 16UC1) with
+    // the integer kernel: every returned pixel is a millimetre value in
+    // the camera's 0.8-6.0 m, even next to the range limits (where the
+    // kernel must test), and the residuals against the noise-free render
+    // have Nguyen's sigma(z) with the rounding, at 1 % dropout.
+    let world = room();
+    let noise = sweeper_sim::NoiseConfig::preset("kobuki").unwrap().depth;
+    let cfg = KinectConfig {
+        render: KinectRender::Full,
+        ..KinectConfig::default()
+    };
+    let mut clean = Kinect::new(cfg.clone(), 2).unwrap();
+    let mut noisy = Kinect::new(cfg, 2).unwrap();
+    let (mut n, mut s1, mut s2, mut dropped, mut total) = (0usize, 0.0, 0.0, 0usize, 0usize);
+    let (mut near_far, mut near_close) = (0usize, 0usize);
+    for (k, p) in poses(&world, 6, 19).into_iter().enumerate() {
+        clean.render(&world, &p, &DepthNoise::OFF, k as u64);
+        noisy.render(&world, &p, &noise, k as u64);
+        let KinectImage::Millimetres(mm) = noisy.image() else {
+            panic!("the kobuki preset renders millimetres");
+        };
+        let clean_m = clean.image().to_metres();
+        for (&z0, &k1) in clean_m.data().iter().zip(mm.data()) {
+            assert!(k1 == 0 || (800..=6000).contains(&k1), "{k1} mm");
+            let z = z0 as f64;
+            near_far += (z > 5.8 && z <= 6.0) as usize;
+            near_close += (z >= 0.8 && z < 0.81) as usize;
+            if !(z > 1.0 && z < 5.0) {
+                continue;
+            }
+            total += 1;
+            if k1 == 0 {
+                dropped += 1;
+                continue;
+            }
+            let e = (k1 as f64 / 1000.0 - z) / noise.sigma_m(z);
+            n += 1;
+            s1 += e;
+            s2 += e * e;
+        }
+    }
+    let mean = s1 / n as f64;
+    let sd = (s2 / n as f64 - mean * mean).sqrt();
+    let drop = dropped as f64 / total as f64;
+    assert!(n > 200_000, "{n} pixels");
+    assert!(
+        near_far > 1_000 && near_close > 100,
+        "{near_far} {near_close}"
+    );
+    assert!(mean.abs() < 0.01, "normalized residual mean {mean}");
+    assert!((sd - 1.0).abs() < 0.02, "normalized residual sigma {sd}");
+    assert!((drop - 0.01).abs() < 0.002, "dropout {drop}");
 }
 
 #[test]

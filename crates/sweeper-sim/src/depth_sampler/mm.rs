@@ -137,6 +137,22 @@ impl MmNoise {
         }
     }
 
+    /// True when a pixel with these numbers can output a millimetre value
+    /// outside [k_min, k_max] for some nibble sum (then it needs the range
+    /// test; otherwise the test changes nothing). mulhrs(64·s, scale) lies
+    /// in [−scale, scale] (|64·s| ≤ 32 512 < 2¹⁵), and the output is
+    /// monotone in it. No data (all 0) outputs 0 and needs no test.
+    #[inline]
+    pub fn may_leave_range(&self, p: MmParams) -> bool {
+        if p == MmParams::default() {
+            return false;
+        }
+        let (z, f, s) = (p.z_mm as i32, p.frac as i32, p.scale as i32);
+        let lo = z + ((f - s) >> FRAC_BITS);
+        let hi = z + ((f + s) >> FRAC_BITS);
+        lo < self.k_min as i32 || hi > self.k_min as i32 + self.span as i32
+    }
+
     /// One pixel's output from its numbers and its nibble sum s.
     #[inline(always)]
     fn pixel(&self, p: MmParams, s: i32) -> u16 {
@@ -165,7 +181,15 @@ pub struct MmRow<'a> {
     pub ctrl: &'a [u16],
     /// The row's surface table; empty when no pixel of the row sees one.
     pub planes: &'a [MmParams],
+    /// Per chunk of 64 pixels ([`CHUNK`]): how many of its faces' outputs
+    /// can leave the camera's range ([`MmNoise::may_leave_range`]); the
+    /// kernel skips the range test in chunks where none can (and where no
+    /// surface of the table can). A missing entry means "test".
+    pub near: &'a [u32],
 }
+
+/// Pixels per chunk of [`MmRow::near`].
+pub const CHUNK: usize = 64;
 
 impl MmRow<'_> {
     fn len(&self) -> usize {
@@ -281,8 +305,8 @@ fn row_mm_any(mm: &MmNoise, keys: &RowKeys, row: &MmRow, out: &mut [u16], first:
     }
 }
 
-/// The kernel with explicit SSE/AVX2 (128-bit) operations, eight pixels per
-/// AES block; false when no pixel has data (then the row is zeros).
+/// The kernel with explicit AVX2 operations, sixteen pixels (two AES blocks)
+/// per step; false when no pixel has data (then the row is zeros).
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2,aes")]
 unsafe fn row_mm_avx2(mm: &MmNoise, keys: &RowKeys, row: &MmRow, out: &mut [u16]) -> bool {
@@ -311,23 +335,24 @@ unsafe fn row_mm_avx2_body<const PLANES: bool>(
     let [k0, k1, k2] = keys
         .k
         .map(|k| _mm_loadu_si128(k.as_ptr() as *const __m128i));
-    let lo_tab = _mm_loadu_si128(NIBBLE_LO.as_ptr() as *const __m128i);
-    let hi_tab = _mm_loadu_si128(NIBBLE_HI.as_ptr() as *const __m128i);
-    let nib = _mm_set1_epi8(0x0f);
-    let c64 = _mm_set1_epi8(64);
-    let kmin = _mm_set1_epi16(mm.k_min as i16);
-    let span = _mm_set1_epi16(mm.span as i16);
-    // The surface table as three 8-lane registers (entry 0 and missing
-    // entries 0).
+    let wide = |p: *const i8| _mm256_broadcastsi128_si256(_mm_loadu_si128(p as *const __m128i));
+    let lo_tab = wide(NIBBLE_LO.as_ptr());
+    let hi_tab = wide(NIBBLE_HI.as_ptr());
+    let nib = _mm256_set1_epi8(0x0f);
+    let c64 = _mm256_set1_epi8(64);
+    let kmin = _mm256_set1_epi16(mm.k_min as i16);
+    let span = _mm256_set1_epi16(mm.span as i16);
+    // The surface table as three 8-lane registers, in both halves (entry 0
+    // and missing entries 0).
     let mut tz = [0u16; 8];
     let mut tf = [0i16; 8];
     let mut ts = [0i16; 8];
     for (p, e) in row.planes.iter().enumerate().take(8) {
         (tz[p], tf[p], ts[p]) = (e.z_mm, e.frac, e.scale);
     }
-    let tz = _mm_loadu_si128(tz.as_ptr() as *const __m128i);
-    let tf = _mm_loadu_si128(tf.as_ptr() as *const __m128i);
-    let ts = _mm_loadu_si128(ts.as_ptr() as *const __m128i);
+    let tz = wide(tz.as_ptr() as *const i8);
+    let tf = wide(tf.as_ptr() as *const i8);
+    let ts = wide(ts.as_ptr() as *const i8);
     let (pz, pf, ps, pc) = (
         row.z_mm.as_ptr(),
         row.frac.as_ptr(),
@@ -335,63 +360,92 @@ unsafe fn row_mm_avx2_body<const PLANES: bool>(
         row.ctrl.as_ptr(),
     );
     let po = out.as_mut_ptr();
-    let n8 = n / 8 * 8;
+    let (one, two) = (_mm_setr_epi32(1, 0, 0, 0), _mm_setr_epi32(2, 0, 0, 0));
+    // A surface that can leave the range: every chunk is tested.
+    let planes_near = row.planes.iter().any(|&p| mm.may_leave_range(p));
+    // Sixteen pixels (two AES blocks, one per 128-bit half) per step, over
+    // chunks of 64.
+    let n16 = n / 16 * 16;
     let mut any = false;
     let mut chunk = 0usize;
-    while chunk < n8 {
-        let end = (chunk + 64).min(n8);
+    while chunk < n16 {
+        let end = (chunk + CHUNK).min(n16);
         if !PLANES {
-            let mut acc = _mm_setzero_si128();
+            let mut acc = _mm256_setzero_si256();
             let mut j = chunk;
             while j < end {
-                // SAFETY (all loads and stores): j + 8 <= n8 <= every
+                // SAFETY (all loads and stores): j + 16 <= n16 <= every
                 // slice's length.
-                acc = _mm_or_si128(acc, _mm_loadu_si128(pz.add(j) as *const __m128i));
-                j += 8;
+                acc = _mm256_or_si256(acc, _mm256_loadu_si256(pz.add(j) as *const __m256i));
+                j += 16;
             }
-            if _mm_testz_si128(acc, acc) != 0 {
+            if _mm256_testz_si256(acc, acc) != 0 {
                 let mut j = chunk;
                 while j < end {
-                    _mm_storeu_si128(po.add(j) as *mut __m128i, _mm_setzero_si128());
-                    j += 8;
+                    _mm256_storeu_si256(po.add(j) as *mut __m256i, _mm256_setzero_si256());
+                    j += 16;
                 }
                 chunk = end;
                 continue;
             }
         }
         any = true;
+        let test = planes_near || row.near.get(chunk / CHUNK).is_none_or(|&k| k > 0);
+        // Blocks j/8 and j/8 + 1 of the row's stream: K₀ + g (module doc).
+        let mut ctr = _mm_add_epi32(k0, _mm_cvtsi32_si128((chunk / 8) as i32));
         let mut j = chunk;
-        while j < end {
-            // Block j/8 of the row's stream: K₀ + j/8 (module doc).
-            let ctr = _mm_add_epi32(k0, _mm_cvtsi32_si128((j / 8) as i32));
-            let x = _mm_aesenc_si128(_mm_aesenc_si128(ctr, k1), k2);
-            let lo = _mm_and_si128(x, nib);
-            let hi = _mm_and_si128(_mm_srli_epi16::<4>(x), nib);
-            let s64 = _mm_add_epi16(
-                _mm_maddubs_epi16(c64, _mm_shuffle_epi8(lo_tab, lo)),
-                _mm_maddubs_epi16(c64, _mm_shuffle_epi8(hi_tab, hi)),
-            );
-            let mut z = _mm_loadu_si128(pz.add(j) as *const __m128i);
-            let mut f = _mm_loadu_si128(pf.add(j) as *const __m128i);
-            let mut s = _mm_loadu_si128(ps.add(j) as *const __m128i);
-            if PLANES {
-                let c = _mm_loadu_si128(pc.add(j) as *const __m128i);
-                z = _mm_or_si128(z, _mm_shuffle_epi8(tz, c));
-                f = _mm_or_si128(f, _mm_shuffle_epi8(tf, c));
-                s = _mm_or_si128(s, _mm_shuffle_epi8(ts, c));
+        // One step: the noisy millimetres of pixels j..j + 16, before the
+        // range test.
+        macro_rules! step {
+            () => {{
+                let x0 = ctr;
+                let x1 = _mm_add_epi32(ctr, one);
+                ctr = _mm_add_epi32(ctr, two);
+                let x0 = _mm_aesenc_si128(_mm_aesenc_si128(x0, k1), k2);
+                let x1 = _mm_aesenc_si128(_mm_aesenc_si128(x1, k1), k2);
+                let x = _mm256_set_m128i(x1, x0);
+                let lo = _mm256_and_si256(x, nib);
+                let hi = _mm256_and_si256(_mm256_srli_epi16::<4>(x), nib);
+                let s64 = _mm256_add_epi16(
+                    _mm256_maddubs_epi16(c64, _mm256_shuffle_epi8(lo_tab, lo)),
+                    _mm256_maddubs_epi16(c64, _mm256_shuffle_epi8(hi_tab, hi)),
+                );
+                let mut z = _mm256_loadu_si256(pz.add(j) as *const __m256i);
+                let mut f = _mm256_loadu_si256(pf.add(j) as *const __m256i);
+                let mut s = _mm256_loadu_si256(ps.add(j) as *const __m256i);
+                if PLANES {
+                    let c = _mm256_loadu_si256(pc.add(j) as *const __m256i);
+                    z = _mm256_or_si256(z, _mm256_shuffle_epi8(tz, c));
+                    f = _mm256_or_si256(f, _mm256_shuffle_epi8(tf, c));
+                    s = _mm256_or_si256(s, _mm256_shuffle_epi8(ts, c));
+                }
+                let d = _mm256_srai_epi16::<FRAC_BITS>(_mm256_add_epi16(
+                    f,
+                    _mm256_mulhrs_epi16(s64, s),
+                ));
+                _mm256_add_epi16(z, d)
+            }};
+        }
+        if test {
+            while j < end {
+                let o = step!();
+                let t = _mm256_subs_epu16(_mm256_sub_epi16(o, kmin), span);
+                let o = _mm256_and_si256(o, _mm256_cmpeq_epi16(t, _mm256_setzero_si256()));
+                _mm256_storeu_si256(po.add(j) as *mut __m256i, o);
+                j += 16;
             }
-            let d = _mm_srai_epi16::<FRAC_BITS>(_mm_add_epi16(f, _mm_mulhrs_epi16(s64, s)));
-            let o = _mm_add_epi16(z, d);
-            let t = _mm_subs_epu16(_mm_sub_epi16(o, kmin), span);
-            let o = _mm_and_si128(o, _mm_cmpeq_epi16(t, _mm_setzero_si128()));
-            _mm_storeu_si128(po.add(j) as *mut __m128i, o);
-            j += 8;
+        } else {
+            while j < end {
+                let o = step!();
+                _mm256_storeu_si256(po.add(j) as *mut __m256i, o);
+                j += 16;
+            }
         }
         chunk = end;
     }
-    if n8 < n {
-        row_mm_any(mm, keys, row, &mut out[n8..n], n8);
-        any |= out[n8..n].iter().any(|&o| o != 0);
+    if n16 < n {
+        row_mm_any(mm, keys, row, &mut out[n16..n], n16);
+        any |= out[n16..n].iter().any(|&o| o != 0);
     }
     any
 }
@@ -450,6 +504,22 @@ mod tests {
                 } else {
                     Vec::new()
                 };
+                // Per chunk, the faces whose output can leave the range:
+                // the kernel tests only those chunks.
+                let near: Vec<u32> = (0..w.div_ceil(CHUNK))
+                    .map(|c| {
+                        (c * CHUNK..((c + 1) * CHUNK).min(w))
+                            .filter(|&i| {
+                                mm.may_leave_range(MmParams {
+                                    z_mm: z[i],
+                                    frac: f[i],
+                                    scale: sc[i],
+                                })
+                            })
+                            .count() as u32
+                    })
+                    .collect();
+                assert!(near.iter().any(|&k| k == 0) && near.iter().any(|&k| k > 0));
                 let row = MmRow {
                     z_mm: &z,
                     frac: &f,
@@ -457,6 +527,7 @@ mod tests {
                     plane: &pl,
                     ctrl: &ctrl,
                     planes: &table,
+                    near: &near,
                 };
                 let (mut x, mut y) = (vec![0u16; w], vec![0u16; w]);
                 let (mut s2, mut cnt, mut dropped) = (0.0, 0usize, 0usize);
@@ -570,6 +641,7 @@ mod tests {
             plane: &pl,
             ctrl: &ctrl,
             planes: &[],
+            near: &[],
         };
         let (mut x, mut y) = (vec![0u16; w], vec![0.0f32; w]);
         let b = vec![0.0f32; w];

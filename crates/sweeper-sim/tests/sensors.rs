@@ -259,7 +259,7 @@ fn kobuki_kinect_image_is_millimetres_with_nguyen_sigma() {
             assert!(k1 == 0 || (800..=6000).contains(&k1), "{k1} mm");
             let z = z0 as f64;
             near_far += (z > 5.8 && z <= 6.0) as usize;
-            near_close += (z >= 0.8 && z < 0.81) as usize;
+            near_close += (0.8..0.81).contains(&z) as usize;
             if !(z > 1.0 && z < 5.0) {
                 continue;
             }

@@ -519,7 +519,7 @@ mod tests {
                             .count() as u32
                     })
                     .collect();
-                assert!(near.iter().any(|&k| k == 0) && near.iter().any(|&k| k > 0));
+                assert!(near.contains(&0) && near.iter().any(|&k| k > 0));
                 let row = MmRow {
                     z_mm: &z,
                     frac: &f,

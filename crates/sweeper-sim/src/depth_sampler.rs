@@ -86,7 +86,7 @@ use crate::noise::DepthNoise;
 use std::sync::OnceLock;
 
 mod mm;
-pub use mm::{ctrl_of, metres_to_mm, MmNoise, MmParams, MmRow, CHUNK, CTRL_FACE};
+pub use mm::{ctrl_of, metres_to_mm, MmColumns, MmNoise, MmParams, MmRow, CHUNK, CTRL_FACE};
 
 /// SplitMix64's output function.
 #[inline(always)]

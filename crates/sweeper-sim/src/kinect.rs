@@ -57,9 +57,7 @@
 //! dominating). `cargo bench -p sweeper-sim --bench sim` prints both laps,
 //! and the CPU time per frame of each sensor setting.
 
-use crate::depth_sampler::{
-    ctrl_of, metres_to_mm, stream_key, DepthSampler, MmParams, MmRow, CHUNK, CTRL_FACE,
-};
+use crate::depth_sampler::{metres_to_mm, stream_key, DepthSampler, MmColumns};
 use crate::noise::DepthNoise;
 use crate::raycast::{walk_hits_many, CellCrossing, RayHits, RaySpec};
 use crate::world::{Extent, World};
@@ -173,133 +171,6 @@ impl KinectImage<'_> {
         match self {
             KinectImage::Metres(m) => m.valid_count(),
             KinectImage::Millimetres(mm) => mm.valid_count(),
-        }
-    }
-}
-
-/// The integer millimetre kernel's per-column state while the image is
-/// filled row by row ([`crate::depth_sampler::MmRow`]).
-#[derive(Debug, Clone, Default)]
-struct MmColumns {
-    z_mm: Vec<u16>,
-    frac: Vec<i16>,
-    scale: Vec<i16>,
-    plane: Vec<u16>,
-    ctrl: Vec<u16>,
-    /// Per surface index: b = h − height, and how many columns see it in
-    /// the current row.
-    plane_b: Vec<f32>,
-    active: Vec<u32>,
-    /// The current row's surface table.
-    table: Vec<MmParams>,
-    /// Per chunk of [`CHUNK`] columns, how many faces' outputs can leave
-    /// the range, and per column whether its face is one.
-    near: Vec<u32>,
-    near_col: Vec<bool>,
-}
-
-impl MmColumns {
-    fn reset(&mut self, w: usize, planes: &[(u32, Option<(usize, usize)>)]) {
-        self.z_mm.clear();
-        self.z_mm.resize(w, 0);
-        self.frac.clear();
-        self.frac.resize(w, 0);
-        self.scale.clear();
-        self.scale.resize(w, 0);
-        self.plane.clear();
-        self.plane.resize(w, 0);
-        self.ctrl.clear();
-        self.ctrl.resize(w, CTRL_FACE);
-        self.plane_b.clear();
-        self.plane_b.push(0.0);
-        self.plane_b
-            .extend(planes.iter().map(|&(key, _)| f32::from_bits(key)));
-        self.active.clear();
-        self.active.resize(self.plane_b.len(), 0);
-        self.near.clear();
-        self.near.resize(w.div_ceil(CHUNK), 0);
-        self.near_col.clear();
-        self.near_col.resize(w, false);
-    }
-
-    /// Column `u` sees nothing from now on.
-    fn end(&mut self, u: usize) {
-        if let Some(p) = self.plane.get_mut(u) {
-            if let Some(a) = self.active.get_mut(*p as usize) {
-                *a = a.saturating_sub((*p != 0) as u32);
-            }
-            *p = 0;
-        }
-        if let Some(nc) = self.near_col.get_mut(u) {
-            if let Some(k) = self.near.get_mut(u / CHUNK) {
-                *k -= *nc as u32;
-            }
-            *nc = false;
-        }
-        for (x, v) in [(&mut self.z_mm, 0u16), (&mut self.ctrl, CTRL_FACE)] {
-            if let Some(x) = x.get_mut(u) {
-                *x = v;
-            }
-        }
-        for x in [&mut self.frac, &mut self.scale] {
-            if let Some(x) = x.get_mut(u) {
-                *x = 0;
-            }
-        }
-    }
-
-    /// Column `u` starts seeing `s`.
-    fn start(&mut self, s: &Start, sampler: &DepthSampler) {
-        let u = s.col as usize;
-        let (p, d) = if s.plane == 0 {
-            (0, sampler.mm_params(s.a))
-        } else {
-            (s.plane, MmParams::default())
-        };
-        if let (Some(z), Some(f), Some(sc), Some(pl), Some(c)) = (
-            self.z_mm.get_mut(u),
-            self.frac.get_mut(u),
-            self.scale.get_mut(u),
-            self.plane.get_mut(u),
-            self.ctrl.get_mut(u),
-        ) {
-            (*z, *f, *sc, *pl, *c) = (d.z_mm, d.frac, d.scale, p, ctrl_of(p));
-            if let Some(a) = self.active.get_mut(p as usize) {
-                *a += (p != 0) as u32;
-            }
-        }
-        let near = sampler.mm().is_some_and(|m| m.may_leave_range(d));
-        if let (Some(nc), Some(k)) = (self.near_col.get_mut(u), self.near.get_mut(u / CHUNK)) {
-            *nc = near;
-            *k += near as u32;
-        }
-    }
-
-    /// The row's surface table for inverse slope `t`: up to the last
-    /// surface some column sees (empty when none does).
-    fn fill_table(&mut self, t: f32, sampler: &DepthSampler) {
-        self.table.clear();
-        let Some(last) = self.active.iter().rposition(|&a| a > 0) else {
-            return;
-        };
-        self.table.resize(last + 1, MmParams::default());
-        for p in 1..=last {
-            if self.active[p] > 0 {
-                // The depth the f32 kernel computes: fma(b, t, 0) = b·t.
-                self.table[p] = sampler.mm_params(self.plane_b[p] * t);
-            }
-        }
-    }
-
-    fn row(&self) -> MmRow<'_> {
-        MmRow {
-            z_mm: &self.z_mm,
-            frac: &self.frac,
-            scale: &self.scale,
-            plane: &self.plane,
-            ctrl: &self.ctrl,
-            planes: &self.table,
-            near: &self.near,
         }
     }
 }
@@ -493,14 +364,17 @@ impl Kinect {
         if self.in_mm && sampler.mm().is_some() {
             // The integer millimetre kernel (crate::depth_sampler's `mm`).
             let mm = &mut self.mm;
-            mm.reset(w, &self.scratch.planes);
+            mm.reset(
+                w,
+                self.scratch.planes.iter().map(|&(b, _)| f32::from_bits(b)),
+            );
             let data = self.image_mm.data_mut();
             for v in r0..r1 {
                 for &u in &self.ends[v] {
                     mm.end(u as usize);
                 }
                 for s in &self.starts[v] {
-                    mm.start(s, sampler);
+                    mm.start(s.col as usize, s.plane, s.a, sampler);
                 }
                 mm.fill_table(self.row_inv_slope[v], sampler);
                 let Some(out) = data.get_mut(v * w..(v + 1) * w) else {

@@ -56,7 +56,16 @@
 //! of 640. The draws come from a SplitMix64 sequence seeded by the row's
 //! key. Dropped pixels are zeroed after the row's depths are written.
 //!
-//! # Contract with the renderer
+//! # Two kernels
+//! With the millimetre rounding and without the disparity steps (the
+//! `low`, `kobuki` and `high` presets) the image is drawn in 16-bit
+//! millimetres by the integer kernel of [`mm`] (module `mm`: per-run
+//! numbers instead of per-pixel z, sixteen pixels per operation). The f32
+//! kernel below serves the disparity steps (its rows then rounded to
+//! millimetres, [`metres_to_mm`]) and noise kept in metres. Both draw a
+//! pixel's N from the same nibbles.
+//!
+//! # Contract with the renderer (f32 kernel)
 //! A row is given as per-pixel a, b and the row's t: the noise-free depth is
 //! z = a + b·t (one fused multiply-add), and must be NaN where the pixel sees
 //! nothing or z lies outside [z_min, z_max] ([`DepthSampler::in_range`]):
@@ -64,7 +73,7 @@
 //! a chunk of 64 pixels whose a are all NaN is written as zeros without
 //! drawing its noise (counter mode: the other blocks' noise is unchanged).
 //!
-//! # Speed
+//! # Speed (f32 kernel)
 //! Same-run A/B against the previous kernel (Fleishman cubic of four bytes,
 //! a 16-bit dropout draw per pixel, every pixel computed), everything else
 //! equal, `cargo bench -p sweeper-sim --bench sim`, CPU per frame, 2-core
@@ -85,7 +94,7 @@
 use crate::noise::DepthNoise;
 use std::sync::OnceLock;
 
-mod mm;
+pub mod mm;
 pub use mm::{ctrl_of, metres_to_mm, MmColumns, MmNoise, MmParams, MmRow, CHUNK, CTRL_FACE};
 
 /// SplitMix64's output function.

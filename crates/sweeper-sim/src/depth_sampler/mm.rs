@@ -7,9 +7,12 @@
 //! face has the same z, and every pixel of a horizontal surface in one row
 //! has the same z too, so z and σ_g(z) need not be computed per pixel: the
 //! renderer hands the kernel, per pixel, three 16-bit numbers prepared once
-//! per run ([`MmParams`]), and the kernel works on eight pixels per 128-bit
-//! operation (the f32 kernel: four), with integer operations of latency 1
-//! to 3 instead of chains of fused multiply-adds.
+//! per run ([`MmParams`], kept by [`MmColumns`]), and the kernel works on
+//! sixteen pixels per AVX2 operation (the f32 kernel: eight), with integer
+//! operations of latency 1 to 4 instead of chains of fused multiply-adds.
+//! The image is half the size, and it is what the camera's driver delivers;
+//! sweeper-sense turns it into a scan directly
+//! (`DepthToScan::convert_mm_into`).
 //!
 //! # The arithmetic
 //! With F = 5 fractional bits: `z_mm` = ⌊1000·z⌋, `frac` = the rest of 1000·z in
@@ -34,8 +37,29 @@
 //! are 0), and each row gets a table of the surfaces' numbers at that row.
 //! The kernel looks the first seven up with one byte shuffle per number
 //! (`ctrl` holds the shuffle's byte pair 2p, 2p + 1, or 0x80 bytes, which
-//! select 0, for a face); a row where a column sees a surface of index 8 or
-//! more takes the portable kernel, which gives the same output.
+//! select 0, for a face); a row whose table is longer (a column sees a
+//! surface of index 8 or more) takes the portable kernel, which gives the
+//! same output.
+//!
+//! # The range test, where it is needed
+//! |mulhrs(64·s, scale)| ≤ scale, so a pixel's output can leave
+//! [k_min, k_max] only when its depth is within about 4.3 σ of the range's
+//! ends ([`MmNoise::may_leave_range`], exact). [`MmColumns`] counts such
+//! faces per chunk of 64 columns; the kernel tests only chunks that have
+//! one (or rows whose table has such a surface): on a conference-room lap
+//! 95 % of the chunks skip the test. The portable kernel always tests; both
+//! give the same output (tested).
+//!
+//! # Random numbers and speed
+//! Pixel 8g + j takes bytes 2j, 2j + 1 of the row's AES block g, exactly as
+//! the f32 kernel, so both draw the same N for a pixel (their outputs differ
+//! only where the rounding of z to 2⁻⁵ mm flips a millimetre: about 1.6 %
+//! of pixels, by 1 mm; tested). On the shared Zen 1 VM (2.78 GHz) the
+//! kernel alone takes about 16 cycles per 16 pixels with data: the two AES
+//! rounds of the two blocks about 4.6 of them, the byte-pair sums 2.9, the
+//! multiply and rounding 4.2 (each measured by leaving it out). The whole
+//! noisy row, dropout included, costs about 0.52× the f32 kernel's on rows
+//! full of faces (same run).
 
 use super::{
     have_avx2_aes, nibble_sum, nibble_sum_sd, DepthSampler, RowKeys, NIBBLE_HI, NIBBLE_LO,

@@ -59,7 +59,7 @@
 
 use crate::depth_sampler::{metres_to_mm, stream_key, DepthSampler, MmColumns};
 use crate::noise::DepthNoise;
-use crate::raycast::{walk_hits_many, CellCrossing, RayHits, RaySpec};
+use crate::raycast::{walk_hits_many_band, CellCrossing, RayHits, RaySpec, StopBand};
 use crate::world::{Extent, World};
 use sweeper_map::Pose2;
 use sweeper_sense::depth::{
@@ -323,9 +323,10 @@ impl Kinect {
                 (Some(&a), Some(l)) => (a, self.row_slope.get(l).copied().unwrap_or(a)),
                 _ => (0.0, 0.0),
             };
-            let h_lo = (hc - s_hi * z_far).min(hc).max(0.0) - 1e-6;
-            let h_hi = (hc - s_lo * z_far).max(hc) + 1e-6;
-            move |e: &Extent| e.bottom_m as f64 <= h_lo && e.top_m as f64 >= h_hi
+            StopBand {
+                bottom_m: (hc - s_hi * z_far).min(hc).max(0.0) - 1e-6,
+                top_m: (hc - s_lo * z_far).max(hc) + 1e-6,
+            }
         };
         // Column u's heading is yaw + its bearing offset: its direction is the
         // column's (cos, sin) turned by the yaw, without trigonometry.
@@ -338,7 +339,7 @@ impl Kinect {
                 max_m: self.z_max * k + 0.1,
             })
             .collect();
-        walk_hits_many(world, &specs, stop, &mut self.hits);
+        walk_hits_many_band(world, &specs, stop, &mut self.hits);
         for u in 0..w.min(specs.len()) {
             trace_column(
                 self.hits.ray(u),

@@ -580,22 +580,27 @@ fn trace_column(
     }
     // Runs of crossed cells with the same extent are one solid: its face is
     // where the ray enters the first, its top and underside span them all.
+    // Distances stay along the ray (m) until a solid is complete, then turn
+    // into depths with one multiply each: 1/k per column instead of two
+    // divisions per crossing (depths may differ from m/k by an ulp).
+    let inv_k = 1.0 / k;
+    // Crossings join up when they meet within 1e-9 m of depth.
+    let join_m = 1e-9 * k;
     let mut pending: Option<(Extent, f64, f64)> = None;
     for &(c, e) in hits {
-        let (z_in, z_out) = (c.enter_m / k, c.exit_m / k);
         if let Some((pe, p_in, p_out)) = pending {
-            if pe == e && (z_in - p_out).abs() <= 1e-9 {
-                pending = Some((pe, p_in, z_out));
+            if pe == e && (c.enter_m - p_out).abs() <= join_m {
+                pending = Some((pe, p_in, c.exit_m));
                 continue;
             }
-            if solid(sc, &pe, p_in, p_out, hc, slopes, (cy, fy)) {
+            if solid(sc, &pe, p_in * inv_k, p_out * inv_k, hc, slopes, (cy, fy)) {
                 return;
             }
         }
-        pending = Some((e, z_in, z_out));
+        pending = Some((e, c.enter_m, c.exit_m));
     }
     if let Some((pe, p_in, p_out)) = pending {
-        solid(sc, &pe, p_in, p_out, hc, slopes, (cy, fy));
+        solid(sc, &pe, p_in * inv_k, p_out * inv_k, hc, slopes, (cy, fy));
     }
 }
 

@@ -755,19 +755,14 @@ fn solid(
             }
         }
     }
-    // Done when every unfilled row has met the floor before this solid.
+    // Done when every unfilled row has met the floor before this solid: a
+    // row has when slope·z_in > hc, which holds from some row on (slopes
+    // grow with the row and rounding keeps the product's order), so it is
+    // enough to ask the first unfilled row.
     let Some(&(a, _)) = sc.unfilled.first() else {
         return true;
     };
-    let floored = |v: u32| slopes[v as usize] * z_in > hc;
-    let mut v = (floor_f(cy + hc * inv_in) + 1.0).clamp(0.0, n as f64) as u32;
-    while v > 0 && floored(v - 1) {
-        v -= 1;
-    }
-    while v < n && !floored(v) {
-        v += 1;
-    }
-    a >= v
+    slopes.get(a as usize).is_none_or(|&s| s * z_in > hc)
 }
 
 #[cfg(test)]

@@ -340,27 +340,23 @@ impl Kinect {
             })
             .collect();
         walk_hits_many_band(world, &specs, stop, &mut self.hits);
-        for u in 0..w.min(specs.len()) {
-            trace_column(
-                self.hits.ray(u),
-                self.col_k[u],
-                hc,
-                &self.row_slope,
-                (cam.cy, cam.fy),
-                r0 as u32..r1 as u32,
-                &mut self.scratch,
-            );
-            column_events(
-                u as u32,
-                &mut self.scratch,
-                first_down,
-                up_rows,
-                hc,
-                sampler,
-                &self.row_inv_slope,
-                (&mut self.starts, &mut self.ends),
-            );
-        }
+        let columns = Columns {
+            hits: &self.hits,
+            col_k: &self.col_k[..w.min(specs.len())],
+            hc,
+            slopes: &self.row_slope,
+            cam: (cam.cy, cam.fy),
+            rows: r0 as u32..r1 as u32,
+            first_down,
+            up_rows,
+            sampler,
+            row_inv_slope: &self.row_inv_slope,
+        };
+        trace_columns(
+            &columns,
+            &mut self.scratch,
+            (&mut self.starts, &mut self.ends),
+        );
         self.in_mm = noisy && noise.quantize_mm;
         if self.in_mm && sampler.mm().is_some() {
             // The integer millimetre kernel (crate::depth_sampler's `mm`).
@@ -476,10 +472,15 @@ fn plane_rows_in_range(
     (lo < hi).then_some((rows.start + lo, rows.start + hi))
 }
 
-/// ⌊x⌋ as `f64::floor` gives it, inline (the baseline x86-64 target has no
-/// rounding instruction, so `floor` is a library call).
+/// ⌊x⌋ as `f64::floor` gives it, inline: with `ROUND` one instruction (in
+/// code compiled for SSE4.1 and up), else by truncation (the baseline
+/// x86-64 target has no rounding instruction, so `floor` is a library
+/// call).
 #[inline(always)]
-fn floor_f(x: f64) -> f64 {
+fn floor_f<const ROUND: bool>(x: f64) -> f64 {
+    if ROUND {
+        return x.floor();
+    }
     // From 2⁵² on every f64 is an integer.
     if x.abs() < 4_503_599_627_370_496.0 {
         let i = x as i64 as f64;
@@ -498,8 +499,8 @@ fn floor_f(x: f64) -> f64 {
 
 /// ⌈x⌉ as `f64::ceil` gives it, inline.
 #[inline(always)]
-fn ceil_f(x: f64) -> f64 {
-    -floor_f(-x)
+fn ceil_f<const ROUND: bool>(x: f64) -> f64 {
+    -floor_f::<ROUND>(-x)
 }
 
 /// First row whose slope exceeds `s` (rows are sorted by slope).
@@ -510,7 +511,8 @@ fn first_row_above(slopes: &[f64], s: f64) -> u32 {
 /// The rows where `pred` holds, given that they form one interval lying
 /// within [⌊approx_lo⌋, ⌈approx_hi⌉] (the real-valued bounds are exact up to
 /// rounding, which the predicate settles).
-fn row_span(
+#[inline(always)]
+fn row_span<const ROUND: bool>(
     n: u32,
     approx_lo: f64,
     approx_hi: f64,
@@ -519,8 +521,8 @@ fn row_span(
     if n == 0 {
         return None;
     }
-    let a0 = floor_f(approx_lo).max(0.0);
-    let b0 = ceil_f(approx_hi).min(n as f64 - 1.0);
+    let a0 = floor_f::<ROUND>(approx_lo).max(0.0);
+    let b0 = ceil_f::<ROUND>(approx_hi).min(n as f64 - 1.0);
     if a0.is_nan() || b0.is_nan() || a0 > b0 {
         return None;
     }
@@ -564,7 +566,8 @@ fn claim(sc: &mut Scratch, a: u32, b: u32, seen: Seen) {
 /// Splits a column's rows `rows` into runs of what they see (module doc),
 /// from the non-empty crossings of its ray in order (`hits`, from
 /// [`walk_hits_many`]); rows left in `sc.unfilled` see no obstacle.
-fn trace_column(
+#[inline(always)]
+fn trace_column<const ROUND: bool>(
     hits: &[(CellCrossing, Extent)],
     k: f64,
     hc: f64,
@@ -587,20 +590,88 @@ fn trace_column(
     // Crossings join up when they meet within 1e-9 m of depth.
     let join_m = 1e-9 * k;
     let mut pending: Option<(Extent, f64, f64)> = None;
-    for &(c, e) in hits {
-        if let Some((pe, p_in, p_out)) = pending {
+    let mut next = hits.iter();
+    // One place calls `solid` (inlined): after the last crossing too.
+    loop {
+        let hit = next.next().copied();
+        if let (Some((pe, p_in, p_out)), Some((c, e))) = (pending, hit) {
             if pe == e && (c.enter_m - p_out).abs() <= join_m {
                 pending = Some((pe, p_in, c.exit_m));
                 continue;
             }
-            if solid(sc, &pe, p_in * inv_k, p_out * inv_k, hc, slopes, (cy, fy)) {
+        }
+        if let Some((pe, p_in, p_out)) = pending {
+            if solid::<ROUND>(sc, &pe, p_in * inv_k, p_out * inv_k, hc, slopes, (cy, fy)) {
                 return;
             }
         }
+        let Some((c, e)) = hit else { return };
         pending = Some((e, c.enter_m, c.exit_m));
     }
-    if let Some((pe, p_in, p_out)) = pending {
-        solid(sc, &pe, p_in * inv_k, p_out * inv_k, hc, slopes, (cy, fy));
+}
+
+/// The inputs of [`trace_columns`]: every column's crossings and camera
+/// geometry, and the frame's setting (see [`Kinect::render`]).
+struct Columns<'a> {
+    hits: &'a RayHits,
+    /// Per column: the r/z factor (one per column traced).
+    col_k: &'a [f64],
+    hc: f64,
+    slopes: &'a [f64],
+    /// (cy, fy).
+    cam: (f64, f64),
+    rows: std::ops::Range<u32>,
+    first_down: u32,
+    up_rows: u32,
+    sampler: &'a DepthSampler,
+    row_inv_slope: &'a [f32],
+}
+
+/// Every column's runs ([`trace_column`]) and their events
+/// ([`column_events`]); with AVX2 compiled for it, so that the rows'
+/// floors and ceilings are one instruction each (same values).
+fn trace_columns(c: &Columns, sc: &mut Scratch, events: (&mut [Vec<Start>], &mut [Vec<u32>])) {
+    #[cfg(target_arch = "x86_64")]
+    {
+        if std::arch::is_x86_feature_detected!("avx2") {
+            // SAFETY: the CPU has AVX2 (checked just above).
+            unsafe { trace_columns_avx2(c, sc, events) };
+            return;
+        }
+    }
+    trace_columns_with::<false>(c, sc, events)
+}
+
+/// [`trace_columns_with`] compiled for AVX2.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+unsafe fn trace_columns_avx2(
+    c: &Columns,
+    sc: &mut Scratch,
+    events: (&mut [Vec<Start>], &mut [Vec<u32>]),
+) {
+    trace_columns_with::<true>(c, sc, events)
+}
+
+/// [`trace_columns`]'s body; `ROUND`: floors in one instruction.
+#[inline(always)]
+fn trace_columns_with<const ROUND: bool>(
+    c: &Columns,
+    sc: &mut Scratch,
+    (starts, ends): (&mut [Vec<Start>], &mut [Vec<u32>]),
+) {
+    for (u, &k) in c.col_k.iter().enumerate() {
+        trace_column::<ROUND>(c.hits.ray(u), k, c.hc, c.slopes, c.cam, c.rows.clone(), sc);
+        column_events(
+            u as u32,
+            sc,
+            c.first_down,
+            c.up_rows,
+            c.hc,
+            c.sampler,
+            c.row_inv_slope,
+            (&mut *starts, &mut *ends),
+        );
     }
 }
 
@@ -609,6 +680,7 @@ fn trace_column(
 /// look down see the floor; every other pixel keeps no data (NaN), as the
 /// sampler asks.
 #[allow(clippy::too_many_arguments)]
+#[inline(always)]
 fn column_events(
     u: u32,
     sc: &mut Scratch,
@@ -687,7 +759,8 @@ fn column_events(
 /// [z_in, z_out] along the column's ray to it (its face at z_in, its top or
 /// underside); true when no row can see anything farther.
 #[allow(clippy::too_many_arguments)]
-fn solid(
+#[inline(always)]
+fn solid<const ROUND: bool>(
     sc: &mut Scratch,
     e: &Extent,
     z_in: f64,
@@ -725,7 +798,7 @@ fn solid(
             let h_in = hc - slopes[v as usize] * z_in;
             h_in <= t && h_in >= b
         };
-        if let Some((a, bb)) = row_span(n, lo, hi, face) {
+        if let Some((a, bb)) = row_span::<ROUND>(n, lo, hi, face) {
             claim(sc, a, bb, Seen::Face(z_in));
         }
     }
@@ -737,7 +810,7 @@ fn solid(
                 let s = slopes[v as usize];
                 s > 0.0 && hc - s * z_in > t && hc - t <= s * z_out
             };
-            if let Some((a, bb)) = row_span(n, lo, hi, top) {
+            if let Some((a, bb)) = row_span::<ROUND>(n, lo, hi, top) {
                 claim(sc, a, bb, Seen::Plane(t));
             }
         }
@@ -750,7 +823,7 @@ fn solid(
                 let s = slopes[v as usize];
                 s < 0.0 && hc - s * z_in < b && hc - b >= s * z_out
             };
-            if let Some((a, bb)) = row_span(n, lo, hi, under) {
+            if let Some((a, bb)) = row_span::<ROUND>(n, lo, hi, under) {
                 claim(sc, a, bb, Seen::Plane(b));
             }
         }
@@ -787,9 +860,18 @@ mod tests {
         ];
         xs.extend((0..2000).map(|i| (i as f64 - 1000.0) * 0.377_7));
         for x in xs {
-            assert_eq!(floor_f(x).to_bits(), x.floor().to_bits(), "floor {x}");
-            assert_eq!(ceil_f(x).to_bits(), x.ceil().to_bits(), "ceil {x}");
+            assert_eq!(
+                floor_f::<false>(x).to_bits(),
+                x.floor().to_bits(),
+                "floor {x}"
+            );
+            assert_eq!(ceil_f::<false>(x).to_bits(), x.ceil().to_bits(), "ceil {x}");
+            assert_eq!(
+                floor_f::<true>(x).to_bits(),
+                x.floor().to_bits(),
+                "floor {x}"
+            );
         }
-        assert!(floor_f(f64::NAN).is_nan() && ceil_f(f64::NAN).is_nan());
+        assert!(floor_f::<false>(f64::NAN).is_nan() && ceil_f::<false>(f64::NAN).is_nan());
     }
 }

@@ -364,6 +364,7 @@ impl Kinect {
             mm.reset(
                 w,
                 self.scratch.planes.iter().map(|&(b, _)| f32::from_bits(b)),
+                sampler,
             );
             let data = self.image_mm.data_mut();
             for v in r0..r1 {
@@ -371,9 +372,9 @@ impl Kinect {
                     mm.end(u as usize);
                 }
                 for s in &self.starts[v] {
-                    mm.start(s.col as usize, s.plane, s.a, sampler);
+                    mm.start(s.col as usize, s.plane, s.a);
                 }
-                mm.fill_table(self.row_inv_slope[v], sampler);
+                mm.fill_table(v, self.row_inv_slope[v]);
                 let Some(out) = data.get_mut(v * w..(v + 1) * w) else {
                     continue;
                 };

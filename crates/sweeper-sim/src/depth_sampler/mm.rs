@@ -485,9 +485,10 @@ pub struct MmColumns {
     scale: Vec<i16>,
     plane: Vec<u16>,
     ctrl: Vec<u16>,
-    /// Per surface index: b = h − height, and how many columns see it in
-    /// the current row.
+    /// Per surface index: b = h − height, its slot in `cache`, and how
+    /// many columns see it in the current row.
     plane_b: Vec<f32>,
+    plane_slot: Vec<usize>,
     active: Vec<u32>,
     /// The current row's surface table.
     table: Vec<MmParams>,
@@ -495,12 +496,27 @@ pub struct MmColumns {
     /// the range, and per column whether its face is one.
     near: Vec<u32>,
     near_col: Vec<bool>,
+    /// The noise of this frame (copied from the sampler at `reset`).
+    noise: Option<(MmNoise, f32, f32)>,
+    /// Surfaces' numbers per row, kept from frame to frame (the floor is
+    /// the same surface in every frame): per surface b's bits, per row the
+    /// inverse slope's bits they were computed for and the numbers.
+    cache: Vec<(u32, Vec<(u32, MmParams)>)>,
 }
+
+/// Surfaces whose numbers [`MmColumns`] keeps between frames.
+const CACHED_SURFACES: usize = 64;
 
 impl MmColumns {
     /// A frame of `w` columns seeing nothing yet, whose horizontal surfaces
-    /// 1, 2, … lie at b = h − height (in `plane_b`'s order).
-    pub fn reset(&mut self, w: usize, plane_b: impl IntoIterator<Item = f32>) {
+    /// 1, 2, … lie at b = h − height (in `plane_b`'s order), drawn with
+    /// `sampler`'s integer noise.
+    pub fn reset(
+        &mut self,
+        w: usize,
+        plane_b: impl IntoIterator<Item = f32>,
+        sampler: &DepthSampler,
+    ) {
         self.z_mm.clear();
         self.z_mm.resize(w, 0);
         self.frac.clear();
@@ -511,83 +527,126 @@ impl MmColumns {
         self.plane.resize(w, 0);
         self.ctrl.clear();
         self.ctrl.resize(w, CTRL_FACE);
-        self.plane_b.clear();
-        self.plane_b.push(0.0);
-        self.plane_b.extend(plane_b);
-        self.active.clear();
-        self.active.resize(self.plane_b.len(), 0);
         self.near.clear();
         self.near.resize(w.div_ceil(CHUNK), 0);
         self.near_col.clear();
         self.near_col.resize(w, false);
+        let noise = sampler
+            .mm()
+            .map(|m| (m.clone(), sampler.z_min, sampler.z_max));
+        if noise != self.noise {
+            self.cache.clear();
+            self.noise = noise;
+        }
+        self.plane_b.clear();
+        self.plane_b.push(0.0);
+        self.plane_b.extend(plane_b);
+        if self.cache.len() + self.plane_b.len() > CACHED_SURFACES {
+            self.cache.clear();
+        }
+        self.plane_slot.clear();
+        for &b in &self.plane_b {
+            let key = b.to_bits();
+            let slot = match self.cache.iter().position(|c| c.0 == key) {
+                Some(i) => i,
+                None => {
+                    self.cache.push((key, Vec::new()));
+                    self.cache.len() - 1
+                }
+            };
+            self.plane_slot.push(slot);
+        }
+        self.active.clear();
+        self.active.resize(self.plane_b.len(), 0);
     }
 
     /// Column `u` sees nothing from now on.
     pub fn end(&mut self, u: usize) {
-        if let Some(p) = self.plane.get_mut(u) {
-            if let Some(a) = self.active.get_mut(*p as usize) {
-                *a = a.saturating_sub((*p != 0) as u32);
-            }
-            *p = 0;
+        let n = self.z_mm.len();
+        if u >= n {
+            return;
         }
-        if let Some(nc) = self.near_col.get_mut(u) {
+        let (plane, near_col) = (&mut self.plane[..n], &mut self.near_col[..n]);
+        let p = plane[u] as usize;
+        if p != 0 {
+            if let Some(a) = self.active.get_mut(p) {
+                *a = a.saturating_sub(1);
+            }
+        }
+        if near_col[u] {
             if let Some(k) = self.near.get_mut(u / CHUNK) {
-                *k -= *nc as u32;
-            }
-            *nc = false;
-        }
-        for (x, v) in [(&mut self.z_mm, 0u16), (&mut self.ctrl, CTRL_FACE)] {
-            if let Some(x) = x.get_mut(u) {
-                *x = v;
+                *k = k.saturating_sub(1);
             }
         }
-        for x in [&mut self.frac, &mut self.scale] {
-            if let Some(x) = x.get_mut(u) {
-                *x = 0;
-            }
-        }
+        plane[u] = 0;
+        near_col[u] = false;
+        self.z_mm[u] = 0;
+        self.frac[..n][u] = 0;
+        self.scale[..n][u] = 0;
+        self.ctrl[..n][u] = CTRL_FACE;
     }
 
     /// Column `u` starts seeing surface `plane` (1, 2, …), or for
     /// `plane` 0 a face at depth `z` m.
-    pub fn start(&mut self, u: usize, plane: u16, z: f32, sampler: &DepthSampler) {
-        let (p, d) = if plane == 0 {
-            (0, sampler.mm_params(z))
-        } else {
-            (plane, MmParams::default())
-        };
-        if let (Some(z), Some(f), Some(sc), Some(pl), Some(c)) = (
-            self.z_mm.get_mut(u),
-            self.frac.get_mut(u),
-            self.scale.get_mut(u),
-            self.plane.get_mut(u),
-            self.ctrl.get_mut(u),
-        ) {
-            (*z, *f, *sc, *pl, *c) = (d.z_mm, d.frac, d.scale, p, ctrl_of(p));
-            if let Some(a) = self.active.get_mut(p as usize) {
-                *a += (p != 0) as u32;
-            }
+    pub fn start(&mut self, u: usize, plane: u16, z: f32) {
+        let n = self.z_mm.len();
+        if u >= n {
+            return;
         }
-        let near = sampler.mm().is_some_and(|m| m.may_leave_range(d));
-        if let (Some(nc), Some(k)) = (self.near_col.get_mut(u), self.near.get_mut(u / CHUNK)) {
-            *nc = near;
-            *k += near as u32;
+        let Some((mm, z_min, z_max)) = &self.noise else {
+            return;
+        };
+        if plane != 0 {
+            self.plane[..n][u] = plane;
+            self.ctrl[..n][u] = ctrl_of(plane);
+            if let Some(a) = self.active.get_mut(plane as usize) {
+                *a += 1;
+            }
+            return;
+        }
+        let d = mm.params(z, *z_min, *z_max);
+        self.z_mm[u] = d.z_mm;
+        self.frac[..n][u] = d.frac;
+        self.scale[..n][u] = d.scale;
+        if mm.may_leave_range(d) {
+            self.near_col[..n][u] = true;
+            if let Some(k) = self.near.get_mut(u / CHUNK) {
+                *k += 1;
+            }
         }
     }
 
-    /// The row's surface table for inverse slope `t`: up to the last
-    /// surface some column sees (empty when none does).
-    pub fn fill_table(&mut self, t: f32, sampler: &DepthSampler) {
+    /// The table of row `v` with inverse slope `t`: up to the last surface
+    /// some column sees (empty when none does).
+    pub fn fill_table(&mut self, v: usize, t: f32) {
         self.table.clear();
         let Some(last) = self.active.iter().rposition(|&a| a > 0) else {
             return;
         };
+        let Some((mm, z_min, z_max)) = &self.noise else {
+            return;
+        };
         self.table.resize(last + 1, MmParams::default());
         for p in 1..=last {
-            if self.active[p] > 0 {
-                // The depth the f32 kernel computes: fma(b, t, 0) = b·t.
-                self.table[p] = sampler.mm_params(self.plane_b[p] * t);
+            if self.active[p] == 0 {
+                continue;
             }
+            let (Some(&b), Some(&slot)) = (self.plane_b.get(p), self.plane_slot.get(p)) else {
+                continue;
+            };
+            let Some((_, rows)) = self.cache.get_mut(slot) else {
+                continue;
+            };
+            if rows.len() <= v {
+                rows.resize(v + 1, (f32::NAN.to_bits(), MmParams::default()));
+            }
+            let (bits, d) = &mut rows[v];
+            if *bits != t.to_bits() {
+                // The depth the f32 kernel computes: fma(b, t, 0) = b·t.
+                *d = mm.params(b * t, *z_min, *z_max);
+                *bits = t.to_bits();
+            }
+            self.table[p] = *d;
         }
     }
 

@@ -19,12 +19,27 @@
 //! # Filling the image
 //! Every column's runs are found first (one ray per column); each run becomes
 //! a start event at its first row and an end event after its last. The image
-//! is then written row by row, in memory order: per column the depth of the
-//! run covering it is a + b·t with t = 1/slope of the row (a face: a = z,
-//! b = 0; a horizontal surface: a = 0, b = h − height; nothing, or a depth
-//! outside the camera's range: NaN, no data), one fused multiply-add per
-//! pixel. A face's range is checked once per run, a surface's rows in range
-//! are found by bisection (its depth is monotone along the run).
+//! is then written row by row, in memory order, from per-column state that
+//! only the events change. A face's range is checked once per run, a
+//! surface's rows in range are found by bisection (its depth is monotone
+//! along the run).
+//!
+//! # The image: millimetres or metres
+//! With the millimetre rounding and no disparity steps (the `low`, `kobuki`
+//! and `high` presets) the image is 16-bit millimetres, 0 = no data (ROS
+//! 16UC1, what the Kinect's OpenNI driver publishes), drawn by the integer
+//! kernel ([`crate::depth_sampler::mm`]): per column the face's depth and σ
+//! as three 16-bit numbers, set once per run, or the index of the
+//! horizontal surface seen, whose numbers each row looks up (they depend
+//! only on the row). The scan comes from it through sweeper-sense's
+//! `DepthToScan::convert_mm_into`, as depthimage_to_laserscan converts a
+//! 16UC1 image. Otherwise (no noise, noise kept in metres) the image is f32
+//! metres: per column the depth of the run covering it is a + b·t with
+//! t = 1/slope of the row (a face: a = z, b = 0; a horizontal surface:
+//! a = 0, b = h − height; nothing, or a depth outside the camera's range:
+//! NaN, no data), one fused multiply-add per pixel. With the disparity
+//! steps the f32 kernel's rows are rounded into the millimetre image.
+//! [`Kinect::image`] says which one the last frame has.
 //!
 //! # Noise
 //! Nguyen et al. 2012's σ(z) = 0.0012 + 0.0019(z − 0.4)² m, millimetres,
@@ -57,7 +72,7 @@
 //! dominating). `cargo bench -p sweeper-sim --bench sim` prints both laps,
 //! and the CPU time per frame of each sensor setting.
 
-use crate::depth_sampler::{metres_to_mm, stream_key, DepthSampler, MmColumns};
+use crate::depth_sampler::{stream_key, DepthSampler, MmColumns};
 use crate::noise::DepthNoise;
 use crate::raycast::{walk_hits_many_band, CellCrossing, RayHits, RaySpec, StopBand};
 use crate::world::{Extent, World};
@@ -407,8 +422,7 @@ impl Kinect {
             if self.in_mm {
                 // Millimetres through the f32 kernel (the disparity steps).
                 if let Some(out) = data_mm.get_mut(v * w..(v + 1) * w) {
-                    sampler.noisy_row(key, &self.a, &self.b, inv, &mut self.row_m);
-                    metres_to_mm(&self.row_m, out);
+                    sampler.noisy_row_f32_to_mm(key, &self.a, &self.b, inv, &mut self.row_m, out);
                 }
                 continue;
             }

@@ -107,7 +107,19 @@ pub fn mix64(mut z: u64) -> u64 {
 
 /// The key of one (seed, frame, row) stream.
 pub fn stream_key(seed: u64, frame: u64, row: u64) -> u64 {
-    mix64(mix64(mix64(seed) ^ frame) ^ row.wrapping_mul(0xd1b5_4a32_d192_ed03))
+    row_key(frame_key(seed, frame), row)
+}
+
+/// The part of [`stream_key`] common to a frame's rows.
+#[inline]
+pub fn frame_key(seed: u64, frame: u64) -> u64 {
+    mix64(mix64(seed) ^ frame)
+}
+
+/// [`stream_key`] from the frame's [`frame_key`].
+#[inline]
+pub fn row_key(frame_key: u64, row: u64) -> u64 {
+    mix64(frame_key ^ row.wrapping_mul(0xd1b5_4a32_d192_ed03))
 }
 
 /// The three AES round keys of one row's stream (K₀ plus the block counter

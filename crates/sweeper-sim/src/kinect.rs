@@ -72,7 +72,7 @@
 //! dominating). `cargo bench -p sweeper-sim --bench sim` prints both laps,
 //! and the CPU time per frame of each sensor setting.
 
-use crate::depth_sampler::{stream_key, DepthSampler, MmColumns};
+use crate::depth_sampler::{frame_key, row_key, DepthSampler, MmColumns};
 use crate::noise::DepthNoise;
 use crate::raycast::{walk_hits_many_band, CellCrossing, RayHits, RaySpec, StopBand};
 use crate::world::{Extent, World};
@@ -373,6 +373,7 @@ impl Kinect {
             (&mut self.starts, &mut self.ends),
         );
         self.in_mm = noisy && noise.quantize_mm;
+        let fkey = frame_key(self.seed, frame);
         if self.in_mm && sampler.mm().is_some() {
             // The integer millimetre kernel (crate::depth_sampler's `mm`).
             let mm = &mut self.mm;
@@ -393,7 +394,7 @@ impl Kinect {
                 let Some(out) = data.get_mut(v * w..(v + 1) * w) else {
                     continue;
                 };
-                let key = stream_key(self.seed, frame, v as u64);
+                let key = row_key(fkey, v as u64);
                 sampler.noisy_row_mm(key, &mm.row(), out);
             }
             return;
@@ -418,7 +419,7 @@ impl Kinect {
                 }
             }
             let inv = self.row_inv_slope[v];
-            let key = stream_key(self.seed, frame, v as u64);
+            let key = row_key(fkey, v as u64);
             if self.in_mm {
                 // Millimetres through the f32 kernel (the disparity steps).
                 if let Some(out) = data_mm.get_mut(v * w..(v + 1) * w) {

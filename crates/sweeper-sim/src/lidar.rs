@@ -1,13 +1,14 @@
 //! A planar 2D lidar: one ray cast per beam at the scan plane's height.
 //!
-//! The beams are walked together with the jumping walk ([`walk_hits_many`],
-//! as the Kinect's columns): a beam ends at the first
+//! The beams are walked together with the jumping walk
+//! ([`walk_hits_many_band`], as the Kinect's columns, the stop band being
+//! the scan plane's height): a beam ends at the first
 //! cell whose obstacle contains the scan plane's height, at the distance
 //! where it enters that cell (the cell-by-cell [`crate::raycast::cast_at_height`]'s
 //! answer to rounding, tested).
 
 use crate::noise::LidarNoise;
-use crate::raycast::{walk_hits_many, RayHits, RaySpec};
+use crate::raycast::{walk_hits_many_band, RayHits, RaySpec, StopBand};
 use crate::world::World;
 use rand::Rng;
 use rand_chacha::ChaCha8Rng;
@@ -89,7 +90,11 @@ impl LidarConfig {
             })
             .collect();
         let hits: Vec<Option<f64>> = WALK.with_borrow_mut(|walk| {
-            walk_hits_many(world, &specs, |e| e.contains_height(h), walk);
+            let band = StopBand {
+                bottom_m: h,
+                top_m: h,
+            };
+            walk_hits_many_band(world, &specs, band, walk);
             (0..n)
                 .map(|i| {
                     walk.ray(i)

@@ -305,11 +305,63 @@ impl DepthSampler {
 }
 
 /// Millimetres of depths in metres: round(1000·z), 0 for no data and for
-/// depths a 16-bit image cannot hold.
+/// depths a 16-bit image cannot hold. Meant for whole millimetres in metres
+/// (the f32 kernel's output, k·0.001 rounded once), which it returns
+/// exactly: 1000·z lies within 0.004 of k below 65.536 m, so adding ½ and
+/// truncating gives k (tested for every k).
 pub fn metres_to_mm(z: &[f32], out: &mut [u16]) {
+    #[cfg(target_arch = "x86_64")]
+    {
+        if super::have_avx2() {
+            // SAFETY: the CPU has AVX2 (checked just above).
+            unsafe { metres_to_mm_avx2(z, out) };
+            return;
+        }
+    }
+    metres_to_mm_body(z, out)
+}
+
+/// [`metres_to_mm_body`] in AVX2 intrinsics, 16 depths per step (the
+/// compiler leaves the saturating float-to-integer cast scalar).
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+unsafe fn metres_to_mm_avx2(z: &[f32], out: &mut [u16]) {
+    use std::arch::x86_64::*;
+    let n = z.len().min(out.len());
+    let (k1000, half) = (_mm256_set1_ps(1000.0), _mm256_set1_ps(0.5));
+    let (zero, max) = (
+        _mm256_setzero_si256(),
+        _mm256_set1_epi32(u16::MAX as i32 + 1),
+    );
+    // cvttps gives i32::MIN for NaN and out-of-range values: not in
+    // 1..=65535, so 0, as the plain loop's saturating cast.
+    let mm = |p: *const f32| {
+        let k = _mm256_cvttps_epi32(_mm256_add_ps(
+            _mm256_mul_ps(_mm256_loadu_ps(p), k1000),
+            half,
+        ));
+        let ok = _mm256_and_si256(_mm256_cmpgt_epi32(k, zero), _mm256_cmpgt_epi32(max, k));
+        _mm256_and_si256(k, ok)
+    };
+    let mut i = 0;
+    while i + 16 <= n {
+        // SAFETY: i + 16 <= n, the length of both slices.
+        let (a, b) = (mm(z.as_ptr().add(i)), mm(z.as_ptr().add(i + 8)));
+        // packus packs within 128-bit halves: put the quarters back in order.
+        let p = _mm256_permute4x64_epi64::<0b11_01_10_00>(_mm256_packus_epi32(a, b));
+        _mm256_storeu_si256(out.as_mut_ptr().add(i) as *mut __m256i, p);
+        i += 16;
+    }
+    metres_to_mm_body(&z[i..n], &mut out[i..n]);
+}
+
+/// Plain Rust the compiler vectorises (no library rounding call).
+#[inline(always)]
+fn metres_to_mm_body(z: &[f32], out: &mut [u16]) {
     for (o, &z) in out.iter_mut().zip(z) {
-        let k = (z as f64 * 1000.0).round();
-        *o = if k >= 1.0 && k <= u16::MAX as f64 {
+        // `as` saturates and maps NaN to 0.
+        let k = (z * 1000.0 + 0.5) as i32;
+        *o = if (1..=u16::MAX as i32).contains(&k) {
             k as u16
         } else {
             0
@@ -805,6 +857,41 @@ mod tests {
         assert_eq!(s.mm_params(f32::NAN), MmParams::default());
         // Far-off rounding: exactly the millimetres of the range.
         assert_eq!((mm.k_min, mm.k_min + mm.span), (800, 6000));
+    }
+
+    #[test]
+    fn metres_to_mm_recovers_every_millimetre() {
+        let k: Vec<u16> = (0..=u16::MAX).collect();
+        // As the f32 kernel writes them (k·0.001 rounded once) and as a
+        // 16-bit image is read (k / 1000).
+        for m in [
+            k.iter().map(|&k| k as f32 * 0.001).collect::<Vec<f32>>(),
+            k.iter().map(|&k| mm_to_m(k)).collect(),
+        ] {
+            let mut out = vec![7u16; k.len()];
+            metres_to_mm(&m, &mut out);
+            assert_eq!(out, k);
+        }
+        let odd = [
+            f32::NAN,
+            -1.0,
+            0.0,
+            65.6,
+            f32::INFINITY,
+            1e-4,
+            -0.0,
+            65.5355,
+        ];
+        let zs: Vec<f32> = (0..37).map(|i| odd[i % odd.len()]).collect();
+        let mut out = vec![7u16; zs.len()];
+        metres_to_mm(&zs, &mut out);
+        assert!(out.iter().all(|&k| k == 0), "{out:?}");
+        let mut plain = vec![7u16; k.len()];
+        let m: Vec<f32> = k.iter().map(|&k| mm_to_m(k) + 0.0004).collect();
+        metres_to_mm_body(&m, &mut plain);
+        let mut fast = vec![7u16; k.len()];
+        metres_to_mm(&m, &mut fast);
+        assert_eq!(plain, fast);
     }
 
     #[test]

@@ -7,7 +7,7 @@
 //! assumes). All pixels of image column u lie in one vertical plane, so one
 //! 2D ray per column finds everything the column can see (row v's ray is at
 //! height h − z·(v − cy)/fy at depth z). The ray jumps across empty space
-//! ([`crate::raycast::walk_hits_many`]); each run of crossed cells with one extent is a solid
+//! ([`crate::raycast::walk_hits_many_band`]); each run of crossed cells with one extent is a solid
 //! whose face (at the depth where the ray enters it), top and underside
 //! claim intervals of still-unfilled rows, found from the rows' slopes and
 //! settled exactly at their ends. A column is thus a handful of runs: a face
@@ -58,17 +58,20 @@
 //!
 //! # Speed, and why the full image is not the default
 //! All 640 columns' rays are walked together, eight in lockstep
-//! ([`walk_hits_many`]), so their serial walks overlap. A conference-room
-//! lap with the full image and the `kobuki` noise costs about 475–500 µs of
-//! CPU per frame, 1/67–1/70 of the simulated time on a shared 2-core Zen 1
-//! VM (0.80 ms, 1/42, before the branch-free walk and the nibble-table
-//! noise kernel; 1.35 ms, 1/25, before the AES noise kernel). Of a lap
-//! frame about half is the noise of 307 200 pixels (≈ 20 cycles per 8
-//! pixels, see [`crate::depth_sampler`]), a quarter the walk and a sixth
-//! tracing the columns' runs; the noise-free lap alone costs ≈ 265 µs per
-//! frame. The target, 1/100, needs ≈ 333 µs per frame for
-//! everything, so the full image misses it on this machine. The rows-only
-//! render meets it (≈ 116–124 µs per frame, 1/269–1/286, ray casting
+//! ([`walk_hits_many_band`]), so their serial walks overlap, and the
+//! columns' runs are traced in code compiled for AVX2. A conference-room
+//! lap with the full image and the `kobuki` noise costs about 330–356 µs
+//! of CPU per frame, 1/93–1/101 of the simulated time, on the shared
+//! 2-core Zen 1 VM (four runs; 475–500 µs, 1/67–1/70, with the f32 noise
+//! kernel and the previous walk and tracing; 0.80 ms, 1/42, before the
+//! branch-free walk and the nibble-table noise). Of a lap frame about a
+//! third is the millimetre noise of 307 200 pixels (≈ 16 cycles per 16
+//! pixels, [`crate::depth_sampler::mm`]), three tenths the walk, a seventh
+//! tracing the columns' runs, and about 15 % per-row and per-run work
+//! (dropout, row keys, the kernel's column state). The target,
+//! 1/100, needs ≈ 333 µs per frame for everything: the full image is at
+//! it on this machine, not reliably below it. The rows-only render meets
+//! it with room to spare (≈ 99–107 µs per frame, 1/312–1/335, ray casting
 //! dominating). `cargo bench -p sweeper-sim --bench sim` prints both laps,
 //! and the CPU time per frame of each sensor setting.
 

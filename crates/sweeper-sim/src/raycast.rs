@@ -32,8 +32,9 @@
 //! 105 → 64 µs. Noise-free full images are bit-identical to the previous
 //! walk's (checked on 200 lap poses).
 //!
-//! When the stop is a height band ([`walk_hits_many_band`], the Kinect's),
-//! the AVX2 step is written out in vector instructions ([`step_band_avx2`]:
+//! When the stop is a height band ([`walk_hits_many_band`], the Kinect's
+//! and the lidar's),
+//! the AVX2 step is written out in vector instructions (`step_band_avx2`:
 //! the stop test vectorized, cell loads without bounds checks, crossings
 //! written through per-lane pointers), about 200 instructions per four
 //! lanes instead of the compiler's 300: the Kinect's lockstep walk on a

@@ -530,7 +530,7 @@ impl StopBand {
 /// and the lidar's stops have this form): the same crossings as
 /// `walk_hits_many(world, rays, |e| band.stops(e), out)`, but with AVX2 the
 /// lanes' step, stop test and crossing writes are written out in vector
-/// instructions ([`step_band_avx2`]), about half the instructions of the
+/// instructions (`step_band_avx2`), about half the instructions of the
 /// compiler's version of the generic step.
 pub fn walk_hits_many_band(world: &World, rays: &[RaySpec], band: StopBand, out: &mut RayHits) {
     #[cfg(target_arch = "x86_64")]

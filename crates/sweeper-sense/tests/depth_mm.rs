@@ -6,27 +6,14 @@
 //! it; the millimetre path must then give the scan of its metre image bit for
 //! bit, and stay within the 1 mm quantisation of the original frame's scan.
 
-use std::path::{Path, PathBuf};
+mod common;
+
+use common::{frames, TUM_UNITS_PER_M};
+use std::path::Path;
 use sweeper_sense::depth::{
     mm_to_m, read_depth_file, CameraIntrinsics, DepthImage, DepthImageMm, DepthToScan,
     DepthToScanConfig, ScanRows,
 };
-
-const TUM_UNITS_PER_M: f64 = 5000.0;
-
-fn frames() -> Option<Vec<PathBuf>> {
-    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../../shared/data/depth");
-    let files: Vec<PathBuf> = ["tum_fr2_1_depth.png", "tum_fr2_2_depth.png"]
-        .iter()
-        .map(|f| dir.join(f))
-        .collect();
-    if files.iter().all(|f| f.exists()) {
-        Some(files)
-    } else {
-        eprintln!("SKIP: TUM depth frames not found in {}", dir.display());
-        None
-    }
-}
 
 fn camera() -> CameraIntrinsics {
     // Freiburg 2 intrinsics (shared/README.md).

@@ -4,7 +4,10 @@
 //! eqs. 3.7–3.10 written here independently of the library, and against
 //! plain geometric facts of the frame.
 
-use std::path::{Path, PathBuf};
+mod common;
+
+use common::{frames, TUM_UNITS_PER_M};
+use std::path::Path;
 use sweeper_sense::depth::{
     depth_to_scan, read_depth_file, CameraIntrinsics, DepthToScan, DepthToScanConfig, ScanRows,
 };
@@ -16,21 +19,6 @@ const FX: f64 = 520.908620;
 const FY: f64 = 521.007327;
 const CX: f64 = 325.141442;
 const CY: f64 = 249.701764;
-const TUM_UNITS_PER_M: f64 = 5000.0;
-
-fn frames() -> Option<Vec<PathBuf>> {
-    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../../shared/data/depth");
-    let files: Vec<PathBuf> = ["tum_fr2_1_depth.png", "tum_fr2_2_depth.png"]
-        .iter()
-        .map(|f| dir.join(f))
-        .collect();
-    if files.iter().all(|f| f.exists()) {
-        Some(files)
-    } else {
-        eprintln!("SKIP: TUM depth frames not found in {}", dir.display());
-        None
-    }
-}
 
 /// Raw 16-bit samples read with the image crate directly (not through the
 /// library's reader).

@@ -297,7 +297,8 @@ impl Kinect {
     }
 
     /// The depth image of the last [`Kinect::render`]: millimetres when
-    /// the noise rounds to them (the `kobuki` presets), metres otherwise.
+    /// the noise rounds to them (the `low`, `kobuki` and `high` presets),
+    /// metres otherwise (no noise, or noise kept in metres).
     pub fn image(&self) -> KinectImage<'_> {
         if self.in_mm {
             KinectImage::Millimetres(&self.image_mm)

@@ -77,7 +77,9 @@
 
 use crate::depth_sampler::{frame_key, row_key, DepthSampler, MmColumns};
 use crate::noise::DepthNoise;
-use crate::raycast::{walk_hits_many_band, CellCrossing, RayHits, RaySpec, StopBand};
+use crate::raycast::{
+    walk_hits_many_band32 as walk_hits_many_band, CellCrossing, RayHits, RaySpec, StopBand,
+};
 use crate::world::{Extent, World};
 use sweeper_map::Pose2;
 use sweeper_sense::depth::{

@@ -40,12 +40,23 @@
 //! lanes instead of the compiler's 300: the Kinect's lockstep walk on a
 //! conference-room lap (full image) ≈ 90–100 µs per frame instead of
 //! ≈ 115–130 µs (same run, quiet machine).
+//!
+//! The Kinect walks with [`walk_hits_many_band32`]: the same walk with the
+//! lanes' arithmetic in f32, eight lanes per AVX2 vector (grid coordinates
+//! of at most [`MAX_SIDE32_CELLS`] cells are resolved to ~1e-5 cells,
+//! distances under 10 m to ~1e-6 m), and without a nudge: a square is left
+//! exactly (`Walker32::step`). Its crossings are the f64 walk's but for
+//! rays within ~1e-5 cells of a cell corner, distances within 1e-4 m
+//! (tested on random worlds). The lidar keeps the f64 walk.
 
 use crate::world::{Extent, World};
 use std::ops::ControlFlow;
 
 /// Rays [`walk_hits_many`] walks at once.
 pub const LANES: usize = 8;
+
+/// Rays [`walk_hits_many_band32`] walks at once (one AVX2 vector of f32).
+pub const LANES32: usize = 8;
 
 /// One cell a ray crosses: its indices and the distances (metres from the ray
 /// start, along the ray) where the ray enters and leaves it.
@@ -437,9 +448,11 @@ pub struct RayHits {
     /// Per lane: the crossings of the rays it walked, one ray after the
     /// other, and room after them for the ray it walks (a slot is written
     /// at every step, so as many as a walk has steps).
-    lane: [Vec<(CellCrossing, Extent)>; LANES],
+    lane: [Vec<(CellCrossing, Extent)>; LANES32],
     /// The rays that start in the grid, set up, with their indices.
     walkers: Vec<(Walker, usize)>,
+    /// The same for the f32 walk ([`walk_hits_many_band32`]).
+    walkers32: Vec<(Walker32, usize)>,
 }
 
 impl RayHits {
@@ -570,14 +583,14 @@ type Slot = (CellCrossing, Extent);
 /// Where each lane writes its crossings: its buffer and length (refreshed
 /// whenever [`RayHits::room`] may have moved it), the slot index its ray's
 /// crossings start at, and the ray's crossings so far.
-struct LaneOut {
-    ptr: [*mut Slot; LANES],
-    len: [usize; LANES],
-    base: [usize; LANES],
-    n: [usize; LANES],
+struct LaneOut<const N: usize = LANES> {
+    ptr: [*mut Slot; N],
+    len: [usize; N],
+    base: [usize; N],
+    n: [usize; N],
 }
 
-impl LaneOut {
+impl<const N: usize> LaneOut<N> {
     /// Lane j's buffer may have moved.
     #[inline(always)]
     fn refresh(&mut self, out: &mut RayHits, j: usize) {
@@ -1089,6 +1102,670 @@ fn floor_i64(x: f64) -> i64 {
     i - ((i as f64) > x) as i64
 }
 
+// ---------------------------------------------------------------------------
+// The f32 band walk: the band walk's lane arithmetic in f32, eight lanes per
+// 256-bit vector (the Kinect's walk).
+
+/// Largest grid side (cells) the f32 walk takes (51 m in 5 cm cells);
+/// larger grids are walked in f64 ([`walk_hits_many_band`]).
+pub const MAX_SIDE32_CELLS: usize = 1024;
+
+/// [`JUMP_CELLS`] in f32 (R − 1, exact).
+static JUMP_CELLS32: [f32; 256] = {
+    let mut t = [0.0; 256];
+    let mut r = 2;
+    while r < 256 {
+        t[r] = (r - 1) as f32;
+        r += 1;
+    }
+    t
+};
+
+/// A ray of the f32 walk: [`Walker`]'s quantities in f32, the cell as
+/// integer-valued floats.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Walker32 {
+    c: f32,
+    r: f32,
+    t: f32,
+    max: f32,
+    ox: f32,
+    ax: f32,
+    oy: f32,
+    ay: f32,
+    jx: f32,
+    jy: f32,
+    px: f32,
+    py: f32,
+    dx: f32,
+    dy: f32,
+    /// The direction's signs (0 along an axis never left).
+    sx: f32,
+    sy: f32,
+}
+
+impl Walker32 {
+    /// The ray, its f64 set-up rounded to f32. An axis whose direction
+    /// component is below 1e-20 (its crossings farther than 1e20 cells,
+    /// out of f32's reach) is one the ray runs along.
+    #[inline(always)]
+    fn start(ray: &Ray) -> Walker32 {
+        let axis = |g: f64, d: f64, t_d: f64, o: f64, a: f64| {
+            if d.abs() < 1e-20 || !t_d.is_finite() {
+                (f32::NEG_INFINITY, 1.0, 0.0, g as f32, 0.0, 0.0)
+            } else {
+                (
+                    o as f32,
+                    a as f32,
+                    t_d as f32,
+                    g as f32,
+                    d as f32,
+                    sign(d) as f32,
+                )
+            }
+        };
+        let (ox, ax, jx, px, dx, sx) = axis(ray.gx, ray.dx, ray.t_dx, ray.ox, ray.ax);
+        let (oy, ay, jy, py, dy, sy) = axis(ray.gy, ray.dy, ray.t_dy, ray.oy, ray.ay);
+        Walker32 {
+            c: ray.col0 as f32,
+            r: ray.row0 as f32,
+            t: 0.0,
+            max: ray.max_cells as f32,
+            ox,
+            ax,
+            oy,
+            ay,
+            jx,
+            jy,
+            px,
+            py,
+            dx,
+            dy,
+            sx,
+            sy,
+        }
+    }
+
+    /// One step, as [`Walker::step`] in f32 (the one-ray reference of the
+    /// lanes' step `step_band32_avx2`: the same operations in the same
+    /// order), but with no nudge: f32 rounds the exit point to ~1e-5
+    /// cells, so a nudge past it would skip the corner cells of every ray
+    /// passing within ~1e-3 cells of a corner (a depth pixel through a
+    /// table leg's corner then sees the wall behind). Instead the square
+    /// is left exactly: along the axis whose face the ray leaves by, the
+    /// next cell is the square's neighbour (col ± (k + 1), exact); along
+    /// the other, the floor of the exit point clamped to the square's
+    /// range, so no cell is skipped (where rounding lands in the wrong
+    /// neighbour, the next step has no length and puts it right). The
+    /// walk also ends if a step left the ray in its cell (a guard).
+    #[inline(always)]
+    fn step(&mut self, g: &Cells) -> (CellCrossing, Extent, bool) {
+        let (c, r, t) = (self.c, self.r, self.t);
+        // Inside the grid (checked by the previous step or the start).
+        let i = (r as i64 * g.w + c as i64) as usize;
+        let k = JUMP_CELLS32[g.clear.get(i).copied().unwrap_or(1) as usize];
+        let e = g.ext.get(i).copied().unwrap_or(Extent::EMPTY);
+        let tx = (c - self.ox) * self.ax + k * self.jx;
+        let ty = (r - self.oy) * self.ay + k * self.jy;
+        let te = fmin32(tx, ty);
+        let kp = k + 1.0;
+        let fx = (self.px + te * self.dx).floor();
+        let fy = (self.py + te * self.dy).floor();
+        let cx = fmin32(fmax32(fx, c - k), c + k);
+        let ry = fmin32(fmax32(fy, r - k), r + k);
+        let x_exits = tx < ty;
+        self.c = if x_exits { c + self.sx * kp } else { cx };
+        self.r = if x_exits { ry } else { r + self.sy * kp };
+        let to = fmax32(te, t);
+        self.t = to;
+        let crossing = CellCrossing {
+            col: c as i64,
+            row: r as i64,
+            enter_m: f64::from(t) * g.res,
+            exit_m: f64::from(fmin32(to, self.max)) * g.res,
+        };
+        let (wf, hf) = (g.w as f32, g.h as f32);
+        let inside = (self.c >= 0.0) & (self.c < wf) & (self.r >= 0.0) & (self.r < hf);
+        let moved = (self.c != c) | (self.r != r);
+        (crossing, e, inside & (to < self.max) & moved)
+    }
+}
+
+/// Where rays from one world point start: in cells and the cell, exactly
+/// as [`Ray::with_grid_dir`] computes them (the Kinect's 640 rays of a
+/// frame share one start: computed once).
+#[derive(Debug, Clone, Copy)]
+struct Start32 {
+    gx: f64,
+    gy: f64,
+    col0: i64,
+    row0: i64,
+}
+
+impl Start32 {
+    /// None when the point is not finite or outside the grid.
+    #[inline(always)]
+    fn of(world: &World, x: f64, y: f64) -> Option<Start32> {
+        let grid = world.grid();
+        let (res, o) = (grid.resolution_m(), grid.origin());
+        let (gx, gy) = if o.yaw == 0.0 {
+            ((x - o.x) / res, (y - o.y) / res)
+        } else {
+            grid.world_to_grid_f(x, y)
+        };
+        if !(gx.is_finite() && gy.is_finite()) {
+            return None;
+        }
+        let (col0, row0) = (floor_i64(gx), floor_i64(gy));
+        let (w, h) = (grid.width() as i64, grid.height() as i64);
+        if col0 < 0 || row0 < 0 || col0 >= w || row0 >= h {
+            return None;
+        }
+        Some(Start32 { gx, gy, col0, row0 })
+    }
+}
+
+impl Walker32 {
+    /// `Walker32::start(&Ray::with_dir(world, x, y, dir, max_m)?)` for a
+    /// ray from `st` (the start of (x, y)), the same values (tested)
+    /// without the start's arithmetic.
+    #[inline(always)]
+    fn from_start(world: &World, st: &Start32, dir: (f64, f64), max_m: f64) -> Option<Walker32> {
+        let grid = world.grid();
+        let yaw = grid.origin().yaw;
+        let (dx, dy) = if yaw == 0.0 {
+            dir
+        } else {
+            let (s, c) = yaw.sin_cos();
+            (c * dir.0 + s * dir.1, c * dir.1 - s * dir.0)
+        };
+        if !(dx.is_finite() && dy.is_finite()) || (dx == 0.0 && dy == 0.0) {
+            return None;
+        }
+        // Ray::with_grid_dir's exits, then Walker32::start's rounding.
+        let axis = |g: f64, d: f64| {
+            if d.abs() < 1e-20 {
+                (f32::NEG_INFINITY, 1.0, 0.0, g as f32, 0.0, 0.0)
+            } else {
+                let t_d = 1.0 / d.abs();
+                let (o, a) = if d > 0.0 { (g - 1.0, t_d) } else { (g, -t_d) };
+                (
+                    o as f32,
+                    a as f32,
+                    t_d as f32,
+                    g as f32,
+                    d as f32,
+                    sign(d) as f32,
+                )
+            }
+        };
+        let (ox, ax, jx, px, dx, sx) = axis(st.gx, dx);
+        let (oy, ay, jy, py, dy, sy) = axis(st.gy, dy);
+        Some(Walker32 {
+            c: st.col0 as f32,
+            r: st.row0 as f32,
+            t: 0.0,
+            max: (max_m / grid.resolution_m()) as f32,
+            ox,
+            ax,
+            oy,
+            ay,
+            jx,
+            jy,
+            px,
+            py,
+            dx,
+            dy,
+            sx,
+            sy,
+        })
+    }
+}
+
+/// The f32 walkers of `rays` that start in the grid, with their indices,
+/// into `walkers` (a start shared by consecutive rays computed once).
+fn set_up32(world: &World, rays: &[RaySpec], walkers: &mut Vec<(Walker32, usize)>) {
+    walkers.clear();
+    let mut key = None;
+    let mut start = None;
+    for (i, s) in rays.iter().enumerate() {
+        let k = (s.x.to_bits(), s.y.to_bits());
+        if key != Some(k) {
+            key = Some(k);
+            start = Start32::of(world, s.x, s.y);
+        }
+        if let Some(w) = start.and_then(|st| Walker32::from_start(world, &st, s.dir, s.max_m)) {
+            walkers.push((w, i));
+        }
+    }
+}
+
+/// The smaller of a and b, MINPS's rule.
+#[inline(always)]
+fn fmin32(a: f32, b: f32) -> f32 {
+    if a < b {
+        a
+    } else {
+        b
+    }
+}
+
+/// The larger of a and b, MAXPS's rule.
+#[inline(always)]
+fn fmax32(a: f32, b: f32) -> f32 {
+    if a > b {
+        a
+    } else {
+        b
+    }
+}
+
+/// The largest f32 x with `x as f64 <= b` (NaN for NaN), so that a stop
+/// test on an f32 extent in f32 is exactly [`StopBand::stops`]'s in f64.
+fn at_most32(b: f64) -> f32 {
+    let x = b as f32;
+    if f64::from(x) > b {
+        x.next_down()
+    } else {
+        x
+    }
+}
+
+/// The smallest f32 x with `x as f64 >= b` (NaN for NaN).
+fn at_least32(b: f64) -> f32 {
+    let x = b as f32;
+    if f64::from(x) < b {
+        x.next_up()
+    } else {
+        x
+    }
+}
+
+/// The lanes of the f32 walk, one array per quantity (as [`Walker32`]'s
+/// fields): eight lanes, one 256-bit vector each.
+#[derive(Clone, Copy)]
+struct Lanes32 {
+    c: [f32; LANES32],
+    r: [f32; LANES32],
+    t: [f32; LANES32],
+    max: [f32; LANES32],
+    ox: [f32; LANES32],
+    ax: [f32; LANES32],
+    oy: [f32; LANES32],
+    ay: [f32; LANES32],
+    jx: [f32; LANES32],
+    jy: [f32; LANES32],
+    px: [f32; LANES32],
+    py: [f32; LANES32],
+    dx: [f32; LANES32],
+    dy: [f32; LANES32],
+    sx: [f32; LANES32],
+    sy: [f32; LANES32],
+}
+
+impl Lanes32 {
+    /// Lane j takes the ray `w` where it stands.
+    #[inline(always)]
+    fn set(&mut self, j: usize, w: &Walker32) {
+        if j < LANES32 {
+            self.c[j] = w.c;
+            self.r[j] = w.r;
+            self.t[j] = w.t;
+            self.max[j] = w.max;
+            self.ox[j] = w.ox;
+            self.ax[j] = w.ax;
+            self.oy[j] = w.oy;
+            self.ay[j] = w.ay;
+            self.jx[j] = w.jx;
+            self.jy[j] = w.jy;
+            self.px[j] = w.px;
+            self.py[j] = w.py;
+            self.dx[j] = w.dx;
+            self.dy[j] = w.dy;
+            self.sx[j] = w.sx;
+            self.sy[j] = w.sy;
+        }
+    }
+
+    /// Lane j's ray where it stands, to finish it alone.
+    fn get(&self, j: usize) -> Walker32 {
+        let j = j.min(LANES32 - 1);
+        Walker32 {
+            c: self.c[j],
+            r: self.r[j],
+            t: self.t[j],
+            max: self.max[j],
+            ox: self.ox[j],
+            ax: self.ax[j],
+            oy: self.oy[j],
+            ay: self.ay[j],
+            jx: self.jx[j],
+            jy: self.jy[j],
+            px: self.px[j],
+            py: self.py[j],
+            dx: self.dx[j],
+            dy: self.dy[j],
+            sx: self.sx[j],
+            sy: self.sy[j],
+        }
+    }
+}
+
+/// [`walk_hits_many_band`] with the lane arithmetic in f32, eight lanes
+/// per AVX2 vector (`step_band32_avx2`), for grids of at most
+/// [`MAX_SIDE32_CELLS`] a side (larger ones: the f64 walk). The crossings
+/// are those of the f64 walk to f32 rounding: distances within ~1e-5
+/// cells, the same cells except where a ray passes within about
+/// 1e-4 cells of a cell corner (tested). Without AVX2 the rays are
+/// walked one at a time by the same f32 step (the same crossings, tested).
+pub fn walk_hits_many_band32(world: &World, rays: &[RaySpec], band: StopBand, out: &mut RayHits) {
+    let g = Cells::of(world);
+    let fits = world.width() <= MAX_SIDE32_CELLS
+        && world.height() <= MAX_SIDE32_CELLS
+        && !g.clear.is_empty()
+        && !g.ext.is_empty();
+    if !fits {
+        return walk_hits_many_band(world, rays, band, out);
+    }
+    #[cfg(target_arch = "x86_64")]
+    {
+        if std::arch::is_x86_feature_detected!("avx2") {
+            // SAFETY: the CPU has AVX2 (checked just above).
+            unsafe { walk_many32_avx2(world, rays, band, out) };
+            return;
+        }
+    }
+    walk_many32::<false>(world, rays, band, out)
+}
+
+/// [`walk_many32`] compiled for AVX2, lanes in lockstep.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+unsafe fn walk_many32_avx2(world: &World, rays: &[RaySpec], band: StopBand, out: &mut RayHits) {
+    walk_many32::<true>(world, rays, band, out)
+}
+
+/// The f32 walk's body ([`walk_many`]'s, with [`Walker32`]): with `LOCK`
+/// (AVX2 only) eight lanes in lockstep by `step_band32_avx2`, the last
+/// rays one at a time; without, every ray one at a time.
+#[allow(clippy::needless_range_loop)]
+#[inline(always)]
+fn walk_many32<const LOCK: bool>(
+    world: &World,
+    rays: &[RaySpec],
+    band: StopBand,
+    out: &mut RayHits,
+) {
+    let g = Cells::of(world);
+    out.spans.clear();
+    out.spans.resize(rays.len(), (0, 0, 0));
+    let room = world.width() + world.height() + 4;
+    let mut walkers = std::mem::take(&mut out.walkers32);
+    set_up32(world, rays, &mut walkers);
+    let mut queue = walkers.iter();
+    let mut ids = [usize::MAX; LANES32];
+    let mut lo = LaneOut {
+        ptr: [std::ptr::null_mut(); LANES32],
+        len: [0; LANES32],
+        base: [0; LANES32],
+        n: [0; LANES32],
+    };
+    let parked = Walker32::start(&PARKED);
+    let mut l = Lanes32 {
+        c: [0.0; LANES32],
+        r: [0.0; LANES32],
+        t: [0.0; LANES32],
+        max: [0.0; LANES32],
+        ox: [0.0; LANES32],
+        ax: [0.0; LANES32],
+        oy: [0.0; LANES32],
+        ay: [0.0; LANES32],
+        jx: [0.0; LANES32],
+        jy: [0.0; LANES32],
+        px: [0.0; LANES32],
+        py: [0.0; LANES32],
+        dx: [0.0; LANES32],
+        dy: [0.0; LANES32],
+        sx: [0.0; LANES32],
+        sy: [0.0; LANES32],
+    };
+    let mut live = 0;
+    if LOCK {
+        for j in 0..LANES32 {
+            let (w, id) = queue.next().copied().unwrap_or((parked, usize::MAX));
+            l.set(j, &w);
+            ids[j] = id;
+            live += (id != usize::MAX) as usize;
+            out.room(j, 0, room);
+            lo.refresh(out, j);
+        }
+    }
+    // The band's limits in f32, the stop test exactly StopBand::stops's.
+    let lim = (at_most32(band.bottom_m), at_least32(band.top_m));
+    #[cfg(target_arch = "x86_64")]
+    while LOCK && live == LANES32 {
+        // The step is called, not inlined (through a pointer the compiler
+        // cannot follow; `#[inline(never)]` was not honoured): inlined, the
+        // lanes' 14 vectors were hoisted out of the steps between refills,
+        // spilled, and copied back and forth at every refill (≈ 1/4 of the
+        // walk).
+        let step: unsafe fn(&mut Lanes32, &Cells, (f32, f32), &mut LaneOut<LANES32>) -> u32 =
+            step_band32_avx2;
+        let step = std::hint::black_box(step);
+        // SAFETY: LOCK is set only by the AVX2 caller; the world's cell
+        // arrays are not empty and w·h < 2²⁰ (walk_hits_many_band32).
+        let ended = unsafe { step(&mut l, &g, lim, &mut lo) };
+        // The lanes that ended, lowest first (a bit scan, not a test of
+        // each lane: which lanes end is random).
+        let mut ended = ended;
+        while ended != 0 {
+            let j = ended.trailing_zeros() as usize;
+            ended &= ended - 1;
+            out.finish(j, lo.base[j], lo.n[j], ids[j]);
+            lo.base[j] += lo.n[j];
+            lo.n[j] = 0;
+            match queue.next() {
+                Some((w, id)) => {
+                    l.set(j, w);
+                    ids[j] = *id;
+                    out.room(j, lo.base[j], room);
+                    lo.refresh(out, j);
+                }
+                None => {
+                    ids[j] = usize::MAX;
+                    live -= 1;
+                }
+            }
+        }
+    }
+    let mut alone = |j: usize, mut wk: Walker32, id: usize, b: usize, mut k: usize| {
+        out.room(j, b, room);
+        loop {
+            let (c, e, go) = wk.step(&g);
+            let hit = !e.is_empty();
+            if hit {
+                if let Some(slot) = out.lane[j].get_mut(b + k) {
+                    *slot = (c, e);
+                    k += 1;
+                }
+            }
+            if !go || (hit && band.stops(&e)) {
+                break;
+            }
+        }
+        out.finish(j, b, k, id);
+        b + k
+    };
+    let mut base = lo.base;
+    for j in 0..LANES32 {
+        if ids[j] != usize::MAX {
+            base[j] = alone(j, l.get(j), ids[j], base[j], lo.n[j]);
+        }
+    }
+    for &(w, id) in queue {
+        base[0] = alone(0, w, id, base[0], 0);
+    }
+    out.walkers32 = walkers;
+}
+
+/// One lockstep step of the eight lanes of the f32 walk, as
+/// [`Walker32::step`] (the same operations in the same order), stopping at
+/// crossings within the band limits `(bottom, top)` (f32, see
+/// [`at_most32`]). Returns the lanes whose rays end (bit j: lane j).
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+#[inline]
+fn step_band32_avx2(
+    l: &mut Lanes32,
+    g: &Cells,
+    (blo, bhi): (f32, f32),
+    lo: &mut LaneOut<LANES32>,
+) -> u32 {
+    use std::arch::x86_64::*;
+    const FLOOR: i32 = _MM_FROUND_TO_NEG_INF | _MM_FROUND_NO_EXC;
+    // Two extents as one 8-byte load: their fields' places.
+    const _: () = assert!(std::mem::size_of::<Extent>() == 8);
+    const BOTTOM_FIRST: bool = std::mem::offset_of!(Extent, bottom_m) == 0;
+    let n_cells = g.clear.len().min(g.ext.len());
+    let last = _mm256_set1_epi32(n_cells.saturating_sub(1).min(i32::MAX as usize) as i32);
+    let ld = |a: &[f32; LANES32]| -> __m256 {
+        // SAFETY: a is eight f32s (unaligned load).
+        unsafe { _mm256_loadu_ps(a.as_ptr()) }
+    };
+    let st = |a: &mut [f32; LANES32], v: __m256| {
+        // SAFETY: a is eight f32s (unaligned store).
+        unsafe { _mm256_storeu_ps(a.as_mut_ptr(), v) }
+    };
+    let (wv, hv, zero) = (
+        _mm256_set1_ps(g.w as f32),
+        _mm256_set1_ps(g.h as f32),
+        _mm256_setzero_ps(),
+    );
+    let (c, r, t0) = (ld(&l.c), ld(&l.r), ld(&l.t));
+    // The cells' indices r·w + c (exact: w·h < 2²⁴), clamped to the cells
+    // there are (a no-op: every lane's cell is in the grid).
+    let idx = _mm256_cvttps_epi32(_mm256_add_ps(_mm256_mul_ps(r, wv), c));
+    let idx = _mm256_min_epi32(_mm256_max_epi32(idx, _mm256_setzero_si256()), last);
+    let (ia, ib) = (
+        _mm256_castsi256_si128(idx),
+        _mm256_extracti128_si256::<1>(idx),
+    );
+    let ii = [
+        _mm_cvtsi128_si32(ia) as usize,
+        _mm_extract_epi32::<1>(ia) as usize,
+        _mm_extract_epi32::<2>(ia) as usize,
+        _mm_extract_epi32::<3>(ia) as usize,
+        _mm_cvtsi128_si32(ib) as usize,
+        _mm_extract_epi32::<1>(ib) as usize,
+        _mm_extract_epi32::<2>(ib) as usize,
+        _mm_extract_epi32::<3>(ib) as usize,
+    ];
+    // SAFETY: 0 ≤ ii[q] ≤ last < the lengths of both cell arrays.
+    let kq =
+        |q: usize| unsafe { *JUMP_CELLS32.get_unchecked(*g.clear.get_unchecked(ii[q]) as usize) };
+    let k = _mm256_setr_ps(kq(0), kq(1), kq(2), kq(3), kq(4), kq(5), kq(6), kq(7));
+    let tx = _mm256_add_ps(
+        _mm256_mul_ps(_mm256_sub_ps(c, ld(&l.ox)), ld(&l.ax)),
+        _mm256_mul_ps(k, ld(&l.jx)),
+    );
+    let ty = _mm256_add_ps(
+        _mm256_mul_ps(_mm256_sub_ps(r, ld(&l.oy)), ld(&l.ay)),
+        _mm256_mul_ps(k, ld(&l.jy)),
+    );
+    let te = _mm256_min_ps(tx, ty);
+    // The next cell: the square's neighbour along the exit face's axis,
+    // the clamped floor of the exit point along the other.
+    let kp = _mm256_add_ps(k, _mm256_set1_ps(1.0));
+    let fx = _mm256_round_ps::<FLOOR>(_mm256_add_ps(ld(&l.px), _mm256_mul_ps(te, ld(&l.dx))));
+    let fy = _mm256_round_ps::<FLOOR>(_mm256_add_ps(ld(&l.py), _mm256_mul_ps(te, ld(&l.dy))));
+    let cx = _mm256_min_ps(_mm256_max_ps(fx, _mm256_sub_ps(c, k)), _mm256_add_ps(c, k));
+    let ry = _mm256_min_ps(_mm256_max_ps(fy, _mm256_sub_ps(r, k)), _mm256_add_ps(r, k));
+    let x_exits = _mm256_cmp_ps::<_CMP_LT_OQ>(tx, ty);
+    let cn = _mm256_blendv_ps(cx, _mm256_add_ps(c, _mm256_mul_ps(ld(&l.sx), kp)), x_exits);
+    let rn = _mm256_blendv_ps(_mm256_add_ps(r, _mm256_mul_ps(ld(&l.sy), kp)), ry, x_exits);
+    let to = _mm256_max_ps(te, t0);
+    let max = ld(&l.max);
+    st(&mut l.c, cn);
+    st(&mut l.r, rn);
+    st(&mut l.t, to);
+    let inside = _mm256_and_ps(
+        _mm256_and_ps(
+            _mm256_cmp_ps::<_CMP_GE_OQ>(cn, zero),
+            _mm256_cmp_ps::<_CMP_LT_OQ>(cn, wv),
+        ),
+        _mm256_and_ps(
+            _mm256_cmp_ps::<_CMP_GE_OQ>(rn, zero),
+            _mm256_cmp_ps::<_CMP_LT_OQ>(rn, hv),
+        ),
+    );
+    let moved = _mm256_or_ps(
+        _mm256_cmp_ps::<_CMP_NEQ_UQ>(cn, c),
+        _mm256_cmp_ps::<_CMP_NEQ_UQ>(rn, r),
+    );
+    let go = _mm256_and_ps(
+        inside,
+        _mm256_and_ps(_mm256_cmp_ps::<_CMP_LT_OQ>(to, max), moved),
+    );
+    // The extents, two per 8-byte load: lanes (0 1 | 4 5) and (2 3 | 6 7),
+    // then their first and second fields in lane order.
+    let ep = g.ext.as_ptr() as *const f64;
+    // SAFETY: ii[q] ≤ last < the extents there are; 8-byte extents.
+    let pair = |a: usize, b: usize| unsafe {
+        _mm_castpd_ps(_mm_loadh_pd(_mm_load_sd(ep.add(ii[a])), ep.add(ii[b])))
+    };
+    let v = _mm256_set_m128(pair(4, 5), pair(0, 1));
+    let w = _mm256_set_m128(pair(6, 7), pair(2, 3));
+    let (first, second) = (
+        _mm256_shuffle_ps::<0x88>(v, w),
+        _mm256_shuffle_ps::<0xDD>(v, w),
+    );
+    let (bot, top) = if BOTTOM_FIRST {
+        (first, second)
+    } else {
+        (second, first)
+    };
+    let hit = _mm256_movemask_ps(_mm256_cmp_ps::<_CMP_NLE_UQ>(top, bot)) as u32;
+    let stop = _mm256_movemask_ps(_mm256_and_ps(
+        _mm256_cmp_ps::<_CMP_LE_OQ>(bot, _mm256_set1_ps(blo)),
+        _mm256_cmp_ps::<_CMP_GE_OQ>(top, _mm256_set1_ps(bhi)),
+    )) as u32;
+    let go = _mm256_movemask_ps(go) as u32;
+    let ended = (!go | (hit & stop)) & 0xff;
+    // The crossings: from the entry cell, entry and exit distances in f64.
+    let res = _mm256_set1_pd(g.res);
+    let ex32 = _mm256_min_ps(to, max);
+    let mut en = [0.0f64; LANES32];
+    let mut ex = [0.0f64; LANES32];
+    let mut ci = [0i32; LANES32];
+    let mut ri = [0i32; LANES32];
+    // SAFETY: eight-value arrays (unaligned stores).
+    unsafe {
+        let lo4 = |v: __m256| _mm256_cvtps_pd(_mm256_castps256_ps128(v));
+        let hi4 = |v: __m256| _mm256_cvtps_pd(_mm256_extractf128_ps::<1>(v));
+        _mm256_storeu_pd(en.as_mut_ptr(), _mm256_mul_pd(lo4(t0), res));
+        _mm256_storeu_pd(en.as_mut_ptr().add(4), _mm256_mul_pd(hi4(t0), res));
+        _mm256_storeu_pd(ex.as_mut_ptr(), _mm256_mul_pd(lo4(ex32), res));
+        _mm256_storeu_pd(ex.as_mut_ptr().add(4), _mm256_mul_pd(hi4(ex32), res));
+        _mm256_storeu_si256(ci.as_mut_ptr() as *mut __m256i, _mm256_cvttps_epi32(c));
+        _mm256_storeu_si256(ri.as_mut_ptr() as *mut __m256i, _mm256_cvttps_epi32(r));
+    }
+    for q in 0..LANES32 {
+        // SAFETY: as for kq.
+        let e = unsafe { *g.ext.get_unchecked(ii[q]) };
+        let slot = (
+            CellCrossing {
+                col: ci[q] as i64,
+                row: ri[q] as i64,
+                enter_m: en[q],
+                exit_m: ex[q],
+            },
+            e,
+        );
+        lo.put(q, slot, (hit >> q) & 1 == 1);
+    }
+    ended
+}
+
 /// Distance to the first cell whose obstacle contains `height_m`, or `None`
 /// within `max_m`.
 pub fn cast_at_height(
@@ -1329,6 +2006,169 @@ mod tests {
         }
         assert!(stopped[0] > 500 && stopped[1] > stopped[0], "{stopped:?}");
         assert_eq!(stopped[2], 0);
+    }
+
+    /// One ray by [`Walker32::step`] alone, stopping at `band`.
+    fn one_by_one32(world: &World, s: &RaySpec, band: StopBand) -> Vec<(CellCrossing, Extent)> {
+        let mut want = Vec::new();
+        let Some(ray) = Ray::with_dir(world, s.x, s.y, s.dir, s.max_m) else {
+            return want;
+        };
+        let mut wk = Walker32::start(&ray);
+        loop {
+            let (c, e, more) = wk.step(&Cells::of(world));
+            if !e.is_empty() {
+                want.push((c, e));
+                if band.stops(&e) {
+                    break;
+                }
+            }
+            if !more {
+                break;
+            }
+        }
+        want
+    }
+
+    #[test]
+    fn f32_lanes_walk_exactly_as_f32_single_rays() {
+        // The f32 lanes (AVX2 here when the CPU has it) and the portable
+        // f32 walk give exactly the one-ray f32 step's crossings.
+        let world = crate::worlds::builtin("conference_room").unwrap();
+        let bands = [
+            StopBand {
+                bottom_m: 0.0,
+                top_m: 2.6,
+            },
+            StopBand {
+                bottom_m: 0.3,
+                top_m: 0.3,
+            },
+            StopBand {
+                bottom_m: -1.0,
+                top_m: f64::INFINITY,
+            },
+        ];
+        let (mut out, mut portable) = (RayHits::default(), RayHits::default());
+        let mut stopped = [0usize; 3];
+        let mut crossings = 0;
+        for (b, band) in bands.iter().enumerate() {
+            for n in [0, 1, 3, LANES, LANES + 1, 2 * LANES + 3, 2000] {
+                let specs = specs(n);
+                walk_hits_many_band32(&world, &specs, *band, &mut out);
+                walk_many32::<false>(&world, &specs, *band, &mut portable);
+                assert_eq!((out.len(), portable.len()), (n, n));
+                for (j, s) in specs.iter().enumerate() {
+                    let want = one_by_one32(&world, s, *band);
+                    assert_eq!(out.ray(j), &want[..], "band {b}, ray {j} of {n}");
+                    assert_eq!(portable.ray(j), &want[..], "band {b}, ray {j} of {n}");
+                    for (c, e) in out.ray(j) {
+                        assert_eq!(world.extent(c.col, c.row), Some(*e));
+                    }
+                    crossings += want.len();
+                    stopped[b] += want.last().is_some_and(|(_, e)| band.stops(e)) as usize;
+                }
+            }
+        }
+        assert!(stopped[0] > 500 && stopped[1] > stopped[0], "{stopped:?}");
+        assert_eq!(stopped[2], 0);
+        assert!(crossings > 10_000, "{crossings}");
+    }
+
+    #[test]
+    fn f32_set_up_is_the_ray_set_up() {
+        // The shared-start set-up gives Walker32::start(&Ray::with_dir(..))
+        // bit for bit, rays from one point or many, in a rotated grid too.
+        let room = crate::worlds::builtin("conference_room").unwrap();
+        let g = room.grid();
+        let turned = World::from_extents(
+            OccupancyGrid::new(
+                g.width(),
+                g.height(),
+                0.05,
+                Pose2::new(0.3, -0.2, 0.7),
+                CellState::Free,
+            )
+            .unwrap(),
+            room.extents().to_vec(),
+            None,
+        )
+        .unwrap();
+        let bits = |w: &Walker32| {
+            [
+                w.c, w.r, w.t, w.max, w.ox, w.ax, w.oy, w.ay, w.jx, w.jy, w.px, w.py, w.dx, w.dy,
+                w.sx, w.sy,
+            ]
+            .map(f32::to_bits)
+        };
+        for world in [&room, &turned] {
+            let mut rays = specs(3000);
+            // Runs of rays from one point, some along the axes.
+            for (i, r) in rays.iter_mut().enumerate().skip(1000) {
+                (r.x, r.y) = (1.3 + (i / 100) as f64 * 0.41, 2.2 + (i / 100) as f64 * 0.13);
+                if i % 7 == 0 {
+                    r.dir = [(1.0, 0.0), (0.0, -1.0), (-1.0, 0.0), (0.0, 1e-30)][i % 4];
+                }
+            }
+            let mut got = Vec::new();
+            set_up32(world, &rays, &mut got);
+            let want: Vec<(Walker32, usize)> = rays
+                .iter()
+                .enumerate()
+                .filter_map(|(i, s)| {
+                    Ray::with_dir(world, s.x, s.y, s.dir, s.max_m).map(|r| (Walker32::start(&r), i))
+                })
+                .collect();
+            assert_eq!(got.len(), want.len());
+            assert!(want.len() > 500, "{}", want.len());
+            for ((a, i), (b, j)) in got.iter().zip(&want) {
+                assert_eq!((i, bits(a)), (j, bits(b)));
+            }
+        }
+    }
+
+    #[test]
+    fn f32_band_limits_test_as_the_f64_band() {
+        // x ≤ at_most32(b) exactly when x as f64 ≤ b, and likewise above.
+        let mut bits = 0x9e37_79b9_7f4a_7c15u64;
+        let mut next = || {
+            bits ^= bits << 13;
+            bits ^= bits >> 7;
+            bits ^= bits << 17;
+            bits
+        };
+        let specials = [
+            0.0,
+            -0.0,
+            1e-6,
+            2.6,
+            0.3,
+            -1.0,
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+            1e300,
+            -1e300,
+        ];
+        for i in 0..200_000 {
+            let b = match i % 3 {
+                0 => specials[(next() % specials.len() as u64) as usize],
+                1 => (next() % 4_000_000) as f64 * 1e-6 - 1.0,
+                _ => f64::from_bits(next()),
+            };
+            let x = match i % 2 {
+                0 => b as f32,
+                _ => f32::from_bits(next() as u32),
+            };
+            let x = if i % 5 == 0 {
+                x.next_up()
+            } else if i % 7 == 0 {
+                x.next_down()
+            } else {
+                x
+            };
+            assert_eq!(x <= at_most32(b), f64::from(x) <= b, "{x} {b}");
+            assert_eq!(x >= at_least32(b), f64::from(x) >= b, "{x} {b}");
+        }
     }
 
     /// The jumping walk as it was before the branch-free step (a jump to the

@@ -7,7 +7,7 @@
 //! assumes). All pixels of image column u lie in one vertical plane, so one
 //! 2D ray per column finds everything the column can see (row v's ray is at
 //! height h − z·(v − cy)/fy at depth z). The ray jumps across empty space
-//! ([`crate::raycast::walk_hits_many_band`]); each run of crossed cells with one extent is a solid
+//! ([`crate::raycast::walk_hits_many_band32`]); each run of crossed cells with one extent is a solid
 //! whose face (at the depth where the ray enters it), top and underside
 //! claim intervals of still-unfilled rows, found from the rows' slopes and
 //! settled exactly at their ends. A column is thus a handful of runs: a face
@@ -58,7 +58,7 @@
 //!
 //! # Speed, and why the full image is not the default
 //! All 640 columns' rays are walked together, eight in lockstep
-//! ([`walk_hits_many_band`]), so their serial walks overlap, and the
+//! ([`walk_hits_many_band32`], in f32), so their serial walks overlap, and the
 //! columns' runs are traced in code compiled for AVX2. A conference-room
 //! lap with the full image and the `kobuki` noise costs about 330–356 µs
 //! of CPU per frame, 1/93–1/101 of the simulated time, on the shared
@@ -77,9 +77,7 @@
 
 use crate::depth_sampler::{frame_key, row_key, DepthSampler, MmColumns};
 use crate::noise::DepthNoise;
-use crate::raycast::{
-    walk_hits_many_band32 as walk_hits_many_band, CellCrossing, RayHits, RaySpec, StopBand,
-};
+use crate::raycast::{walk_hits_many_band32, CellCrossing, RayHits, RaySpec, StopBand};
 use crate::world::{Extent, World};
 use sweeper_map::Pose2;
 use sweeper_sense::depth::{
@@ -360,7 +358,7 @@ impl Kinect {
                 max_m: self.z_max * k + 0.1,
             })
             .collect();
-        walk_hits_many_band(world, &specs, stop, &mut self.hits);
+        walk_hits_many_band32(world, &specs, stop, &mut self.hits);
         let columns = Columns {
             hits: &self.hits,
             col_k: &self.col_k[..w.min(specs.len())],

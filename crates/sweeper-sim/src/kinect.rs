@@ -58,23 +58,23 @@
 //!
 //! # Speed, and why the full image is not the default
 //! All 640 columns' rays are walked together, eight in lockstep
-//! ([`walk_hits_many_band32`], in f32), so their serial walks overlap, and the
-//! columns' runs are traced in code compiled for AVX2. A conference-room
-//! lap with the full image and the `kobuki` noise costs about 313–335 µs
-//! of CPU per frame, 1/100–1/107 of the simulated time, on the shared
-//! 2-core Zen 1 VM (three runs; 475–500 µs, 1/67–1/70, with the f32 noise
-//! kernel and the previous walk and tracing; 0.80 ms, 1/42, before the
-//! branch-free walk and the nibble-table noise). Of a lap frame about a
-//! third is the millimetre noise of 307 200 pixels (≈ 16 cycles per 16
-//! pixels, [`crate::depth_sampler::mm`]), a quarter the walk, a seventh
-//! tracing the columns' runs, and about 15 % per-row and per-run work
-//! (dropout, row keys, the kernel's column state). The target,
-//! 1/100, needs ≈ 333 µs per frame for everything: the full image is at
-//! it on this machine (met in two benchmark runs of three). The rows-only
-//! render meets it with room to spare (≈ 85–92 µs per frame,
-//! 1/362–1/393, ray casting dominating). `cargo bench -p sweeper-sim
-//! --bench sim` prints both laps,
-//! and the CPU time per frame of each sensor setting.
+//! ([`walk_hits_many_band32`], in f32), so their serial walks overlap, and
+//! the columns' runs are traced in code compiled for AVX2. A
+//! conference-room lap with the full image and the `kobuki` noise costs
+//! about 313–335 µs of CPU per frame, 1/100–1/107 of the simulated time
+//! (median 1/103), on the shared 2-core Zen 1 VM (four runs; 475–500 µs,
+//! 1/67–1/70, with the f32 noise kernel and the previous walk and tracing;
+//! 0.80 ms, 1/42, before the branch-free walk and the nibble-table noise).
+//! Of a lap frame about a third is the millimetre noise of 307 200 pixels
+//! (≈ 16 cycles per 16 pixels, [`crate::depth_sampler::mm`]), a quarter the
+//! walk, a seventh tracing the columns' runs, and about 15 % per-row and
+//! per-run work (dropout, row keys, the kernel's column state). The issue's
+//! target, 1/100, needs ≈ 333 µs per frame for everything: the full image
+//! meets it on this machine with a thin margin (in three benchmark runs of
+//! four; the fourth was 1/99.6). The rows-only render meets it with room to
+//! spare (≈ 85–92 µs per frame, 1/362–1/393, ray casting dominating).
+//! `cargo bench -p sweeper-sim --bench sim` prints both laps, and the CPU
+//! time per frame of each sensor setting.
 
 use crate::depth_sampler::{frame_key, row_key, DepthSampler, MmColumns};
 use crate::noise::DepthNoise;

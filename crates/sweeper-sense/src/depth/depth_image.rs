@@ -100,30 +100,21 @@ impl DepthImage {
 
     /// Row `v` (0 = top), or `None` outside the image.
     pub fn row(&self, v: u32) -> Option<&[f32]> {
-        if v >= self.height {
-            return None;
-        }
-        let w = self.width as usize;
-        let start = v as usize * w;
-        self.data_m.get(start..start + w)
+        self.data_m.get(row_range(self.width, self.height, v)?)
     }
 
     /// Depth at column `u`, row `v`, or `None` outside the image.
     pub fn get(&self, u: u32, v: u32) -> Option<f32> {
-        if u >= self.width {
-            return None;
-        }
-        self.row(v).and_then(|r| r.get(u as usize).copied())
+        self.data_m
+            .get(pixel_index(self.width, self.height, u, v)?)
+            .copied()
     }
 
     /// Sets the depth at (u, v); returns false (and changes nothing) outside
     /// the image.
     pub fn set(&mut self, u: u32, v: u32, depth_m: f32) -> bool {
-        if u >= self.width || v >= self.height {
-            return false;
-        }
-        let i = v as usize * self.width as usize + u as usize;
-        match self.data_m.get_mut(i) {
+        let i = pixel_index(self.width, self.height, u, v);
+        match i.and_then(|i| self.data_m.get_mut(i)) {
             Some(p) => {
                 *p = depth_m;
                 true
@@ -145,6 +136,23 @@ impl DepthImage {
             .filter(|&&d| Self::is_valid_depth(d))
             .count()
     }
+}
+
+/// The index range of row `v` in a row-major `width`×`height` image, or
+/// `None` outside it (shared by the metre and millimetre images).
+pub(crate) fn row_range(width: u32, height: u32, v: u32) -> Option<std::ops::Range<usize>> {
+    if v >= height {
+        return None;
+    }
+    let w = width as usize;
+    let start = v as usize * w;
+    Some(start..start + w)
+}
+
+/// The index of pixel (u, v) in a row-major `width`×`height` image, or
+/// `None` outside it.
+pub(crate) fn pixel_index(width: u32, height: u32, u: u32, v: u32) -> Option<usize> {
+    (u < width && v < height).then(|| v as usize * width as usize + u as usize)
 }
 
 /// Appends raw[i]/scale to `out`, rounded once to f32: every u16 is exact in

@@ -1,6 +1,6 @@
 //! A depth image in 16-bit millimetres (ROS `16UC1`).
 
-use super::depth_image::DepthImage;
+use super::depth_image::{pixel_index, row_range, DepthImage};
 use super::error::DepthError;
 
 /// Millimetres → metres: `mm as f32 / 1000.0`, one IEEE division of exact
@@ -79,31 +79,22 @@ impl DepthImageMm {
 
     /// Row `v` (0 = top), or `None` outside the image.
     pub fn row(&self, v: u32) -> Option<&[u16]> {
-        if v >= self.height {
-            return None;
-        }
-        let w = self.width as usize;
-        let start = v as usize * w;
-        self.data_mm.get(start..start + w)
+        self.data_mm.get(row_range(self.width, self.height, v)?)
     }
 
     /// Depth in millimetres at column `u`, row `v`, or `None` outside the
     /// image.
     pub fn get(&self, u: u32, v: u32) -> Option<u16> {
-        if u >= self.width {
-            return None;
-        }
-        self.row(v).and_then(|r| r.get(u as usize).copied())
+        self.data_mm
+            .get(pixel_index(self.width, self.height, u, v)?)
+            .copied()
     }
 
     /// Sets the depth at (u, v) in millimetres; returns false (and changes
     /// nothing) outside the image.
     pub fn set(&mut self, u: u32, v: u32, mm: u16) -> bool {
-        if u >= self.width || v >= self.height {
-            return false;
-        }
-        let i = v as usize * self.width as usize + u as usize;
-        match self.data_mm.get_mut(i) {
+        let i = pixel_index(self.width, self.height, u, v);
+        match i.and_then(|i| self.data_mm.get_mut(i)) {
             Some(p) => {
                 *p = mm;
                 true

@@ -10,6 +10,11 @@
 //!   Thrun's α1…α4 to GMapping's srr/srt/str/stt.
 //! - [`kinect`], [`lidar`]: the sensors; the Kinect renders a depth image and
 //!   converts it with sweeper-sense's depth-to-scan, exactly as on the robot.
+//!   Both cast their rays with one portable grid walk (a private module), and
+//!   the Kinect draws its noise per pixel from a stream keyed by (seed, frame,
+//!   pixel): a reference simulator, readable first and fast enough for
+//!   testing (a conference-room lap costs well under 1/100 of its simulated
+//!   time, `cargo bench -p sweeper-sim`).
 //! - [`simulator`]: [`Simulator::step`] (command, dt) → [`Observation`], the
 //!   loop a controller drives; the bumper stops the robot on contact.
 //! - [`route`], [`follower`]: scripted waypoints and "around the room once",
@@ -17,14 +22,16 @@
 //! - [`record`]: a whole run as a [`sweeper_log::Recording`] plus the true
 //!   trajectory (TUM format).
 
-pub mod depth_sampler;
+#![forbid(unsafe_code)]
+
+mod depth_sampler;
 pub mod follower;
 pub mod kinect;
 pub mod kinematics;
 pub mod kobuki;
 pub mod lidar;
 pub mod noise;
-pub mod raycast;
+mod raycast;
 pub mod record;
 pub mod route;
 pub mod simulator;

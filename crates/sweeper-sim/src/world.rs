@@ -177,7 +177,7 @@ impl World {
     /// cell with a different extent, or past the grid's edge (≥ 1). Every
     /// cell within (clearance − 1) cells (Chebyshev) of a cell holds the same
     /// extent.
-    pub fn clearance(&self) -> &[u8] {
+    pub(crate) fn clearance(&self) -> &[u8] {
         &self.clearance
     }
     /// What stands in a cell (`EMPTY` outside the grid is not returned: `None`).

@@ -1,13 +1,12 @@
 //! Simulator speed: one Kinect frame (the full 640×480 image with the
-//! `kobuki` preset's noise, with the Kinect's disparity steps added, only the
-//! rows the scan reads; the full frame split into noise-free render, noisy
-//! render and depth→scan), one 360-beam lidar scan, and one lap of the
-//! conference room with the Kinect at 30 FPS (target: ≤ 1/100 of the
-//! simulated time). Printed first: the CPU time per frame (and scans per
-//! second) of each sensor setting, then the laps' CPU time and ratio to the
-//! simulated time next to the CPU time of a 360-beam lidar scan measured in
-//! the same run (a yardstick of the machine's load); criterion's wall-clock
-//! figures follow.
+//! `kobuki` preset's noise, noise-free, and with the Kinect's disparity steps
+//! added; only the rows the scan reads, the default), one 360-beam lidar scan
+//! (target: ≤ 100 µs), and one lap of the conference room with the default
+//! rows-only Kinect at 30 FPS (target: ≤ 1/100 of the simulated time on one
+//! core). Printed first: the CPU time per frame of each sensor setting, then
+//! the lap's CPU time and ratio to the simulated time next to the CPU time
+//! of a 360-beam lidar scan measured in the same run (a yardstick of the
+//! machine's load); criterion's wall-clock figures follow.
 //!
 //! `cargo bench -p sweeper-sim --bench sim`
 
@@ -64,8 +63,10 @@ fn sensors(c: &mut Criterion) {
         }
         let lid = (cpu_seconds() - c0) / n as f64 * 1e6;
         eprintln!(
-            "CPU per frame: Kinect full 640x480 kobuki {full:.0} µs ({:.0} scans/s), noise-free {clean:.0} µs, with disparity steps {stepped:.0} µs, rows only {rows:.0} µs ({:.0} scans/s); lidar 360 beams {lid:.0} µs ({:.0} scans/s)",
-            1e6 / full,
+            "CPU per frame: Kinect full 640x480 kobuki {:.2} ms, noise-free {:.2} ms, with disparity steps {:.2} ms; rows only {rows:.0} µs ({:.0} scans/s); lidar 360 beams {lid:.0} µs ({:.0} scans/s)",
+            full / 1e3,
+            clean / 1e3,
+            stepped / 1e3,
             1e6 / rows,
             1e6 / lid
         );
@@ -165,22 +166,15 @@ fn lap(c: &mut Criterion) {
         black_box(lidar.scan(&world, &pose, &noise.lidar, &mut rng));
     }
     eprintln!(
-        "lidar_360 yardstick: {:.0} µs CPU per scan (~60–65 µs with the branch-free walk on a lightly loaded 2-core VM; ~90 µs with the lockstep walk before it)",
+        "lidar_360 yardstick: {:.0} µs CPU per scan",
         (cpu_seconds() - c0) / n as f64 * 1e6
     );
     // Print the ratio once per render mode (CPU and wall time / simulated time).
-    for (name, render, steps) in [
-        (
-            "full 640x480 image, kobuki preset",
-            KinectRender::Full,
-            false,
-        ),
-        (
-            "scan rows only, kobuki preset (the default)",
-            KinectRender::ScanRows,
-            false,
-        ),
-    ] {
+    for (name, render, steps) in [(
+        "scan rows only, kobuki preset (the default)",
+        KinectRender::ScanRows,
+        false,
+    )] {
         let (t, c0) = (Instant::now(), cpu_seconds());
         let run = record(
             world.clone(),
@@ -201,13 +195,13 @@ fn lap(c: &mut Criterion) {
     }
     let mut g = c.benchmark_group("lap");
     g.sample_size(10);
-    g.bench_function("conference_room_kinect_30fps_full_image_kobuki", |b| {
+    g.bench_function("conference_room_kinect_30fps_scan_rows_kobuki", |b| {
         b.iter(|| {
             black_box(
                 record(
                     world.clone(),
                     route.clone(),
-                    cfg(KinectRender::Full, false),
+                    cfg(KinectRender::ScanRows, false),
                     &RecordConfig::default(),
                     |_| {},
                 )

@@ -41,7 +41,7 @@
 
 use crate::depth_sampler::{frame_key, DepthSampler, PixelStream};
 use crate::noise::DepthNoise;
-use crate::raycast::{walk_hits, CellCrossing};
+use crate::raycast::{walk_hits, CellCrossing, RayStart};
 use crate::world::{Extent, World};
 use sweeper_map::Pose2;
 use sweeper_sense::depth::{
@@ -271,21 +271,14 @@ impl Kinect {
         let (syaw, cyaw) = pose.yaw.sin_cos();
         self.solids.clear();
         self.col_start.clear();
+        let from = RayStart::new(world, (pose.x, pose.y));
         for (&(ca, sa), &k) in self.col_dir.iter().zip(&self.col_k) {
             self.col_start.push(self.solids.len());
             // The column's heading is the yaw plus its bearing offset.
             let dir = (cyaw * ca - syaw * sa, syaw * ca + cyaw * sa);
             self.hits.clear();
             let max_m = self.z_max * k + 0.1;
-            walk_hits(
-                world,
-                (pose.x, pose.y),
-                dir,
-                max_m,
-                stop,
-                true,
-                &mut self.hits,
-            );
+            walk_hits(world, &from, dir, max_m, stop, true, &mut self.hits);
             // Crossings join into one solid when they meet within 1e-9 m of
             // depth and hold the same extent.
             let mut last: Option<(Extent, f64, f64)> = None;

@@ -3,7 +3,7 @@
 //! distance where it enters that cell.
 
 use crate::noise::LidarNoise;
-use crate::raycast::cast_at_height;
+use crate::raycast::{cast_at_height, RayStart};
 use crate::world::World;
 use rand::Rng;
 use rand_chacha::ChaCha8Rng;
@@ -67,16 +67,10 @@ impl LidarConfig {
         let n = self.beams;
         let h = self.height_m;
         let mut buf = Vec::new();
+        let from = RayStart::new(world, (sensor.x, sensor.y));
         let hits = (0..n).map(|i| {
             let (s, c) = (sensor.yaw + scan.angle(i)).sin_cos();
-            cast_at_height(
-                world,
-                (sensor.x, sensor.y),
-                (c, s),
-                h,
-                self.range_max_m,
-                &mut buf,
-            )
+            cast_at_height(world, &from, (c, s), h, self.range_max_m, &mut buf)
         });
         let hits: Vec<Option<f64>> = hits.collect();
         for (i, hit) in hits.into_iter().enumerate() {

@@ -31,74 +31,79 @@ pub(crate) struct CellCrossing {
 /// cells), far below anything the sensors resolve (5e-11 m in 5 cm cells).
 const NUDGE_CELLS: f64 = 1e-9;
 
-/// Walks the ray from world point (x, y) along the world-frame unit vector
-/// `dir` for `max_m` metres, appending to `out` every non-empty stretch it
-/// crosses, in order, with its extent; the walk ends at `max_m`, at the
-/// grid's edge, or after the first stretch whose extent `stop` accepts. A
-/// start outside the grid, or a direction that is zero or not finite, gives
-/// no stretch. `jump` = false walks cell by cell (the reference the jumping
-/// walk is tested against).
+/// Where rays start: a world point in the grid's frame (cells), with the
+/// grid's rotation, computed once for all the rays of a scan.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct RayStart {
+    gx: f64,
+    gy: f64,
+    /// Sine and cosine of the grid origin's yaw.
+    sin: f64,
+    cos: f64,
+}
+
+impl RayStart {
+    pub fn new(world: &World, (x, y): (f64, f64)) -> RayStart {
+        let (gx, gy) = world.grid().world_to_grid_f(x, y);
+        let (sin, cos) = world.grid().origin().yaw.sin_cos();
+        RayStart { gx, gy, sin, cos }
+    }
+}
+
+/// Walks the ray from `from` along the world-frame unit vector `dir` for
+/// `max_m` metres, appending to `out` every non-empty stretch it crosses,
+/// in order, with its extent; the walk ends at `max_m`, at the grid's edge,
+/// or after the first stretch whose extent `stop` accepts. A start outside
+/// the grid, or a direction that is zero or not finite, gives no stretch.
+/// `jump` = false walks cell by cell (the reference the jumping walk is
+/// tested against).
 pub(crate) fn walk_hits(
     world: &World,
-    (x, y): (f64, f64),
+    from: &RayStart,
     dir: (f64, f64),
     max_m: f64,
     stop: impl Fn(&Extent) -> bool,
     jump: bool,
     out: &mut Vec<(CellCrossing, Extent)>,
 ) {
-    let grid = world.grid();
-    let res = grid.resolution_m();
-    let o = grid.origin();
-    // The start and direction in the grid's frame, in cells.
-    let (gx, gy) = grid.world_to_grid_f(x, y);
-    let (dx, dy) = if o.yaw == 0.0 {
-        dir
-    } else {
-        let (s, c) = o.yaw.sin_cos();
-        (c * dir.0 + s * dir.1, c * dir.1 - s * dir.0)
-    };
+    let res = world.resolution_m();
+    // The direction in the grid's frame.
+    let RayStart { gx, gy, sin, cos } = *from;
+    let (dx, dy) = (cos * dir.0 + sin * dir.1, cos * dir.1 - sin * dir.0);
     if !(gx.is_finite() && gy.is_finite() && dx.is_finite() && dy.is_finite())
         || (dx == 0.0 && dy == 0.0)
     {
         return;
     }
     let (w, h) = (world.width() as i64, world.height() as i64);
-    let (mut col, mut row) = (gx.floor() as i64, gy.floor() as i64);
-    let inside = |c: i64, r: i64| c >= 0 && r >= 0 && c < w && r < h;
-    if !inside(col, row) {
+    // The cell of grid point (x, y), if inside the grid (truncation is the
+    // floor for x, y ≥ 0).
+    let cell = |x: f64, y: f64| -> Option<(i64, i64)> {
+        let (c, r) = (x as i64, y as i64);
+        (x >= 0.0 && y >= 0.0 && c < w && r < h).then_some((c, r))
+    };
+    let Some((mut col, mut row)) = cell(gx, gy) else {
         return;
-    }
-    // Ray parameter (cells) where the ray leaves column c: (c + 1 − gx)/dx
-    // going right, (gx − c)/|dx| going left; per further column crossed,
-    // 1/|dx|. An axis the ray runs along is never left.
-    let axis = |g: f64, d: f64| -> (f64, f64) {
-        if d > 0.0 {
-            (1.0 - g, 1.0 / d)
-        } else if d < 0.0 {
-            (g, -1.0 / d)
-        } else {
-            (f64::INFINITY, 0.0)
+    };
+    // The ray leaves column c at ray parameter (cells) (c − ox)·ax:
+    // (c + 1 − gx)/dx going right, (gx − c)/|dx| going left, so ox is gx − 1
+    // or gx and ax = 1/dx either way; each further column crossed adds
+    // jx = 1/|dx|. An axis the ray runs along is never left (ox = −∞).
+    let axis = |g: f64, d: f64| -> (f64, f64, f64) {
+        match d {
+            d if d > 0.0 => (g - 1.0, 1.0 / d, 1.0 / d),
+            d if d < 0.0 => (g, 1.0 / d, -1.0 / d),
+            _ => (f64::NEG_INFINITY, 1.0, 0.0),
         }
     };
-    // exit(c) = (base + c·sign)·len, with base and sign as below.
-    let (bx, lx) = axis(gx, dx);
-    let (by, ly) = axis(gy, dy);
-    let exit = |base: f64, len: f64, d: f64, c: i64, k: f64| -> f64 {
-        if len == 0.0 {
-            return f64::INFINITY;
-        }
-        let cells = if d > 0.0 {
-            c as f64 + k
-        } else {
-            -(c as f64) + k
-        };
-        (base + cells) * len
+    let (ox, ax, jx) = axis(gx, dx);
+    let (oy, ay, jy) = axis(gy, dy);
+    let sign = |d: f64| match d {
+        d if d > 0.0 => 1.0,
+        d if d < 0.0 => -1.0,
+        _ => 0.0,
     };
-    let (px, py) = (
-        gx + NUDGE_CELLS * dx.signum(),
-        gy + NUDGE_CELLS * dy.signum(),
-    );
+    let (px, py) = (gx + NUDGE_CELLS * sign(dx), gy + NUDGE_CELLS * sign(dy));
     let max_cells = max_m / res;
     let (clear, ext) = (world.clearance(), world.extents());
     let mut t = 0.0f64;
@@ -110,7 +115,7 @@ pub(crate) fn walk_hits(
         } else {
             0.0
         };
-        let t_exit = exit(bx, lx, dx, col, k).min(exit(by, ly, dy, row, k));
+        let t_exit = ((col as f64 - ox) * ax + k * jx).min((row as f64 - oy) * ay + k * jy);
         let t_out = t_exit.max(t);
         if !e.is_empty() {
             out.push((
@@ -130,10 +135,9 @@ pub(crate) fn walk_hits(
             return;
         }
         t = t_out;
-        col = (px + t_exit * dx).floor() as i64;
-        row = (py + t_exit * dy).floor() as i64;
-        if !inside(col, row) {
-            return;
+        match cell(px + t_exit * dx, py + t_exit * dy) {
+            Some(c) => (col, row) = c,
+            None => return,
         }
     }
 }
@@ -142,7 +146,7 @@ pub(crate) fn walk_hits(
 /// `height_m` (where the ray enters it), within `max_m`.
 pub(crate) fn cast_at_height(
     world: &World,
-    from: (f64, f64),
+    from: &RayStart,
     dir: (f64, f64),
     height_m: f64,
     max_m: f64,
@@ -243,8 +247,24 @@ mod tests {
                 let stop = |e: &Extent| e.bottom_m as f64 <= band.0 && e.top_m as f64 >= band.1;
                 a.clear();
                 b.clear();
-                walk_hits(&world, from, dir, max_m, stop, true, &mut a);
-                walk_hits(&world, from, dir, max_m, stop, false, &mut b);
+                walk_hits(
+                    &world,
+                    &RayStart::new(&world, from),
+                    dir,
+                    max_m,
+                    stop,
+                    true,
+                    &mut a,
+                );
+                walk_hits(
+                    &world,
+                    &RayStart::new(&world, from),
+                    dir,
+                    max_m,
+                    stop,
+                    false,
+                    &mut b,
+                );
                 jumps += b.len().saturating_sub(a.len());
                 let (ja, jb) = (joined(&a), joined(&b));
                 // Grazing a corner, the jump may pass diagonally where the
@@ -281,16 +301,62 @@ mod tests {
         }
         let world = World::from_extents(grid, e, None).unwrap();
         let mut buf = Vec::new();
-        let d = cast_at_height(&world, (1.0, 2.0), (1.0, 0.0), 0.3, 12.0, &mut buf);
+        let d = cast_at_height(
+            &world,
+            &RayStart::new(&world, (1.0, 2.0)),
+            (1.0, 0.0),
+            0.3,
+            12.0,
+            &mut buf,
+        );
         assert!((d.unwrap() - 6.0).abs() < 1e-9, "{d:?}");
         let (s, c) = 0.3f64.sin_cos();
-        let d = cast_at_height(&world, (1.0, 1.0), (c, s), 0.3, 12.0, &mut buf);
+        let d = cast_at_height(
+            &world,
+            &RayStart::new(&world, (1.0, 1.0)),
+            (c, s),
+            0.3,
+            12.0,
+            &mut buf,
+        );
         assert!((d.unwrap() - 6.0 / c).abs() < 1e-9, "{d:?}");
         // Looking away, and too short a ray: nothing.
-        assert!(cast_at_height(&world, (1.0, 2.0), (-1.0, 0.0), 0.3, 12.0, &mut buf).is_none());
-        assert!(cast_at_height(&world, (1.0, 2.0), (1.0, 0.0), 0.3, 5.9, &mut buf).is_none());
+        assert!(cast_at_height(
+            &world,
+            &RayStart::new(&world, (1.0, 2.0)),
+            (-1.0, 0.0),
+            0.3,
+            12.0,
+            &mut buf
+        )
+        .is_none());
+        assert!(cast_at_height(
+            &world,
+            &RayStart::new(&world, (1.0, 2.0)),
+            (1.0, 0.0),
+            0.3,
+            5.9,
+            &mut buf
+        )
+        .is_none());
         // Outside the grid or without a direction: nothing.
-        assert!(cast_at_height(&world, (-1.0, 2.0), (1.0, 0.0), 0.3, 12.0, &mut buf).is_none());
-        assert!(cast_at_height(&world, (1.0, 2.0), (0.0, 0.0), 0.3, 12.0, &mut buf).is_none());
+        assert!(cast_at_height(
+            &world,
+            &RayStart::new(&world, (-1.0, 2.0)),
+            (1.0, 0.0),
+            0.3,
+            12.0,
+            &mut buf
+        )
+        .is_none());
+        assert!(cast_at_height(
+            &world,
+            &RayStart::new(&world, (1.0, 2.0)),
+            (0.0, 0.0),
+            0.3,
+            12.0,
+            &mut buf
+        )
+        .is_none());
     }
 }

@@ -140,18 +140,10 @@ fn sensors(c: &mut Criterion) {
 fn lap(c: &mut Criterion) {
     let world = builtin("conference_room").unwrap();
     let route = plan_around(&world, AROUND_OFFSET_M).unwrap();
-    let cfg = |render, steps: bool| SimConfig {
-        noise: {
-            let mut n = NoiseConfig::preset("kobuki").unwrap();
-            if steps {
-                n.depth = n.depth.with_disparity_steps();
-            }
-            n
-        },
-        sensor: SensorConfig::Kinect(KinectConfig {
-            render,
-            ..KinectConfig::default()
-        }),
+    // The default sensor: the rows-only Kinect render, kobuki noise.
+    let cfg = || SimConfig {
+        noise: NoiseConfig::preset("kobuki").unwrap(),
+        sensor: SensorConfig::Kinect(KinectConfig::default()),
         seed: 1,
         ..SimConfig::default()
     };
@@ -169,17 +161,14 @@ fn lap(c: &mut Criterion) {
         "lidar_360 yardstick: {:.0} µs CPU per scan",
         (cpu_seconds() - c0) / n as f64 * 1e6
     );
-    // Print the ratio once per render mode (CPU and wall time / simulated time).
-    for (name, render, steps) in [(
-        "scan rows only, kobuki preset (the default)",
-        KinectRender::ScanRows,
-        false,
-    )] {
+    // The lap's CPU and wall time against the simulated time.
+    {
+        let name = "scan rows only, kobuki preset (the default)";
         let (t, c0) = (Instant::now(), cpu_seconds());
         let run = record(
             world.clone(),
             route.clone(),
-            cfg(render, steps),
+            cfg(),
             &RecordConfig::default(),
             |_| {},
         )
@@ -201,7 +190,7 @@ fn lap(c: &mut Criterion) {
                 record(
                     world.clone(),
                     route.clone(),
-                    cfg(KinectRender::ScanRows, false),
+                    cfg(),
                     &RecordConfig::default(),
                     |_| {},
                 )

@@ -461,3 +461,108 @@ fn full_kinect_image_matches_marching_each_pixel_ray() {
         "{bad} of {checked} pixels off by more than 5 cm"
     );
 }
+
+/// An 8 × 6 m room of 5 cm cells whose walls are the grid's border, with a
+/// wall across it from x = 5.0 m.
+fn wall_room() -> World {
+    let (w, h) = (160, 120);
+    let grid =
+        sweeper_map::OccupancyGrid::new(w, h, 0.05, Pose2::IDENTITY, sweeper_map::CellState::Free)
+            .unwrap();
+    let mut e = vec![sweeper_sim::Extent::EMPTY; w * h];
+    for r in 0..h {
+        for c in 0..w {
+            if c == 0 || r == 0 || r + 1 == h || c >= 100 {
+                e[r * w + c] = sweeper_sim::Extent::WALL;
+            }
+        }
+    }
+    World::from_extents(grid, e, None).unwrap()
+}
+
+#[test]
+fn scans_of_a_wall_at_a_known_distance_have_its_geometry() {
+    // The camera 4.0 m in front of the wall, looking at it: depth→scan of
+    // the rendered image gives r = 4.0 / cos(bearing) on every beam, and so
+    // does the lidar in front of it; with the kobuki noise the ranges keep
+    // that geometry within Nguyen's σ(4 m) ≈ 2.4 cm.
+    let world = wall_room();
+    let cfg = KinectConfig::default();
+    // The camera sits 0.087 m behind the robot centre.
+    let robot = Pose2::new(1.0 - cfg.offset.x, 3.0, 0.0);
+    let mut kinect = Kinect::new(cfg.clone(), 5).unwrap();
+    let clean = kinect.scan(&world, &robot, &DepthNoise::OFF, 0);
+    // Per beam, the range of the nearest column feeding it: depth 4 m, so
+    // range 4·√(1 + x²) with x = (u − cx)/fx.
+    let conv = DepthToScan::new(&cfg.camera, &cfg.scan).unwrap();
+    let cam = cfg.camera;
+    let mut want = vec![f64::INFINITY; clean.ranges.len()];
+    let mut feeding = vec![0usize; clean.ranges.len()];
+    for u in 0..cam.width {
+        if let Some(b) = conv.column_beam(u) {
+            let x = (u as f64 - cam.cx) / cam.fx;
+            want[b] = want[b].min(4.0 * (1.0 + x * x).sqrt());
+            feeding[b] += 1;
+        }
+    }
+    let mut beams = 0;
+    for (i, (&r, &w)) in clean.ranges.iter().zip(&want).enumerate() {
+        if w.is_finite() {
+            assert!((r as f64 - w).abs() < 1e-3, "beam {i}: {r} vs {w}");
+            beams += 1;
+        } else {
+            assert!(r.is_infinite(), "beam {i}: {r}, fed by no column");
+        }
+    }
+    assert!(beams > 500, "{beams} beams");
+    let noise = sweeper_sim::NoiseConfig::preset("kobuki").unwrap().depth;
+    let (mut n, mut s1, mut s2, mut dropped) = (0usize, 0.0, 0.0, 0usize);
+    for frame in 0..50 {
+        let scan = kinect.scan(&world, &robot, &noise, frame);
+        for (i, &r) in scan.ranges.iter().enumerate() {
+            // Beams fed by one column: one pixel's noise each.
+            if feeding[i] != 1 {
+                continue;
+            }
+            if !r.is_finite() {
+                dropped += 1;
+                continue;
+            }
+            // Depth error: range / (range per metre of depth) − 4 m.
+            let e = r as f64 * 4.0 / want[i] - 4.0;
+            n += 1;
+            s1 += e;
+            s2 += e * e;
+        }
+    }
+    assert!(n > 10_000, "{n} single-column beams");
+    let mean = s1 / n as f64;
+    let sd = (s2 / n as f64 - mean * mean).sqrt();
+    let sigma = noise.sigma_m(4.0);
+    assert!(mean.abs() < 0.1 * sigma, "mean depth error {mean}");
+    assert!((sd / sigma - 1.0).abs() < 0.05, "σ {sd} vs {sigma}");
+    let drop = dropped as f64 / (n + dropped) as f64;
+    assert!((drop - 0.01).abs() < 0.003, "dropout {drop}");
+
+    let lidar = LidarConfig::default();
+    let mut rng = ChaCha8Rng::seed_from_u64(1);
+    let scan = lidar.scan(
+        &world,
+        &Pose2::new(1.0, 3.0, 0.0),
+        &LidarNoise::OFF,
+        &mut rng,
+    );
+    let mut front = 0;
+    for (i, &r) in scan.ranges.iter().enumerate() {
+        let a = scan.angle(i);
+        if a.abs() < 0.5 {
+            let want = 4.0 / a.cos();
+            assert!(
+                (r as f64 - want).abs() < 1e-6,
+                "lidar beam {i}: {r} vs {want}"
+            );
+            front += 1;
+        }
+    }
+    assert!(front > 50, "{front}");
+}

@@ -10,6 +10,7 @@
 pub mod atomic;
 pub mod costmap;
 pub mod distance;
+pub mod grid_algo;
 pub mod grid;
 pub mod io;
 pub mod movingai;

@@ -10,6 +10,7 @@ use crate::config::CoverConfig;
 use crate::error::CoverError;
 use crate::mask::{close, components, Mask};
 use sweeper_map::distance::squared_distance_transform;
+use sweeper_map::grid_algo::{dilate, DiscStencil};
 use sweeper_map::{CellState, OccupancyGrid};
 
 /// Tolerance (cells) on distance comparisons: keeps the configuration space
@@ -162,37 +163,14 @@ pub fn build_space(
 }
 
 /// Cells whose centre lies within `radius` cells of a cell of `m`, optionally
-/// restricted to `within`. Stamps discs at the mask's boundary cells only.
+/// restricted to `within` (`sweeper_map::grid_algo::dilate`).
 pub fn dilate_disc(m: &Mask, radius: f64, within: Option<&Mask>) -> Mask {
-    let (w, h) = (m.width, m.height);
-    let mut out = m.clone();
-    let ri = radius.floor() as i64;
-    let r2 = radius * radius + EPS_CELLS;
-    let mut offsets = Vec::new();
-    for dy in -ri..=ri {
-        for dx in -ri..=ri {
-            if ((dx * dx + dy * dy) as f64) <= r2 && (dx != 0 || dy != 0) {
-                offsets.push((dx, dy));
-            }
-        }
-    }
-    for r in 0..h as i64 {
-        for c in 0..w as i64 {
-            if !m.data[r as usize * w + c as usize] {
-                continue;
-            }
-            // Interior cells (all 4-neighbours set) add nothing new.
-            if m.get(c - 1, r) && m.get(c + 1, r) && m.get(c, r - 1) && m.get(c, r + 1) {
-                continue;
-            }
-            for &(dx, dy) in &offsets {
-                let (x, y) = (c + dx, r + dy);
-                if x >= 0 && y >= 0 && (x as usize) < w && (y as usize) < h {
-                    out.data[y as usize * w + x as usize] = true;
-                }
-            }
-        }
-    }
+    let disc = DiscStencil::centres(radius);
+    let mut out = Mask {
+        width: m.width,
+        height: m.height,
+        data: dilate(m.width, m.height, &m.data, &disc),
+    };
     if let Some(f) = within {
         for (o, &k) in out.data.iter_mut().zip(&f.data) {
             *o &= k;

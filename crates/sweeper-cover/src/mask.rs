@@ -1,6 +1,8 @@
 //! Boolean cell masks and the raster operations coverage planning needs on
-//! them: morphological closing and connected components (distances come
-//! from `sweeper_map::distance`).
+//! them: morphological closing, components and islands (labelling is
+//! `sweeper_map::grid_algo::components`, distances `sweeper_map::distance`).
+
+use sweeper_map::grid_algo::{label_components, Connectivity};
 
 /// A width × height boolean raster in grid order (`row * width + col`).
 #[derive(Debug, Clone, PartialEq, Eq)]
@@ -97,92 +99,13 @@ pub fn close(m: &Mask, k: usize) -> Mask {
     square_filter(&square_filter(m, k, true), k, false)
 }
 
-/// Connected regions of the cells whose value is `value`, as runs: each
-/// row's maximal runs `(row, c0, c1)` (inclusive) and, per run, the index of
-/// its region's root run. Runs on neighbouring rows join when they overlap
-/// (`diagonal`: also when they only touch corner to corner).
-fn run_regions(m: &Mask, value: bool, diagonal: bool) -> (Vec<(usize, usize, usize)>, Vec<usize>) {
-    let (w, h) = (m.width, m.height);
-    let mut runs: Vec<(usize, usize, usize)> = Vec::new();
-    let mut row_start = vec![0usize; h + 1];
-    for (r, start) in row_start.iter_mut().enumerate().take(h) {
-        *start = runs.len();
-        let row = &m.data[r * w..(r + 1) * w];
-        let mut c = 0;
-        while c < w {
-            if row[c] == value {
-                let s = c;
-                while c < w && row[c] == value {
-                    c += 1;
-                }
-                runs.push((r, s, c - 1));
-            } else {
-                c += 1;
-            }
-        }
-    }
-    row_start[h] = runs.len();
-    let mut parent: Vec<usize> = (0..runs.len()).collect();
-    fn find(p: &mut [usize], x: usize) -> usize {
-        let mut r = x;
-        while p[r] != r {
-            r = p[r];
-        }
-        let mut c = x;
-        while p[c] != r {
-            let n = p[c];
-            p[c] = r;
-            c = n;
-        }
-        r
-    }
-    let reach = usize::from(diagonal);
-    for r in 1..h {
-        let (mut i, mut j) = (row_start[r - 1], row_start[r]);
-        while i < row_start[r] && j < row_start[r + 1] {
-            let (_, a0, a1) = runs[i];
-            let (_, b0, b1) = runs[j];
-            if a1 + reach >= b0 && b1 + reach >= a0 {
-                let (x, y) = (find(&mut parent, i), find(&mut parent, j));
-                if x != y {
-                    parent[x.max(y)] = x.min(y);
-                }
-            }
-            if a1 < b1 {
-                i += 1;
-            } else {
-                j += 1;
-            }
-        }
-    }
-    for k in 0..runs.len() {
-        let root = find(&mut parent, k);
-        parent[k] = root;
-    }
-    (runs, parent)
-}
-
 /// 4-connected component labels of `m` (0 = not in the mask, 1.. = component),
 /// plus each component's size (index 0 unused). 4-connectivity matches
 /// 8-connected moves that never cut a corner, which is how the robot moves.
+/// (The labeller: `sweeper_map::grid_algo::components`.)
 pub fn components(m: &Mask) -> (Vec<u32>, Vec<usize>) {
-    let w = m.width;
-    let (runs, root) = run_regions(m, true, false);
-    let mut label = vec![0u32; w * m.height];
-    let mut id_of = vec![0u32; runs.len()];
-    let mut sizes = vec![0usize];
-    for (&(r, c0, c1), &root) in runs.iter().zip(&root) {
-        if id_of[root] == 0 {
-            sizes.push(0);
-            id_of[root] = (sizes.len() - 1) as u32;
-        }
-        let id = id_of[root];
-        sizes[id as usize] += c1 - c0 + 1;
-        label[r * w + c0..=r * w + c1]
-            .iter_mut()
-            .for_each(|l| *l = id);
-    }
-    (label, sizes)
+    let c = label_components(m.width, m.height, &m.data, true, Connectivity::Four);
+    (c.labels, c.sizes)
 }
 
 /// Islands: holes of `m` (connected unset regions, not even diagonally
@@ -193,28 +116,37 @@ pub fn components(m: &Mask) -> (Vec<u32>, Vec<usize>) {
 /// of critical points that split cells.
 pub fn fill_islands(m: &Mask, max_side: usize) -> (Mask, Vec<usize>) {
     let (w, h) = (m.width, m.height);
-    let (runs, root) = run_regions(m, false, true);
-    // Bounding box per region (at its root).
-    let mut bbox = vec![(usize::MAX, usize::MAX, 0usize, 0usize); runs.len()];
-    for (&(r, c0, c1), &root) in runs.iter().zip(&root) {
-        let b = &mut bbox[root];
-        b.0 = b.0.min(c0);
-        b.1 = b.1.min(r);
-        b.2 = b.2.max(c1);
-        b.3 = b.3.max(r);
+    let holes = label_components(w, h, &m.data, false, Connectivity::Eight);
+    // Bounding box per hole (c0, r0, c1, r1).
+    let mut bbox = vec![(usize::MAX, usize::MAX, 0usize, 0usize); holes.sizes.len()];
+    for (i, &l) in holes.labels.iter().enumerate() {
+        if l != 0 {
+            let (c, r) = (i % w, i / w);
+            let b = &mut bbox[l as usize];
+            b.0 = b.0.min(c);
+            b.1 = b.1.min(r);
+            b.2 = b.2.max(c);
+            b.3 = b.3.max(r);
+        }
     }
-    let island = |b: &(usize, usize, usize, usize)| {
-        let &(c0, r0, c1, r1) = b;
-        c0 > 0 && r0 > 0 && c1 + 1 < w && r1 + 1 < h && c1 - c0 < max_side && r1 - r0 < max_side
-    };
+    let island: Vec<bool> = bbox
+        .iter()
+        .map(|&(c0, r0, c1, r1)| {
+            c0 != usize::MAX
+                && c0 > 0
+                && r0 > 0
+                && c1 + 1 < w
+                && r1 + 1 < h
+                && c1 - c0 < max_side
+                && r1 - r0 < max_side
+        })
+        .collect();
     let mut filled = m.clone();
     let mut cells = Vec::new();
-    for (&(r, c0, c1), &root) in runs.iter().zip(&root) {
-        if island(&bbox[root]) {
-            for c in c0..=c1 {
-                filled.data[r * w + c] = true;
-                cells.push(r * w + c);
-            }
+    for (i, &l) in holes.labels.iter().enumerate() {
+        if l != 0 && island[l as usize] {
+            filled.data[i] = true;
+            cells.push(i);
         }
     }
     (filled, cells)
@@ -240,17 +172,6 @@ mod tests {
         assert!(c.get(0, 0) && c.get(13, 2));
         // Closing is extensive: nothing set before is lost.
         assert!(m.data.iter().zip(&c.data).all(|(a, b)| !a || *b));
-    }
-
-    #[test]
-    fn components_ignore_diagonal_links() {
-        let mut m = Mask::new(4, 4, false);
-        m.data[0] = true;
-        m.data[1] = true;
-        m.data[5] = true; // below-right of 0: 4-connected through 1
-        m.data[10] = true; // diagonal only: separate
-        let (_, sizes) = components(&m);
-        assert_eq!(sizes, vec![0, 3, 1]);
     }
 
     #[test]

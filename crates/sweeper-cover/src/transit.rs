@@ -1,6 +1,7 @@
-//! Moving between places inside the configuration space: exact line-of-sight
-//! (every grid cell a segment touches), A* on the fine grid with path
-//! shortening, and coarse Dijkstra distance fields for transit costs.
+//! Moving between places inside the configuration space: exact line of sight
+//! (every grid cell a segment touches, `sweeper_map::grid_algo::walk`),
+//! shortest paths by `sweeper-plan`'s planner with path shortening, and
+//! coarse distance fields for transit costs.
 
 use crate::mask::Mask;
 use std::cmp::Reverse;
@@ -9,78 +10,13 @@ use sweeper_map::GridCell;
 use sweeper_plan::{Algorithm, GridPlanner, PlannerConfig};
 
 /// A point in continuous map-cell coordinates ((0.5, 0.5) = centre of cell (0, 0)).
-pub type Pt = (f64, f64);
-
-/// Calls `visit(col, row, t_in, t_out)` for every cell the segment a→b
-/// touches, in order (both side cells where it passes exactly through a
-/// grid corner, with an empty interval). Stops early when `visit` returns false.
-pub fn walk_cells(a: Pt, b: Pt, mut visit: impl FnMut(i64, i64, f64, f64) -> bool) -> bool {
-    let (dx, dy) = (b.0 - a.0, b.1 - a.1);
-    let (mut ix, mut iy) = (a.0.floor() as i64, a.1.floor() as i64);
-    let (ex, ey) = (b.0.floor() as i64, b.1.floor() as i64);
-    let sx: i64 = if dx > 0.0 { 1 } else { -1 };
-    let sy: i64 = if dy > 0.0 { 1 } else { -1 };
-    let tdx = if dx != 0.0 {
-        1.0 / dx.abs()
-    } else {
-        f64::INFINITY
-    };
-    let tdy = if dy != 0.0 {
-        1.0 / dy.abs()
-    } else {
-        f64::INFINITY
-    };
-    let mut tmx = if dx > 0.0 {
-        (ix as f64 + 1.0 - a.0) * tdx
-    } else if dx < 0.0 {
-        (a.0 - ix as f64) * tdx
-    } else {
-        f64::INFINITY
-    };
-    let mut tmy = if dy > 0.0 {
-        (iy as f64 + 1.0 - a.1) * tdy
-    } else if dy < 0.0 {
-        (a.1 - iy as f64) * tdy
-    } else {
-        f64::INFINITY
-    };
-    let mut t = 0.0;
-    let limit = (ex - ix).abs() + (ey - iy).abs() + 2;
-    for _ in 0..=limit {
-        let tn = tmx.min(tmy).min(1.0);
-        if !visit(ix, iy, t, tn) {
-            return false;
-        }
-        if (ix, iy) == (ex, ey) || tn >= 1.0 {
-            return true;
-        }
-        const TIE: f64 = 1e-9;
-        if (tmx - tmy).abs() <= TIE {
-            // Through a corner: both side cells are touched.
-            if !visit(ix + sx, iy, tn, tn) || !visit(ix, iy + sy, tn, tn) {
-                return false;
-            }
-            ix += sx;
-            iy += sy;
-            t = tn;
-            tmx += tdx;
-            tmy += tdy;
-        } else if tmx < tmy {
-            ix += sx;
-            t = tmx;
-            tmx += tdx;
-        } else {
-            iy += sy;
-            t = tmy;
-            tmy += tdy;
-        }
-    }
-    true
-}
+pub use sweeper_map::grid_algo::walk::Pt;
+/// The supercover walk (home: `sweeper_map::grid_algo::walk`).
+pub use sweeper_map::grid_algo::walk_cells;
 
 /// True when every cell the segment touches is in `m`.
 pub fn line_of_sight(m: &Mask, a: Pt, b: Pt) -> bool {
-    walk_cells(a, b, |c, r, _, _| m.get(c, r))
+    sweeper_map::grid_algo::line_of_sight(a, b, |c, r| m.get(c, r))
 }
 
 /// Parameter intervals [t0, t1] ⊂ [0, 1] of a→b that lie in `m`, each at
@@ -390,16 +326,6 @@ mod tests {
             }
         }
         m
-    }
-
-    #[test]
-    fn corner_touch_blocks_sight() {
-        let mut m = Mask::new(4, 4, true);
-        m.data[4 + 2] = false; // cell (2,1)
-                               // Diagonal through the corner (2,2)-(2,1)...: from (1.5,1.5) to (2.5,2.5)
-                               // passes the corner shared with (2,1) and (1,2).
-        assert!(!line_of_sight(&m, (1.5, 1.5), (2.5, 2.5)));
-        assert!(line_of_sight(&m, (0.5, 0.5), (0.5, 3.5)));
     }
 
     #[test]

@@ -7,6 +7,8 @@
 //! Frames and units follow ROS (REP 103/105): x forward, y left, yaw
 //! counter-clockwise, metres, radians.
 
+#![forbid(unsafe_code)]
+
 pub mod atomic;
 pub mod costmap;
 pub mod distance;

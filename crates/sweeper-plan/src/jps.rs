@@ -19,10 +19,9 @@
 //! stop level with the goal's row or column, from where a straight jump
 //! reaches it).
 
-use crate::heap::{HeapEntry, OpenList};
-use crate::planner::{GridPlanner, Node, DIAG, ONE};
-
-const NO_PARENT: u32 = u32::MAX;
+use crate::grid::PaddedGrid;
+use crate::heap::{BucketQueue, HeapEntry, OpenList};
+use crate::search::{Node, SearchState, DIAG, NO_PARENT, ONE};
 /// Open-list buckets of 2^28 fixed-point units (1/16 cell), 1024 of them:
 /// keys up to 64 cells ahead go straight into the ring, farther ones wait in
 /// the overflow heap. (A 4096-bucket ring was no faster on long jumps and
@@ -67,7 +66,7 @@ fn slot(dx: isize, dy: isize) -> usize {
 /// straight jump point lies along either component of the diagonal (JPS's
 /// diagonal jump points), as in JPS+ (Rabin 2015).
 #[derive(Clone)]
-pub(crate) struct JumpTables {
+struct JumpTables {
     cells: Vec<[i8; 8]>,
 }
 
@@ -202,32 +201,40 @@ impl Ctx<'_> {
     }
 }
 
-impl GridPlanner {
-    /// Builds the JPS jump tables now (otherwise the first JPS query does).
-    pub fn prepare_jps(&mut self) {
-        if self.jump.is_none() {
-            self.jump = Some(Box::new(JumpTables::build(&self.pass, self.pw)));
+/// Jump point search over one [`PaddedGrid`]: its jump tables and its own
+/// open list (a bucket ring sized for jumps), searching with a shared
+/// [`SearchState`].
+#[derive(Clone)]
+pub(crate) struct Jps {
+    tables: JumpTables,
+    open: BucketQueue,
+}
+
+impl Jps {
+    /// Tabulates the jumps of `grid` (linear time).
+    pub(crate) fn new(grid: &PaddedGrid) -> Self {
+        Jps {
+            tables: JumpTables::build(grid.pass(), grid.pw()),
+            open: BucketQueue::default(),
         }
     }
 
-    /// JPS from padded index `s` to `t`. Parents link jump points; the caller
-    /// fills the straight/diagonal segments between them.
-    pub(crate) fn run_jps(&mut self, s: usize, t: usize) -> (bool, usize) {
-        self.prepare_jps();
-        self.begin();
-        let pw = self.pw as isize;
-        let gen2 = self.generation << 1;
-        let GridPlanner {
-            pass,
-            nodes,
-            jps_open: heap,
-            ties,
-            jump,
-            ..
-        } = self;
-        let Some(tab) = jump.as_deref() else {
-            return (false, 0);
-        };
+    /// JPS from padded index `s` to `t` on `grid`, the grid the tables were
+    /// built for. Parents in `state` link jump points; the caller fills the
+    /// straight/diagonal segments between them. Returns (found, expanded).
+    pub(crate) fn search(
+        &mut self,
+        grid: &PaddedGrid,
+        state: &mut SearchState,
+        s: usize,
+        t: usize,
+    ) -> (bool, usize) {
+        let gen2 = state.begin(grid.len());
+        let pw = grid.pw() as isize;
+        let pass = grid.pass();
+        let SearchState { nodes, ties, .. } = state;
+        let heap = &mut self.open;
+        let tab = &self.tables;
         let ctx = Ctx {
             tab,
             pw,

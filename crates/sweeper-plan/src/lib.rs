@@ -16,16 +16,21 @@
 //! paths into shortened world paths with headings; [`scen`] reads Moving AI
 //! scenario files.
 
+#![forbid(unsafe_code)]
+
 pub mod config;
 pub mod error;
+pub mod grid;
 mod heap;
 mod jps;
 pub mod planner;
 pub mod post;
 pub mod scen;
+mod search;
 
 pub use config::{Algorithm, Connectivity, Heuristic, PlannerConfig};
 pub use error::PlanError;
+pub use grid::PaddedGrid;
 pub use planner::{
     distance_field, path_length_cells, GridPlanner, Plan, INSCRIBED_COST, UNKNOWN_COST,
 };

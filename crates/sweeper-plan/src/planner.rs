@@ -1,10 +1,10 @@
 //! [`GridPlanner`]: one planner per grid, reused for many queries.
 //!
-//! The grid is stored with a one-cell blocked border so neighbour tests need no
-//! bounds checks. Path costs are fixed-point integers (2³² per cell; a diagonal
-//! is round(√2·2³²)), so equal-cost paths compare exactly equal and ties are
-//! broken deterministically: successors whose key equals the one being
-//! expanded go on a LIFO stack (depth first along the optimal direction);
+//! The grid is a [`PaddedGrid`] (blocked border, moves, components) and
+//! search state a [`SearchState`] (fixed-point costs, see [`crate::search`]),
+//! both shared with jump point search ([`crate::jps`]), which is its own
+//! type the planner owns. A* ties are broken deterministically: successors
+//! whose key equals the one being expanded go on a LIFO stack (depth first along the optimal direction);
 //! among other equal keys the larger g pops first, except in a bucket
 //! holding a single key, which pops its latest entry first (no sort). Both
 //! follow the usual A* preference for deeper nodes, which expands far fewer
@@ -16,31 +16,19 @@
 
 use crate::config::{Algorithm, Connectivity, Heuristic, PlannerConfig};
 use crate::error::PlanError;
+use crate::grid::{PaddedGrid, E, N, NE, NW, S, SE, SW, W};
 use crate::heap::{BucketQueue, HeapEntry, OpenList, QuadHeap};
+use crate::jps::Jps;
+use crate::search::{Node, SearchState, DIAG, NO_PARENT, ONE, SCALE};
 use sweeper_map::costmap::Costmap;
 use sweeper_map::{CellState, GridCell, OccupancyGrid};
 
-/// Fixed-point cost of a straight step (one cell).
-pub(crate) const ONE: u64 = 1 << 32;
-/// Fixed-point cost of a diagonal step: round(√2 · 2³²).
-pub(crate) const DIAG: u64 = 6_074_001_000;
-pub(crate) const SCALE: f64 = ONE as f64;
 /// Fractional bits of the per-cell cost factor.
 const FACTOR_SHIFT: u32 = 16;
 /// Costmap value from which a cell is impassable (costmap_2d INSCRIBED_INFLATED_OBSTACLE).
 pub const INSCRIBED_COST: u8 = 253;
 /// Costmap value of unknown space (costmap_2d NO_INFORMATION).
 pub const UNKNOWN_COST: u8 = 255;
-const NO_PARENT: u32 = u32::MAX;
-// Move bits of `GridPlanner::moves` (N = +row).
-const E: u8 = 1;
-const W: u8 = 2;
-const N: u8 = 4;
-const S: u8 = 8;
-const NE: u8 = 16;
-const NW: u8 = 32;
-const SE: u8 = 64;
-const SW: u8 = 128;
 /// Bucket width of the bucket queue: 2^26 fixed-point units = 1/64 cell.
 const BUCKET_SHIFT: u32 = 26;
 
@@ -57,14 +45,6 @@ impl ResetQueue for BucketQueue {
     fn reset_to(&mut self, first_key: u64) {
         self.reset(first_key);
     }
-}
-
-#[derive(Clone, Copy, Default)]
-pub(crate) struct Node {
-    pub(crate) g: u64,
-    pub(crate) parent: u32,
-    /// `generation << 1 | closed`.
-    pub(crate) stamp: u32,
 }
 
 /// A path found by [`GridPlanner::plan`].
@@ -85,38 +65,23 @@ pub struct Plan {
 /// connected-component labels and reusable search buffers.
 #[derive(Clone)]
 pub struct GridPlanner {
-    width: usize,
-    height: usize,
-    /// Padded width (`width + 2`).
-    pub(crate) pw: usize,
-    /// Padded passability, 1 = passable.
-    pub(crate) pass: Vec<u8>,
-    /// Padded bit set of allowed moves per cell (`E`, `W`, ... below).
-    moves: Vec<u8>,
+    grid: PaddedGrid,
     /// Padded per-cell step factor in 16.16 fixed point (costmap planning).
     factor: Option<Vec<u32>>,
-    labels: Vec<u32>,
     config: PlannerConfig,
-    pub(crate) nodes: Vec<Node>,
-    pub(crate) generation: u32,
-    pub(crate) heap: QuadHeap,
+    search: SearchState,
+    heap: QuadHeap,
     /// Open list for monotone keys (see [`BucketQueue`]).
     buckets: BucketQueue,
-    /// Open list of JPS (its own, as its ring is sized differently).
-    pub(crate) jps_open: BucketQueue,
-    /// Entries whose key equals the key being expanded: they would be popped
-    /// next anyway, so they skip the heap (a large saving on open ground,
-    /// where most successors along the optimal direction tie).
-    pub(crate) ties: Vec<HeapEntry>,
-    /// Straight jump tables for JPS, built on first use (see `jps.rs`).
-    pub(crate) jump: Option<Box<crate::jps::JumpTables>>,
+    /// Jump point search over `grid`, built on first use.
+    jps: Option<Box<Jps>>,
 }
 
 impl std::fmt::Debug for GridPlanner {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         f.debug_struct("GridPlanner")
-            .field("width", &self.width)
-            .field("height", &self.height)
+            .field("width", &self.grid.width())
+            .field("height", &self.grid.height())
             .field("costed", &self.factor.is_some())
             .field("config", &self.config)
             .finish_non_exhaustive()
@@ -132,14 +97,8 @@ impl GridPlanner {
         config: PlannerConfig,
     ) -> Result<Self, PlanError> {
         check_size(width, height, passable.len())?;
-        let mut p = Self::empty(width, height, config)?;
-        for row in 0..height {
-            for col in 0..width {
-                p.pass[(row + 1) * p.pw + col + 1] = passable[row * width + col] as u8;
-            }
-        }
-        p.label_components();
-        Ok(p)
+        let grid = PaddedGrid::new(width, height, &config, |i| passable[i])?;
+        Ok(Self::with_grid(grid, None, config))
     }
 
     /// A planner over an occupancy grid: free cells are passable, unknown ones
@@ -168,27 +127,29 @@ impl GridPlanner {
         if !(w.is_finite() && w >= 0.0) || w > 1e4 {
             return Err(PlanError::BadWeight(w));
         }
-        let mut p = Self::empty(width, height, config)?;
-        let mut factor = vec![1u32 << FACTOR_SHIFT; p.pass.len()];
-        let table: Vec<u32> = (0..=252u32)
-            .map(|c| ((1.0 + w * c as f64 / 252.0) * (1u32 << FACTOR_SHIFT) as f64).round() as u32)
-            .collect();
-        for row in 0..height {
-            for col in 0..width {
-                let c = costs[row * width + col];
-                let i = (row + 1) * p.pw + col + 1;
-                if c < INSCRIBED_COST {
-                    p.pass[i] = 1;
-                    factor[i] = table[c as usize];
-                } else if c == UNKNOWN_COST && config.unknown_passable {
-                    p.pass[i] = 1;
+        let unknown_ok = config.unknown_passable;
+        let grid = PaddedGrid::new(width, height, &config, |i| {
+            costs[i] < INSCRIBED_COST || (costs[i] == UNKNOWN_COST && unknown_ok)
+        })?;
+        // w = 0: every passable cell costs the same, so plain (and JPS) search applies.
+        let factor = (w > 0.0).then(|| {
+            let table: Vec<u32> = (0..=252u32)
+                .map(|c| {
+                    ((1.0 + w * c as f64 / 252.0) * (1u32 << FACTOR_SHIFT) as f64).round() as u32
+                })
+                .collect();
+            let mut factor = vec![1u32 << FACTOR_SHIFT; grid.len()];
+            for row in 0..height {
+                for col in 0..width {
+                    let c = costs[row * width + col];
+                    if c < INSCRIBED_COST {
+                        factor[grid.idx(GridCell { col, row })] = table[c as usize];
+                    }
                 }
             }
-        }
-        // w = 0: every passable cell costs the same, so plain (and JPS) search applies.
-        p.factor = (w > 0.0).then_some(factor);
-        p.label_components();
-        Ok(p)
+            factor
+        });
+        Ok(Self::with_grid(grid, factor, config))
     }
 
     /// A planner over a [`Costmap`] (see [`Self::from_costs`]).
@@ -196,66 +157,52 @@ impl GridPlanner {
         Self::from_costs(costmap.width(), costmap.height(), costmap.costs(), config)
     }
 
-    fn empty(width: usize, height: usize, config: PlannerConfig) -> Result<Self, PlanError> {
-        let pw = width + 2;
-        let n = pw * (height + 2);
-        if n >= NO_PARENT as usize {
-            return Err(PlanError::BadSize { width, height });
-        }
-        Ok(GridPlanner {
-            width,
-            height,
-            pw,
-            pass: vec![0; n],
-            moves: vec![0; n],
-            factor: None,
-            labels: vec![0; n],
+    fn with_grid(grid: PaddedGrid, factor: Option<Vec<u32>>, config: PlannerConfig) -> Self {
+        GridPlanner {
+            grid,
+            factor,
             config,
-            nodes: Vec::new(),
-            generation: 0,
+            search: SearchState::default(),
             heap: QuadHeap::default(),
             buckets: BucketQueue::default(),
-            jps_open: BucketQueue::default(),
-            ties: Vec::new(),
-            jump: None,
-        })
+            jps: None,
+        }
     }
 
     pub fn width(&self) -> usize {
-        self.width
+        self.grid.width()
     }
     pub fn height(&self) -> usize {
-        self.height
+        self.grid.height()
     }
     pub fn config(&self) -> &PlannerConfig {
         &self.config
+    }
+    /// The padded grid the planner searches (passability, components).
+    pub fn grid(&self) -> &PaddedGrid {
+        &self.grid
     }
     /// True when costmap factors make step costs non-uniform.
     pub fn is_costed(&self) -> bool {
         self.factor.is_some()
     }
 
-    #[inline]
-    pub(crate) fn idx(&self, c: GridCell) -> usize {
-        (c.row + 1) * self.pw + c.col + 1
-    }
-    #[inline]
-    pub(crate) fn cell_of(&self, i: usize) -> GridCell {
-        GridCell {
-            col: i % self.pw - 1,
-            row: i / self.pw - 1,
-        }
-    }
-
     /// True when the cell is inside the grid and passable.
     pub fn is_passable(&self, c: GridCell) -> bool {
-        c.col < self.width && c.row < self.height && self.pass[self.idx(c)] != 0
+        self.grid.is_passable(c)
     }
 
     /// Connected-component label of a passable cell (same label = mutually
     /// reachable), `None` for blocked or outside cells.
     pub fn component(&self, c: GridCell) -> Option<u32> {
-        self.is_passable(c).then(|| self.labels[self.idx(c)])
+        self.grid.component(c)
+    }
+
+    /// Builds the JPS jump tables now (otherwise the first JPS query does).
+    pub fn prepare_jps(&mut self) {
+        if self.jps.is_none() {
+            self.jps = Some(Box::new(Jps::new(&self.grid)));
+        }
     }
 
     /// The passable cell nearest (Euclidean, cell centres) to `c` within
@@ -263,7 +210,7 @@ impl GridPlanner {
     /// column. `c` may be outside the grid only by less than the radius.
     pub fn nearest_passable(&self, col: i64, row: i64, radius_cells: f64) -> Option<GridCell> {
         let in_grid = |c: i64, r: i64| {
-            c >= 0 && r >= 0 && (c as usize) < self.width && (r as usize) < self.height
+            c >= 0 && r >= 0 && (c as usize) < self.width() && (r as usize) < self.height()
         };
         if in_grid(col, row) {
             let c = GridCell {
@@ -301,115 +248,6 @@ impl GridPlanner {
         best.map(|(_, c)| c)
     }
 
-    fn diagonal_ok(&self, a: bool, b: bool) -> bool {
-        if self.config.allow_corner_cutting {
-            a || b
-        } else {
-            a && b
-        }
-    }
-
-    /// Computes the allowed moves of every cell, then labels connected
-    /// components over those moves.
-    fn label_components(&mut self) {
-        let pw = self.pw;
-        let eight = self.config.connectivity == Connectivity::Eight;
-        for n in pw..self.pass.len() - pw {
-            let p = &self.pass;
-            if p[n] == 0 {
-                continue;
-            }
-            let (e, w, nn, s) = (p[n + 1] != 0, p[n - 1] != 0, p[n + pw] != 0, p[n - pw] != 0);
-            let mut m = 0u8;
-            for (ok, bit) in [(e, E), (w, W), (nn, N), (s, S)] {
-                if ok {
-                    m |= bit;
-                }
-            }
-            if eight {
-                for (a, b, d, bit) in [
-                    (nn, e, n + pw + 1, NE),
-                    (nn, w, n + pw - 1, NW),
-                    (s, e, n - pw + 1, SE),
-                    (s, w, n - pw - 1, SW),
-                ] {
-                    if self.diagonal_ok(a, b) && p[d] != 0 {
-                        m |= bit;
-                    }
-                }
-            }
-            self.moves[n] = m;
-        }
-        let offsets = [
-            (E, 1isize),
-            (W, -1),
-            (N, pw as isize),
-            (S, -(pw as isize)),
-            (NE, pw as isize + 1),
-            (NW, pw as isize - 1),
-            (SE, 1 - pw as isize),
-            (SW, -1 - pw as isize),
-        ];
-        let mut next = 0u32;
-        let mut stack: Vec<usize> = Vec::new();
-        for start in 0..self.pass.len() {
-            if self.pass[start] == 0 || self.labels[start] != 0 {
-                continue;
-            }
-            next += 1;
-            self.labels[start] = next;
-            stack.push(start);
-            while let Some(n) = stack.pop() {
-                let mv = self.moves[n];
-                for (bit, off) in offsets {
-                    if mv & bit != 0 {
-                        let m = (n as isize + off) as usize;
-                        if self.labels[m] == 0 {
-                            self.labels[m] = next;
-                            stack.push(m);
-                        }
-                    }
-                }
-            }
-        }
-    }
-
-    pub(crate) fn check_cell(&self, what: &'static str, c: GridCell) -> Result<usize, PlanError> {
-        if c.col >= self.width || c.row >= self.height {
-            return Err(PlanError::OutOfBounds {
-                what,
-                col: c.col,
-                row: c.row,
-                width: self.width,
-                height: self.height,
-            });
-        }
-        let i = self.idx(c);
-        if self.pass[i] == 0 {
-            return Err(PlanError::Blocked {
-                what,
-                col: c.col,
-                row: c.row,
-            });
-        }
-        Ok(i)
-    }
-
-    /// Starts a new query: bumps the generation, clears the heap.
-    pub(crate) fn begin(&mut self) {
-        if self.nodes.len() != self.pass.len() {
-            self.nodes = vec![Node::default(); self.pass.len()];
-            self.generation = 0;
-        }
-        self.generation += 1;
-        if self.generation >= (1 << 30) {
-            self.nodes.iter_mut().for_each(|n| n.stamp = 0);
-            self.generation = 1;
-        }
-        self.heap.clear();
-        self.ties.clear();
-    }
-
     /// Plans from `start` to `goal` (grid cells). Errors name the cell that is
     /// outside or blocked; an unreachable goal is [`PlanError::NoPath`],
     /// decided from component labels without searching.
@@ -419,9 +257,9 @@ impl GridPlanner {
         goal: GridCell,
         algorithm: Algorithm,
     ) -> Result<Plan, PlanError> {
-        let s = self.check_cell("start", start)?;
-        let t = self.check_cell("goal", goal)?;
-        if self.labels[s] != self.labels[t] {
+        let s = self.grid.check_cell("start", start)?;
+        let t = self.grid.check_cell("goal", goal)?;
+        if self.grid.label(s) != self.grid.label(t) {
             return Err(PlanError::NoPath);
         }
         let (found, expanded) = match algorithm {
@@ -444,7 +282,11 @@ impl GridPlanner {
                 {
                     return Err(PlanError::JpsUnsupported);
                 }
-                self.run_jps(s, t)
+                self.prepare_jps();
+                match self.jps.as_deref_mut() {
+                    Some(jps) => jps.search(&self.grid, &mut self.search, s, t),
+                    None => (false, 0),
+                }
             }
         };
         if !found {
@@ -452,17 +294,11 @@ impl GridPlanner {
             // search; report honestly rather than panic.
             return Err(PlanError::NoPath);
         }
-        let mut cells = Vec::new();
-        let mut n = t as u32;
-        while n != NO_PARENT {
-            cells.push(self.cell_of(n as usize));
-            n = self.nodes[n as usize].parent;
-        }
-        cells.reverse();
+        let mut cells = self.search.path_to(&self.grid, t);
         if matches!(algorithm, Algorithm::Jps) {
             cells = fill_segments(&cells);
         }
-        let cost = self.nodes[t].g as f64 / SCALE;
+        let cost = self.search.nodes[t].g as f64 / SCALE;
         Ok(Plan {
             length_cells: path_length_cells(&cells),
             cells,
@@ -488,17 +324,18 @@ impl GridPlanner {
     ) -> Result<(), PlanError> {
         let mut idx = Vec::with_capacity(sources.len());
         for &s in sources {
-            idx.push(self.check_cell("source", s)?);
+            idx.push(self.grid.check_cell("source", s)?);
         }
         self.run_astar(&idx, None, Prio::Zero);
+        let (w, h) = (self.width(), self.height());
         out.clear();
-        out.resize(self.width * self.height, f64::INFINITY);
-        let stamp_gen = self.generation;
-        for row in 0..self.height {
-            for col in 0..self.width {
-                let n = self.nodes[(row + 1) * self.pw + col + 1];
+        out.resize(w * h, f64::INFINITY);
+        let stamp_gen = self.search.generation();
+        for row in 0..h {
+            for col in 0..w {
+                let n = self.search.nodes[self.grid.idx(GridCell { col, row })];
                 if n.stamp >> 1 == stamp_gen {
-                    out[row * self.width + col] = n.g as f64 / SCALE;
+                    out[row * w + col] = n.g as f64 / SCALE;
                 }
             }
         }
@@ -506,11 +343,12 @@ impl GridPlanner {
     }
 
     fn run_astar(&mut self, sources: &[usize], target: Option<usize>, prio: Prio) -> (bool, usize) {
+        let pw = self.grid.pw();
         let t = target.unwrap_or(0);
-        let (tx, ty) = ((t % self.pw) as i64, (t / self.pw) as i64);
+        let (tx, ty) = ((t % pw) as i64, (t / pw) as i64);
         let (sx, sy) = sources
             .first()
-            .map(|&s| ((s % self.pw) as i64, (s / self.pw) as i64))
+            .map(|&s| ((s % pw) as i64, (s / pw) as i64))
             .unwrap_or((0, 0));
         // The tie stack is only valid for consistent priorities, where no
         // successor's key is below the key being expanded.
@@ -582,17 +420,12 @@ impl GridPlanner {
         prio: P,
         heap: &mut Q,
     ) -> (bool, usize) {
-        self.begin();
-        let pw = self.pw;
-        let gen2 = self.generation << 1;
+        let gen2 = self.search.begin(self.grid.len());
+        let pw = self.grid.pw();
         let target = target.unwrap_or(usize::MAX);
-        let GridPlanner {
-            moves,
-            factor,
-            nodes,
-            ties,
-            ..
-        } = self;
+        let moves = self.grid.moves();
+        let factor = &self.factor;
+        let SearchState { nodes, ties, .. } = &mut self.search;
         let first_key = sources
             .iter()
             .map(|&s| prio((s % pw) as i64, (s / pw) as i64, 0))

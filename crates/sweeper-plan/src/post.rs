@@ -7,56 +7,27 @@
 //! shortened path keeps that clearance too.
 
 use crate::planner::GridPlanner;
+use sweeper_map::grid_algo::line_of_sight;
 use sweeper_map::{GridCell, OccupancyGrid, Pose2};
 
 impl GridPlanner {
     /// True when the segment between the centres of `a` and `b` crosses only
-    /// passable cells. Where it passes exactly through a cell corner both
-    /// cells beside the corner must be passable (no corner cutting).
+    /// passable cells (the supercover walk of `sweeper_map::grid_algo`):
+    /// where it passes exactly through a cell corner both cells beside the
+    /// corner must be passable (no corner cutting).
     pub fn line_of_sight(&self, a: GridCell, b: GridCell) -> bool {
         if !self.is_passable(a) || !self.is_passable(b) {
             return false;
         }
-        let (mut x, mut y) = (a.col as i64, a.row as i64);
-        let (tx, ty) = (b.col as i64, b.row as i64);
-        let (dx, dy) = ((tx - x).abs(), (ty - y).abs());
-        let (sx, sy) = ((tx - x).signum(), (ty - y).signum());
-        let free = |x: i64, y: i64| {
-            x >= 0
-                && y >= 0
+        let centre = |c: GridCell| (c.col as f64 + 0.5, c.row as f64 + 0.5);
+        line_of_sight(centre(a), centre(b), |col, row| {
+            col >= 0
+                && row >= 0
                 && self.is_passable(GridCell {
-                    col: x as usize,
-                    row: y as usize,
+                    col: col as usize,
+                    row: row as usize,
                 })
-        };
-        // Walk the cells the segment crosses, comparing the parametric
-        // distances to the next vertical and horizontal grid line
-        // (integer form: next x line at (2i+1)·dy, next y line at (2j+1)·dx).
-        let (mut ix, mut iy) = (0i64, 0i64);
-        while ix < dx || iy < dy {
-            let cx = (2 * ix + 1) * dy;
-            let cy = (2 * iy + 1) * dx;
-            if cx == cy {
-                // Through a corner: both side cells must be free.
-                if !free(x + sx, y) || !free(x, y + sy) {
-                    return false;
-                }
-                x += sx;
-                y += sy;
-                ix += 1;
-                iy += 1;
-            } else if cx < cy {
-                x += sx;
-                ix += 1;
-            } else {
-                y += sy;
-                iy += 1;
-            }
-            if !free(x, y) {
-                return false;
-            }
-        }
-        true
+        })
     }
 
     /// Shortens a path by line of sight: returns waypoints (first and last

@@ -2,9 +2,9 @@
 //! against the file's optimal lengths and timed; optionally the same queries
 //! through the `pathfinding` crate's A* in the same run.
 
+use super::clock::CpuClock;
 use super::plan::{algorithm, AlgoArg, HeuristicArg};
 use anyhow::{bail, Context, Result};
-use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 use sweeper_map::movingai::read_movingai;
@@ -79,57 +79,6 @@ fn find_map(args: &BenchScenArgs, s: &Scenario) -> Result<PathBuf> {
         })
 }
 
-/// CPU time of the calling thread in seconds: `clock_gettime(
-/// CLOCK_THREAD_CPUTIME_ID)` on Unix (exact to the nanosecond;
-/// `/proc/thread-self/schedstat`, used before, is only brought up to date at
-/// scheduler ticks, off by up to 4 ms — too coarse for a 10 ms JPS run),
-/// wall-clock time elsewhere.
-struct CpuClock {
-    wall: Instant,
-    thread: bool,
-}
-
-impl CpuClock {
-    fn new() -> Self {
-        CpuClock {
-            wall: Instant::now(),
-            thread: thread_cpu_seconds().is_some(),
-        }
-    }
-    fn label(&self) -> &'static str {
-        if self.thread {
-            "thread CPU time"
-        } else {
-            "wall-clock time"
-        }
-    }
-    fn now(&self) -> f64 {
-        if self.thread {
-            if let Some(t) = thread_cpu_seconds() {
-                return t;
-            }
-        }
-        self.wall.elapsed().as_secs_f64()
-    }
-}
-
-#[cfg(unix)]
-fn thread_cpu_seconds() -> Option<f64> {
-    let mut t = libc::timespec {
-        tv_sec: 0,
-        tv_nsec: 0,
-    };
-    // SAFETY: clock_gettime writes one timespec through the pointer, which
-    // points to a live local of that type.
-    let r = unsafe { libc::clock_gettime(libc::CLOCK_THREAD_CPUTIME_ID, &mut t) };
-    (r == 0).then_some(t.tv_sec as f64 + t.tv_nsec as f64 * 1e-9)
-}
-
-#[cfg(not(unix))]
-fn thread_cpu_seconds() -> Option<f64> {
-    None
-}
-
 fn median(mut v: Vec<f64>) -> f64 {
     v.sort_by(f64::total_cmp);
     v[v.len() / 2]
@@ -176,12 +125,10 @@ pub fn run(args: BenchScenArgs) -> Result<()> {
     let mut planner = GridPlanner::from_grid(&grid, PlannerConfig::default())?;
     let build_ms = t_build.elapsed().as_secs_f64() * 1e3;
 
-    let bar = if std::io::stderr().is_terminal() && !args.json {
-        let b = indicatif::ProgressBar::new(args.runs as u64);
-        b.set_message("running");
-        Some(b)
-    } else {
+    let bar = if args.json {
         None
+    } else {
+        super::progress::bar(args.runs as u64, "running", "runs")
     };
 
     // Each solver answers all queries as one block, timed by the thread's
@@ -206,7 +153,7 @@ pub fn run(args: BenchScenArgs) -> Result<()> {
     let mut mismatches = vec![0usize; n_solvers];
     let mut report = Vec::new();
     let mut lengths = vec![0f64; queries.len()];
-    let clock = CpuClock::new();
+    let clock = CpuClock::thread();
     for run in 0..args.runs {
         for k in 0..n_solvers {
             let mut exp = 0u64;

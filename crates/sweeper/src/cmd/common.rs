@@ -19,25 +19,7 @@ pub fn parse_xy(s: &str) -> Result<(f64, f64), String> {
     Ok((x, y))
 }
 
-/// Process CPU time (user + system, all threads) in seconds, from /proc.
-pub fn cpu_seconds() -> Option<f64> {
-    let s = std::fs::read_to_string("/proc/self/stat").ok()?;
-    // Fields after the parenthesised command name; utime and stime are 14 and 15.
-    let rest = s.get(s.rfind(')')? + 2..)?;
-    let f: Vec<&str> = rest.split_whitespace().collect();
-    let ut: f64 = f.get(11)?.parse().ok()?;
-    let st: f64 = f.get(12)?.parse().ok()?;
-    // Linux reports in USER_HZ, 100 per second on every mainstream kernel.
-    Some((ut + st) / 100.0)
-}
-
-/// Peak resident set size in MB, from /proc.
-pub fn peak_rss_mb() -> Option<f64> {
-    let s = std::fs::read_to_string("/proc/self/status").ok()?;
-    let line = s.lines().find(|l| l.starts_with("VmHWM:"))?;
-    let kb: f64 = line.split_whitespace().nth(1)?.parse().ok()?;
-    Some(kb / 1024.0)
-}
+pub use super::clock::{peak_rss_mb, process_cpu_seconds as cpu_seconds};
 
 /// Writes poses as CSV (`x,y,yaw` per line, map frame, header first), atomically;
 /// `sweeper eval coverage` reads it back.

@@ -2,6 +2,7 @@
 //! `run` function returning `anyhow::Result<()>`.
 
 pub mod bench_scen;
+pub mod clock;
 pub mod common;
 pub mod cover;
 pub mod demo;
@@ -10,5 +11,6 @@ pub mod eval_coverage;
 pub mod eval_relations;
 pub mod map;
 pub mod plan;
+pub mod progress;
 pub mod sim;
 pub mod slam;

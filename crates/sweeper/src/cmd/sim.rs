@@ -2,7 +2,6 @@
 
 use anyhow::{bail, Context};
 use clap::{Args, Subcommand, ValueEnum};
-use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
 use sweeper_log::carmen::{write_carmen, LaserLine, WriteOptions};
 use sweeper_log::tum::write_tum;
@@ -252,13 +251,7 @@ fn run_record(a: RecordArgs) -> anyhow::Result<()> {
     };
     let mut rcfg = RecordConfig::default();
     rcfg.follower.speed_mps = a.speed;
-    let bar = if std::io::stderr().is_terminal() {
-        let b = indicatif::ProgressBar::new(1000);
-        b.set_message("driving");
-        Some(b)
-    } else {
-        None
-    };
+    let bar = super::progress::bar(1000, "driving", "‰");
     let route_pts = route.points.clone();
     let run = record(world.clone(), route, sim_cfg, &rcfg, |f| {
         if let Some(b) = &bar {

@@ -1,0 +1,223 @@
+//! Scoring against the truth: how a map the robot built agrees with the
+//! true world, how far an estimated trajectory lies from the true one, and
+//! where a planned path would make the real robot touch an obstacle.
+//!
+//! These are the evaluator's definitions, independent of how the map, the
+//! trajectory or the path were made; commands (`sweeper demo`) and tests
+//! call them.
+
+use serde::Serialize;
+use sweeper_map::{CellState, OccupancyGrid, Pose2};
+use sweeper_sim::World;
+
+/// How a map agrees with the true world, cell by cell.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize)]
+pub struct MapAgreement {
+    /// Cells that both call known (free or occupied).
+    pub both_known: usize,
+    /// Of those, the map calls occupied where the world is free.
+    pub false_occupied: usize,
+    /// Of those, the map calls free where the world is blocked.
+    pub false_free: usize,
+}
+
+impl MapAgreement {
+    /// Share of the cells both call known on which they agree (0 when none
+    /// is compared).
+    pub fn fraction(&self) -> f64 {
+        let bad = self.false_occupied + self.false_free;
+        (self.both_known - bad.min(self.both_known)) as f64 / self.both_known.max(1) as f64
+    }
+    /// Share of the compared cells the map falsely calls occupied.
+    pub fn false_occupied_fraction(&self) -> f64 {
+        self.false_occupied as f64 / self.both_known.max(1) as f64
+    }
+    /// Share of the compared cells the map falsely calls free.
+    pub fn false_free_fraction(&self) -> f64 {
+        self.false_free as f64 / self.both_known.max(1) as f64
+    }
+}
+
+/// Compares `map` with the true world on every cell `map` calls known, at
+/// the map cell's centre. The map must be in the world frame (a SLAM map is
+/// when odometry starts at the true start pose).
+///
+/// The truth is the world's grid as the robot meets it: occupied where an
+/// obstacle reaches below the robot's body height. That is also what a
+/// scan at the Kinect's height sees for obstacles that stand on the floor
+/// (walls, table legs, chairs, cabinets), while a table top above the body
+/// neither stops the robot nor shows in the scan, so the floor under it is
+/// free in both. Cells outside the world's grid count as blocked, as the
+/// simulator treats them (a map cell cleared beyond the walls is an error,
+/// not left out); cells the world calls unknown are not compared.
+pub fn map_agreement(map: &OccupancyGrid, world: &World) -> MapAgreement {
+    let truth = world.grid();
+    let mut a = MapAgreement::default();
+    for (cell, s) in map.iter() {
+        if s == CellState::Unknown {
+            continue;
+        }
+        let (x, y) = map.cell_center(cell);
+        let t = truth
+            .world_to_cell(x, y)
+            .and_then(|tc| truth.get(tc))
+            .unwrap_or(CellState::Occupied);
+        if t == CellState::Unknown {
+            continue;
+        }
+        a.both_known += 1;
+        match (s, t) {
+            (CellState::Occupied, CellState::Free) => a.false_occupied += 1,
+            (CellState::Free, CellState::Occupied) => a.false_free += 1,
+            _ => {}
+        }
+    }
+    a
+}
+
+/// Position error of an estimated trajectory against the truth.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize)]
+pub struct TrajectoryError {
+    /// Poses compared.
+    pub poses: usize,
+    /// Root mean square of the position errors, m (absolute trajectory
+    /// error without alignment: both are in the same frame).
+    pub rmse_m: f64,
+    /// Position error of the last compared pose, m.
+    pub final_m: f64,
+}
+
+/// Compares `estimate[i]` with `truth[i]` (paired by index; the shorter
+/// one sets how many are compared) by position. No alignment is done: the
+/// estimate must already be in the truth's frame.
+pub fn trajectory_error(estimate: &[Pose2], truth: &[Pose2]) -> TrajectoryError {
+    let errors: Vec<f64> = estimate
+        .iter()
+        .zip(truth)
+        .map(|(e, t)| e.distance(t))
+        .collect();
+    let rmse_m = (errors.iter().map(|e| e * e).sum::<f64>() / errors.len().max(1) as f64).sqrt();
+    TrajectoryError {
+        poses: errors.len(),
+        rmse_m,
+        final_m: errors.last().copied().unwrap_or(0.0),
+    }
+}
+
+/// Points every `step_m` (or closer) along the polyline `path` where a disc
+/// of `radius_m` (the robot body) would overlap an obstacle of the true
+/// world. Each segment is sampled from its start, exclusive of its end; the
+/// path's last point is not sampled.
+pub fn colliding_samples(world: &World, path: &[(f64, f64)], radius_m: f64, step_m: f64) -> usize {
+    let mut n = 0;
+    for w in path.windows(2) {
+        let len = (w[1].0 - w[0].0).hypot(w[1].1 - w[0].1);
+        let k = (len / step_m).ceil().max(1.0) as usize;
+        for i in 0..k {
+            let f = i as f64 / k as f64;
+            let (x, y) = (
+                w[0].0 + f * (w[1].0 - w[0].0),
+                w[0].1 + f * (w[1].1 - w[0].1),
+            );
+            n += usize::from(!world.disc_is_free(x, y, radius_m));
+        }
+    }
+    n
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A 4 m × 4 m room at 0.1 m, walls one cell thick, a 0.4 m pillar in
+    /// the middle.
+    fn room() -> World {
+        let n = 40;
+        let mut g = OccupancyGrid::new(n, n, 0.1, Pose2::default(), CellState::Free).unwrap();
+        for r in 0..n {
+            for c in 0..n {
+                let wall = r == 0 || c == 0 || r == n - 1 || c == n - 1;
+                let pillar = (18..22).contains(&r) && (18..22).contains(&c);
+                if wall || pillar {
+                    g.set(
+                        sweeper_map::GridCell { col: c, row: r },
+                        CellState::Occupied,
+                    );
+                }
+            }
+        }
+        World::from_grid(&g, None).unwrap()
+    }
+
+    #[test]
+    fn the_true_grid_agrees_fully_and_errors_are_counted_by_kind() {
+        let w = room();
+        let a = map_agreement(w.grid(), &w);
+        assert_eq!(a.both_known, 40 * 40);
+        assert_eq!(a.fraction(), 1.0);
+
+        let mut m = w.grid().clone();
+        // Two free cells called occupied, one pillar cell called free, one
+        // wall cell unknown (not compared).
+        m.set(
+            sweeper_map::GridCell { col: 5, row: 5 },
+            CellState::Occupied,
+        );
+        m.set(
+            sweeper_map::GridCell { col: 6, row: 5 },
+            CellState::Occupied,
+        );
+        m.set(sweeper_map::GridCell { col: 19, row: 19 }, CellState::Free);
+        m.set(sweeper_map::GridCell { col: 0, row: 0 }, CellState::Unknown);
+        let a = map_agreement(&m, &w);
+        assert_eq!(
+            a,
+            MapAgreement {
+                both_known: 1599,
+                false_occupied: 2,
+                false_free: 1
+            }
+        );
+        assert!((a.fraction() - 1596.0 / 1599.0).abs() < 1e-12);
+    }
+
+    #[test]
+    fn map_cells_outside_the_world_count_as_blocked() {
+        let w = room();
+        // The same grid shifted 1 m left: its left 10 columns lie outside.
+        let shifted =
+            OccupancyGrid::new(40, 40, 0.1, Pose2::new(-1.0, 0.0, 0.0), CellState::Free).unwrap();
+        let a = map_agreement(&shifted, &w);
+        assert_eq!(a.both_known, 1600);
+        // All called free: 10 columns outside (400), and inside the left
+        // wall column (40), the top and bottom wall rows of the 29 columns
+        // after it (58) and the pillar (16).
+        assert_eq!(a.false_free, 400 + 40 + 58 + 16, "{a:?}");
+        assert_eq!(a.false_occupied, 0);
+    }
+
+    #[test]
+    fn trajectory_error_is_the_root_mean_square_of_position_errors() {
+        let truth = [Pose2::new(0.0, 0.0, 0.0), Pose2::new(1.0, 0.0, 0.0)];
+        let est = [Pose2::new(0.3, 0.4, 1.0), Pose2::new(1.0, 0.0, 0.0)];
+        let e = trajectory_error(&est, &truth);
+        assert_eq!(e.poses, 2);
+        assert!((e.rmse_m - (0.25f64 / 2.0).sqrt()).abs() < 1e-12);
+        assert_eq!(e.final_m, 0.0);
+        assert_eq!(trajectory_error(&[], &truth).rmse_m, 0.0);
+    }
+
+    #[test]
+    fn collisions_are_counted_only_where_the_body_touches_an_obstacle() {
+        let w = room();
+        // Along y = 1.0 (well clear of walls and pillar).
+        assert_eq!(
+            colliding_samples(&w, &[(1.0, 1.0), (3.0, 1.0)], 0.2, 0.05),
+            0
+        );
+        // Through the pillar (x, y in [1.8, 2.2]): samples every 0.05 m from
+        // x = 1.0 to 2.95; the body (0.2 m) touches it for x in (1.6, 2.4).
+        let n = colliding_samples(&w, &[(1.0, 2.0), (3.0, 2.0)], 0.2, 0.05);
+        assert!((15..=17).contains(&n), "{n}");
+    }
+}

@@ -1,0 +1,20 @@
+//! The mission: wires the robot's software (SLAM, coverage and path
+//! planning) to the simulated world and scores what it did against the
+//! world's truth.
+//!
+//! - [`demo`]: the demo pipeline — one mapping lap recorded in the
+//!   simulator, SLAM on it, a coverage plan on the SLAM map, the A* way back
+//!   to the start — and its summary.
+//! - [`eval`]: evaluation against a true world, used by commands and tests:
+//!   map agreement cell by cell, trajectory RMSE, path samples that collide.
+//!
+//! The robot's software sees only what a real robot would (odometry, scans,
+//! its own map); only this crate looks at the truth, to score.
+
+#![forbid(unsafe_code)]
+
+pub mod demo;
+pub mod error;
+pub mod eval;
+
+pub use error::MissionError;

@@ -10,10 +10,6 @@ use sweeper_map::io::{load_map, LoadOptions};
 #[test]
 fn conference_room_with_the_kobuki() {
     let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../maps/conference_room.yaml");
-    if !path.is_file() {
-        eprintln!("SKIP: {} not found", path.display());
-        return;
-    }
     let grid = load_map(&path, &LoadOptions::default()).unwrap();
     let cfg = CoverConfig {
         robot_radius_m: 0.177,
@@ -38,10 +34,6 @@ fn conference_room_with_the_kobuki() {
 #[test]
 fn conference_room_spiral_pattern() {
     let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../maps/conference_room.yaml");
-    if !path.is_file() {
-        eprintln!("SKIP: {} not found", path.display());
-        return;
-    }
     let grid = load_map(&path, &LoadOptions::default()).unwrap();
     let cfg = CoverConfig {
         robot_radius_m: 0.177,

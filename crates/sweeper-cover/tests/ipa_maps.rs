@@ -22,13 +22,7 @@ const MAPS: [&str; 10] = [
 ];
 
 fn ipa_dir() -> Option<PathBuf> {
-    let d = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../../shared/data/maps/ipa");
-    if d.is_dir() {
-        Some(d)
-    } else {
-        eprintln!("SKIP: {} not found", d.display());
-        None
-    }
+    sweeper_testkit::shared_data("maps/ipa")
 }
 
 /// Independent collision check: samples every segment every 0.1 cell and

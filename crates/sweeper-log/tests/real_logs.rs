@@ -1,18 +1,10 @@
 //! The classic SLAM logs in ../shared read as their README describes them.
 
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 use sweeper_log::carmen::read_carmen;
 
 fn shared(name: &str) -> Option<PathBuf> {
-    let p = Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("../../../shared/data/slam")
-        .join(name);
-    if p.exists() {
-        Some(p)
-    } else {
-        eprintln!("SKIP: {} not found", p.display());
-        None
-    }
+    sweeper_testkit::shared_data(&format!("slam/{name}"))
 }
 
 #[test]

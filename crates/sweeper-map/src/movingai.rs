@@ -328,11 +328,9 @@ mod tests {
 
     #[test]
     fn reads_the_shared_benchmark_maps() {
-        let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../../shared/data/movingai/maps");
-        if !dir.exists() {
-            eprintln!("SKIP: {} not found", dir.display());
+        let Some(dir) = sweeper_testkit::shared_data("movingai/maps") else {
             return;
-        }
+        };
         for (file, w, h) in [
             ("lak303d.map", 194, 194),
             ("Berlin_0_256.map", 256, 256),

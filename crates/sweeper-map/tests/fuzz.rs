@@ -9,13 +9,7 @@ use sweeper_map::io::{load_map, LoadOptions};
 use sweeper_map::movingai::parse_movingai;
 
 fn data() -> Option<PathBuf> {
-    let d = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../../shared/data");
-    if d.is_dir() {
-        Some(d)
-    } else {
-        eprintln!("SKIP: shared data folder {} not found", d.display());
-        None
-    }
+    sweeper_testkit::shared_data("")
 }
 
 /// Real files small enough to mutate many times.

@@ -8,13 +8,7 @@ use sweeper_map::io::{load_map, save_map, save_map_server, LoadOptions};
 use sweeper_map::{CellState, GridCell, OccupancyGrid, Pixel};
 
 fn data() -> Option<PathBuf> {
-    let d = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../../shared/data");
-    if d.is_dir() {
-        Some(d)
-    } else {
-        eprintln!("SKIP: shared data folder {} not found", d.display());
-        None
-    }
+    sweeper_testkit::shared_data("")
 }
 
 const ROS_MAPS: [&str; 4] = [

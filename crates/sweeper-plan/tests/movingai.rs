@@ -11,13 +11,8 @@ use sweeper_plan::scen::read_scen;
 use sweeper_plan::{Algorithm, GridPlanner, Heuristic, PlannerConfig};
 
 fn data() -> Option<PathBuf> {
-    let d = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../../shared/data/movingai");
-    if d.join("scen").exists() {
-        Some(d)
-    } else {
-        eprintln!("SKIP: {} not found", d.display());
-        None
-    }
+    sweeper_testkit::shared_data("movingai/scen")?;
+    sweeper_testkit::shared_data("movingai")
 }
 
 const MAPS: [&str; 8] = [

@@ -11,10 +11,6 @@ use sweeper_plan::{Algorithm, GridPlanner, Heuristic, PlannerConfig};
 #[test]
 fn conference_room_100_50_to_200_150() {
     let map = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../maps/conference_room.yaml");
-    if !map.exists() {
-        eprintln!("SKIP: {} not found", map.display());
-        return;
-    }
     let grid = load_map(&map, &LoadOptions::default()).unwrap();
     let a = grid.pixel_to_cell(Pixel { col: 100, row: 50 }).unwrap();
     let b = grid.pixel_to_cell(Pixel { col: 200, row: 150 }).unwrap();

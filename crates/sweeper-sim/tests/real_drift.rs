@@ -23,16 +23,13 @@
 //! Kobuki fuses its factory-calibrated gyro, which would put it at the low
 //! end of that range.
 
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use sweeper_map::Pose2;
 use sweeper_sim::record::{record, RecordConfig};
 use sweeper_sim::route::{plan_around, AROUND_OFFSET_M};
 use sweeper_sim::worlds::builtin;
 use sweeper_sim::{NoiseConfig, SensorConfig, SimConfig};
-
-fn slam_data() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("../../../shared/data/slam")
-}
+use sweeper_testkit::shared_data;
 
 /// Shortest odometry path of a relation that counts, m.
 const MIN_PATH_M: f64 = 5.0;
@@ -126,18 +123,15 @@ fn lap_drift(seed: u64) -> f64 {
 
 #[test]
 fn kobuki_lap_drift_lies_within_real_wheel_odometry_drift() {
-    let dir = slam_data();
     let mut lows = Vec::new();
     let mut highs = Vec::new();
     for name in ["intel", "fr079", "mit-csail"] {
-        let (log, rel) = (
-            dir.join(format!("{name}.clf.gz")),
-            dir.join(format!("{name}.relations")),
-        );
-        if !log.exists() || !rel.exists() {
-            eprintln!("SKIP: {} or {} not found", log.display(), rel.display());
+        let (Some(log), Some(rel)) = (
+            shared_data(&format!("slam/{name}.clf.gz")),
+            shared_data(&format!("slam/{name}.relations")),
+        ) else {
             return;
-        }
+        };
         let r = drift_rates(&log, &rel);
         assert!(r.len() >= 50, "{name}: only {} relations of ≥ 5 m", r.len());
         let (p10, med, p90) = (quantile(&r, 0.1), quantile(&r, 0.5), quantile(&r, 0.9));

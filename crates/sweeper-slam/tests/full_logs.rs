@@ -2,23 +2,15 @@
 //! run with `cargo test --release -p sweeper-slam --test full_logs -- --ignored`.
 //! Data: ../shared/data/slam (see its README).
 
-use std::path::{Path, PathBuf};
+use sweeper_testkit::shared_data;
 
 use sweeper_slam::driver::{laser_trajectory, run_recording};
 use sweeper_slam::{evaluate, read_relations, RelationReport, SlamConfig};
 
-fn data() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("../../../shared/data/slam")
-}
-
 /// Runs the filter (seed 1) with `params` on `name.clf.gz`; None if absent.
 fn score(name: &str, params: &[&str]) -> Option<RelationReport> {
-    let log = data().join(format!("{name}.clf.gz"));
-    let rel = data().join(format!("{name}.relations"));
-    if !log.exists() || !rel.exists() {
-        eprintln!("SKIP: {} not found", log.display());
-        return None;
-    }
+    let log = shared_data(&format!("slam/{name}.clf.gz"))?;
+    let rel = shared_data(&format!("slam/{name}.relations"))?;
     let rec = sweeper_log::carmen::read_carmen(&log).unwrap();
     let rels = read_relations(
         std::io::BufReader::new(std::fs::File::open(&rel).unwrap()),

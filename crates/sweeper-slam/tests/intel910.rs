@@ -3,14 +3,10 @@
 //! Data: ../shared/data/slam (see its README). Runs in release builds only
 //! (CI runs `cargo test --release`); a debug build would take many minutes.
 
-use std::path::{Path, PathBuf};
+use sweeper_testkit::shared_data;
 
 use sweeper_slam::driver::run_recording;
 use sweeper_slam::{evaluate, read_relations, SlamConfig};
-
-fn data() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("../../../shared/data/slam")
-}
 
 #[test]
 fn intel910_beats_gmapping_at_a_fixed_seed() {
@@ -20,12 +16,12 @@ fn intel910_beats_gmapping_at_a_fixed_seed() {
         );
         return;
     }
-    let log = data().join("intel910_odom.clf");
-    let rel = data().join("intel910.relations");
-    if !log.exists() || !rel.exists() {
-        eprintln!("SKIP: {} not found", log.display());
+    let (Some(log), Some(rel)) = (
+        shared_data("slam/intel910_odom.clf"),
+        shared_data("slam/intel910.relations"),
+    ) else {
         return;
-    }
+    };
     let rec = sweeper_log::carmen::read_carmen(&log).unwrap();
     assert_eq!(rec.scan_count(), 910);
     let rels = read_relations(
@@ -81,12 +77,12 @@ fn intel910_beats_gmapping_at_a_fixed_seed() {
 #[ignore]
 fn intel910_mean_over_seeds_1_to_5_beats_gmapping() {
     use rayon::prelude::*;
-    let log = data().join("intel910_odom.clf");
-    let rel = data().join("intel910.relations");
-    if !log.exists() || !rel.exists() {
-        eprintln!("SKIP: {} not found", log.display());
+    let (Some(log), Some(rel)) = (
+        shared_data("slam/intel910_odom.clf"),
+        shared_data("slam/intel910.relations"),
+    ) else {
         return;
-    }
+    };
     let rec = sweeper_log::carmen::read_carmen(&log).unwrap();
     let rels = read_relations(
         std::io::BufReader::new(std::fs::File::open(&rel).unwrap()),

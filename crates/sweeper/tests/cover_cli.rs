@@ -1,6 +1,6 @@
 //! `sweeper cover` and `sweeper eval coverage` run as a user would.
 
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 use std::process::Command;
 
 fn sweeper() -> Command {
@@ -8,15 +8,7 @@ fn sweeper() -> Command {
 }
 
 fn ipa(name: &str) -> Option<PathBuf> {
-    let p = Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("../../../shared/data/maps/ipa")
-        .join(name);
-    if p.is_file() {
-        Some(p)
-    } else {
-        eprintln!("SKIP: {} not found", p.display());
-        None
-    }
+    sweeper_testkit::shared_data(&format!("maps/ipa/{name}"))
 }
 
 #[test]

@@ -2,7 +2,7 @@
 //! Kinect frames in ../shared/data/depth/ (Sturm et al., IROS 2012, CC BY 4.0)
 //! and on broken input.
 
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 use std::process::{Command, Output};
 use sweeper_sense::depth::{
     depth_to_scan, file, read_depth_file, CameraIntrinsics, DepthToScanConfig, ScanRows,
@@ -20,14 +20,7 @@ const TUM: [&str; 8] = [
 ];
 
 fn tum_frame() -> Option<PathBuf> {
-    let p = Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("../../../shared/data/depth/tum_fr2_1_depth.png");
-    if p.exists() {
-        Some(p)
-    } else {
-        eprintln!("SKIP: {} not found", p.display());
-        None
-    }
+    sweeper_testkit::shared_data("depth/tum_fr2_1_depth.png")
 }
 
 fn sweeper(args: &[&str]) -> Output {

@@ -12,13 +12,7 @@ fn sweeper(args: &[&str]) -> Output {
 }
 
 fn data() -> Option<PathBuf> {
-    let d = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../../shared/data");
-    if d.is_dir() {
-        Some(d)
-    } else {
-        eprintln!("SKIP: shared data folder {} not found", d.display());
-        None
-    }
+    sweeper_testkit::shared_data("")
 }
 
 fn s(p: &Path) -> &str {

@@ -15,13 +15,7 @@ fn repo() -> PathBuf {
 }
 
 fn movingai() -> Option<PathBuf> {
-    let d = repo().join("../shared/data/movingai");
-    if d.join("maps/arena.map").exists() {
-        Some(d)
-    } else {
-        eprintln!("SKIP: {} not found", d.display());
-        None
-    }
+    sweeper_testkit::shared_data("movingai")
 }
 
 fn stderr(o: &Output) -> String {
@@ -81,10 +75,6 @@ fn json_reproduces_a_moving_ai_optimal_length() {
 #[test]
 fn thesis_experiment_is_planned_and_drawn() {
     let map = repo().join("maps/conference_room.yaml");
-    if !map.exists() {
-        eprintln!("SKIP: {} not found", map.display());
-        return;
-    }
     let dir = tempfile::tempdir().unwrap();
     let png = dir.path().join("path.png");
     let csv = dir.path().join("path.csv");

@@ -3,8 +3,8 @@
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
-fn data() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("../../../shared/data/slam")
+fn data(file: &str) -> Option<PathBuf> {
+    sweeper_testkit::shared_data(&format!("slam/{file}"))
 }
 
 fn sweeper(args: &[&str]) -> std::process::Output {
@@ -16,11 +16,8 @@ fn sweeper(args: &[&str]) -> std::process::Output {
 
 /// The first `n` scans of intel910 (plus its PARAM line) in `dir`.
 fn short_intel(dir: &Path, n: usize) -> Option<PathBuf> {
-    let src = data().join("intel910_odom.clf");
-    let Ok(text) = std::fs::read_to_string(&src) else {
-        eprintln!("SKIP: {} not found", src.display());
-        return None;
-    };
+    let src = data("intel910_odom.clf")?;
+    let text = std::fs::read_to_string(&src).unwrap();
     let mut out = String::new();
     let mut scans = 0;
     for l in text.lines() {
@@ -112,7 +109,9 @@ fn slam_writes_every_output_and_eval_scores_it() {
 
     // Score both outputs; the relations inside the first 120 scans are few
     // but must be matched exactly and score far below raw odometry (3.25 m).
-    let rel = data().join("intel910.relations");
+    let Some(rel) = data("intel910.relations") else {
+        return;
+    };
     for poses in ["out.tum", "out.clf"] {
         let o = sweeper(&[
             "eval",

@@ -48,32 +48,67 @@ pub fn colliding_segments(
     radius_m: f64,
 ) -> Vec<usize> {
     assert_eq!(obstacle.len(), grid.len(), "obstacle mask size");
-    let obstacles: Vec<(f64, f64)> = (0..grid.len())
-        .filter(|&i| obstacle[i])
-        .map(|i| grid.centre(i))
-        .collect();
     let segs: Vec<((f64, f64), (f64, f64))> = match path.len() {
         0 => vec![],
         1 => vec![(path[0], path[0])],
         _ => path.windows(2).map(|w| (w[0], w[1])).collect(),
     };
+    let res = grid.resolution_m;
+    let col = |x: f64| ((x - grid.origin.0) / res).floor() as i64;
+    let row = |y: f64| ((y - grid.origin.1) / res).floor() as i64;
     let mut out = Vec::new();
     for (k, &(a, b)) in segs.iter().enumerate() {
-        let (lo_x, hi_x) = (a.0.min(b.0) - radius_m, a.0.max(b.0) + radius_m);
-        let (lo_y, hi_y) = (a.1.min(b.1) - radius_m, a.1.max(b.1) + radius_m);
-        let hit = obstacles.iter().any(|&o| {
-            // The box test only skips centres that are certainly too far.
-            o.0 >= lo_x
-                && o.0 <= hi_x
-                && o.1 >= lo_y
-                && o.1 <= hi_y
-                && point_segment_distance(o, a, b) <= radius_m
+        // Every obstacle centre within the radius of the segment lies in its
+        // bounding box grown by the radius (and a cell of margin); test them all.
+        let c0 = (col(a.0.min(b.0) - radius_m) - 1).max(0);
+        let c1 = (col(a.0.max(b.0) + radius_m) + 1).min(grid.width as i64 - 1);
+        let r0 = (row(a.1.min(b.1) - radius_m) - 1).max(0);
+        let r1 = (row(a.1.max(b.1) + radius_m) + 1).min(grid.height as i64 - 1);
+        let hit = (r0..=r1).any(|r| {
+            (c0..=c1).any(|c| {
+                let i = r as usize * grid.width + c as usize;
+                obstacle[i] && point_segment_distance(grid.centre(i), a, b) <= radius_m
+            })
         });
         if hit {
             out.push(k);
         }
     }
     out
+}
+
+/// Smallest distance (metres) from any point of the polyline `path` to an
+/// obstacle cell centre, looking no farther than `reach_m` (infinity when no
+/// obstacle centre is that close).
+pub fn path_clearance_m(grid: &Grid, obstacle: &[bool], path: &[(f64, f64)], reach_m: f64) -> f64 {
+    assert_eq!(obstacle.len(), grid.len(), "obstacle mask size");
+    let segs: Vec<((f64, f64), (f64, f64))> = match path.len() {
+        0 => vec![],
+        1 => vec![(path[0], path[0])],
+        _ => path.windows(2).map(|w| (w[0], w[1])).collect(),
+    };
+    let res = grid.resolution_m;
+    let col = |x: f64| ((x - grid.origin.0) / res).floor() as i64;
+    let row = |y: f64| ((y - grid.origin.1) / res).floor() as i64;
+    let mut best = f64::INFINITY;
+    for &(a, b) in &segs {
+        let c0 = (col(a.0.min(b.0) - reach_m) - 1).max(0);
+        let c1 = (col(a.0.max(b.0) + reach_m) + 1).min(grid.width as i64 - 1);
+        let r0 = (row(a.1.min(b.1) - reach_m) - 1).max(0);
+        let r1 = (row(a.1.max(b.1) + reach_m) + 1).min(grid.height as i64 - 1);
+        for r in r0..=r1 {
+            for c in c0..=c1 {
+                let i = r as usize * grid.width + c as usize;
+                if obstacle[i] {
+                    let d = point_segment_distance(grid.centre(i), a, b);
+                    if d <= reach_m {
+                        best = best.min(d);
+                    }
+                }
+            }
+        }
+    }
+    best
 }
 
 #[cfg(test)]
@@ -120,5 +155,7 @@ mod tests {
         assert_eq!(colliding_segments(&g, &o, &path, 0.6), vec![0]);
         assert_eq!(colliding_segments(&g, &o, &path, 0.4), Vec::<usize>::new());
         assert_eq!(colliding_segments(&g, &o, &[(2.5, 2.0)], 0.5), vec![0]);
+        assert!((path_clearance_m(&g, &o, &path, 1.0) - 0.5).abs() < 1e-12);
+        assert_eq!(path_clearance_m(&g, &o, &path, 0.4), f64::INFINITY);
     }
 }

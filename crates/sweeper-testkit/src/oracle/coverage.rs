@@ -67,31 +67,12 @@ pub fn coverable(
     start: Start,
 ) -> Coverage {
     assert_eq!(free.len(), grid.len(), "free mask size");
-    let (w, h) = (grid.width as i64, grid.height as i64);
-    let dist = |i: usize, j: usize| {
-        let (a, b) = (grid.centre(i), grid.centre(j));
-        (a.0 - b.0).hypot(a.1 - b.1)
-    };
-    // Every cell whose centre can lie within `radius_m` of cell i's centre
-    // is inside this window (one extra cell of margin).
-    let window = |i: usize, radius_m: f64| {
-        let k = (radius_m / grid.resolution_m).ceil() as i64 + 1;
-        let (c, r) = ((i % grid.width) as i64, (i / grid.width) as i64);
-        let mut cells = Vec::new();
-        for rr in (r - k).max(0)..=(r + k).min(h - 1) {
-            for cc in (c - k).max(0)..=(c + k).min(w - 1) {
-                cells.push(rr as usize * grid.width + cc as usize);
-            }
-        }
-        cells
-    };
-
     let collision_free: Vec<bool> = (0..grid.len())
         .map(|i| {
             free[i]
-                && window(i, robot_radius_m)
-                    .into_iter()
-                    .all(|j| free[j] || dist(i, j) > robot_radius_m + TOLERANCE_M)
+                && !any_within(grid, i, robot_radius_m, |j| {
+                    !free[j] && distance(grid, i, j) <= robot_radius_m + TOLERANCE_M
+                })
         })
         .collect();
 
@@ -129,9 +110,9 @@ pub fn coverable(
     let coverable: Vec<bool> = (0..grid.len())
         .map(|i| {
             free[i]
-                && window(i, tool_radius_m)
-                    .into_iter()
-                    .any(|j| reachable[j] && dist(i, j) <= tool_radius_m + TOLERANCE_M)
+                && any_within(grid, i, tool_radius_m, |j| {
+                    reachable[j] && distance(grid, i, j) <= tool_radius_m + TOLERANCE_M
+                })
         })
         .collect();
 
@@ -182,6 +163,29 @@ pub fn coverage(
         }
     }
     out
+}
+
+/// Distance (metres) between the centres of cells `i` and `j`.
+fn distance(grid: &Grid, i: usize, j: usize) -> f64 {
+    let (a, b) = (grid.centre(i), grid.centre(j));
+    (a.0 - b.0).hypot(a.1 - b.1)
+}
+
+/// True when `pred` holds for some cell of the square window around cell `i`
+/// that contains every cell whose centre can lie within `radius_m` of `i`'s
+/// (one cell of margin). The window only limits the search; `pred` decides.
+fn any_within(grid: &Grid, i: usize, radius_m: f64, pred: impl Fn(usize) -> bool) -> bool {
+    let k = (radius_m / grid.resolution_m).ceil() as i64 + 1;
+    let (c, r) = ((i % grid.width) as i64, (i / grid.width) as i64);
+    let (w, h) = (grid.width as i64, grid.height as i64);
+    for rr in (r - k).max(0)..=(r + k).min(h - 1) {
+        for cc in (c - k).max(0)..=(c + k).min(w - 1) {
+            if pred(rr as usize * grid.width + cc as usize) {
+                return true;
+            }
+        }
+    }
+    false
 }
 
 /// 8-connected flood fill of `mask` from cell `seed`.

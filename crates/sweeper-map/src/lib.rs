@@ -7,9 +7,12 @@
 //! Frames and units follow ROS (REP 103/105): x forward, y left, yaw
 //! counter-clockwise, metres, radians.
 
+#![forbid(unsafe_code)]
+
 pub mod atomic;
 pub mod costmap;
 pub mod distance;
+pub mod grid_algo;
 pub mod grid;
 pub mod io;
 pub mod movingai;

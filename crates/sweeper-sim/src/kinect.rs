@@ -30,7 +30,11 @@
 //! Nguyen et al. 2012's axial σ(z) = 0.0012 + 0.0019(z − 0.4)² m, dropout,
 //! optionally the Kinect's disparity steps, and the millimetre rounding,
 //! drawn per pixel from a stream keyed by (seed, frame, pixel), so a pixel's
-//! noise does not depend on which other pixels were rendered.
+//! noise does not depend on which other pixels were rendered. Nguyen fitted
+//! σ(z) to the camera's output, steps and rounding included, so the Gaussian
+//! drawn before them is narrowed by their spread (Sheppard's correction:
+//! σ_g² = σ² − Δ(z)²/12 − (1 mm)²/12, Δ(z) the disparity step at z) and the
+//! output's spread is σ(z) (tested).
 //!
 //! # Rows rendered
 //! [`KinectRender::ScanRows`] (the default) renders only the rows the scan

@@ -185,7 +185,7 @@ pub struct DepthNoise {
     /// z = 1/(3.3309 − 0.00307·D) m, gives step 0.00307 /m: 12 mm at 2 m,
     /// 77 mm at 5 m. Nguyen's σ(z) already contains the steps' spread, so
     /// the Gaussian drawn before them is narrowed to keep the output's σ at
-    /// σ(z) (see [`crate::depth_sampler`]).
+    /// σ(z) (Sheppard's correction; see the [`crate::kinect`] docs).
     pub disparity_step_per_m: f64,
     /// Offset of the disparity steps, 1/m (OpenKinect: 3.3309).
     pub disparity_offset_per_m: f64,
@@ -278,11 +278,9 @@ impl NoiseConfig {
     ///   the tyre contact width), slip 0.003 m/√m — chosen values, not
     ///   measurements of a Kobuki (the crate's drift tests check them against
     ///   real wheel odometry); Kinect noise as Nguyen 2012 with 1 mm
-    ///   rounding and 1 % dropout, without the disparity steps (with them,
-    ///   `disparity_step_per_m` = [`DepthNoise::KINECT_DISPARITY_STEP_PER_M`],
-    ///   `sweeper demo --disparity-steps` maps almost as well: seeds 1–5
-    ///   trajectory RMSE 0.09–0.19 m, map agreement 95.3–97.0 %, against
-    ///   0.08–0.11 m and 96.4–97.7 % without them); lidar
+    ///   rounding and 1 % dropout, without the disparity steps (with them:
+    ///   [`DepthNoise::with_disparity_steps`], `sweeper demo
+    ///   --disparity-steps`); lidar
     ///   σ = 1 cm (the ±1 %-of-range figure
     ///   of low-cost 12 m lidars such as RPLIDAR A2, at 1 m), 1 % dropout. One
     ///   lap of the conference room (≈ 32 m) then drifts about 2.5–3.3 % of the

@@ -130,7 +130,7 @@ fn kinect_rows_render_gives_the_full_image_scan_bit_for_bit() {
     let mut full = Kinect::new(full_cfg, 11).unwrap();
     let mut rows = Kinect::new(rows_cfg, 11).unwrap();
     // Continuous noise and the kobuki preset's noise with the disparity
-    // steps (both drawn pixel by pixel from per-row streams).
+    // steps (both drawn pixel by pixel from per-pixel streams).
     let kobuki = sweeper_sim::NoiseConfig::preset("kobuki").unwrap().depth;
     for noise in [noise, kobuki.with_disparity_steps()] {
         for (k, p) in poses(&world, 10, 5).into_iter().enumerate() {
@@ -233,10 +233,10 @@ fn kinect_noise_follows_nguyen_sigma() {
 
 #[test]
 fn kobuki_kinect_image_is_millimetres_with_nguyen_sigma() {
-    // The kobuki preset renders a 16-bit millimetre image (ROS 16UC1) with
-    // the integer kernel: every returned pixel is a millimetre value in
-    // the camera's 0.8-6.0 m, even next to the range limits (where the
-    // kernel must test), and the residuals against the noise-free render
+    // The kobuki preset renders a 16-bit millimetre image (ROS 16UC1):
+    // every returned pixel is a millimetre value in the camera's
+    // 0.8-6.0 m, even next to the range limits (where the renderer must
+    // test after rounding), and the residuals against the noise-free render
     // have Nguyen's sigma(z) with the rounding, at 1 % dropout.
     let world = room();
     let noise = sweeper_sim::NoiseConfig::preset("kobuki").unwrap().depth;
@@ -290,7 +290,7 @@ fn kobuki_kinect_image_is_millimetres_with_nguyen_sigma() {
 #[test]
 fn full_kinect_image_with_disparity_steps_has_nguyen_sigma_per_pixel() {
     // The full 640×480 image with the kobuki preset plus the Kinect's
-    // disparity steps (the table-drawn path): Gaussian, steps, millimetres,
+    // disparity steps: Gaussian, steps, millimetres,
     // 1 % dropout. Every pixel's residual against the noise-free render,
     // over depth bands, against the configured σ(z) of Nguyen et al. 2012.
     let world = room();

@@ -1,16 +1,20 @@
 //! Routes for the robot to drive: scripted waypoints (joined by shortest
-//! paths through the space the robot body fits in) and "around the room
-//! once", a closed loop along the walls at a fixed offset, planned for any
-//! world.
+//! paths through the space the robot body fits in, planned by
+//! `sweeper-plan`'s [`GridPlanner`]) and "around the room once", a closed
+//! loop along the walls at a fixed offset, planned for any world (see
+//! [`plan_around`]). Raster work (disc clearance, components, contour
+//! tracing) is `sweeper_map::grid_algo`'s.
 //!
 //! Waypoint files hold one `x y` pair per line (metres, map frame); blank
 //! lines and lines starting with `#` are ignored; commas may separate the
 //! numbers. The robot starts on the first point, facing the second.
 
+use crate::kobuki::RobotParams;
 use crate::world::World;
-use std::collections::{BinaryHeap, VecDeque};
 use std::path::Path;
+use sweeper_map::grid_algo::{dilate, label_components, trace_outer, Connectivity, DiscStencil};
 use sweeper_map::Pose2;
+use sweeper_plan::{Algorithm, GridPlanner, PlannerConfig};
 
 /// Why a route could not be made.
 #[derive(Debug, thiserror::Error, PartialEq)]
@@ -82,39 +86,14 @@ pub fn read_waypoints(path: &Path) -> Result<Vec<(f64, f64)>, std::io::Error> {
 }
 
 /// Cells where a disc of `radius_m` centred on the cell centre overlaps no
-/// blocked cell (grid order).
+/// blocked cell and stays inside the grid (grid order).
 pub fn clearance_mask(world: &World, radius_m: f64) -> Vec<bool> {
     let (w, h) = (world.width(), world.height());
-    let res = world.resolution_m();
-    let r = radius_m / res;
-    let reach = r.ceil() as i64 + 1;
-    // Offsets of blocked cells that would overlap a disc at a cell centre.
-    let mut stencil = Vec::new();
-    for dr in -reach..=reach {
-        for dc in -reach..=reach {
-            // Nearest point of cell (dc, dr) to the centre (0.5, 0.5) of cell (0, 0).
-            let ddx = (dc.abs() as f64 - 0.5).max(0.0);
-            let ddy = (dr.abs() as f64 - 0.5).max(0.0);
-            if ddx * ddx + ddy * ddy < r * r {
-                stencil.push((dc, dr));
-            }
-        }
-    }
-    let mut ok = vec![true; w * h];
-    for row in 0..h as i64 {
-        for col in 0..w as i64 {
-            if world.is_blocked(col, row) {
-                for &(dc, dr) in &stencil {
-                    let (c, rr) = (col + dc, row + dr);
-                    if c >= 0 && rr >= 0 && (c as usize) < w && (rr as usize) < h {
-                        ok[rr as usize * w + c as usize] = false;
-                    }
-                }
-            }
-        }
-    }
+    let r = radius_m / world.resolution_m();
+    let near = dilate(w, h, world.blocked(), &DiscStencil::overlapping(r));
     // Cells at the border: the disc would leave the grid.
     let rb = r.ceil() as usize;
+    let mut ok: Vec<bool> = near.iter().map(|&n| !n).collect();
     for row in 0..h {
         for col in 0..w {
             if col < rb || row < rb || col + rb >= w || row + rb >= h {
@@ -125,139 +104,25 @@ pub fn clearance_mask(world: &World, radius_m: f64) -> Vec<bool> {
     ok
 }
 
-/// 8-connected neighbours (no corner cutting) of a cell in a mask.
-fn neighbours(
-    mask: &[bool],
-    w: usize,
-    h: usize,
-    i: usize,
-) -> impl Iterator<Item = (usize, f64)> + '_ {
-    let (c, r) = ((i % w) as i64, (i / w) as i64);
-    const D: [(i64, i64); 8] = [
-        (1, 0),
-        (-1, 0),
-        (0, 1),
-        (0, -1),
-        (1, 1),
-        (1, -1),
-        (-1, 1),
-        (-1, -1),
-    ];
-    let at = move |cc: i64, rr: i64| -> bool {
-        cc >= 0
-            && rr >= 0
-            && (cc as usize) < w
-            && (rr as usize) < h
-            && mask[rr as usize * w + cc as usize]
-    };
-    D.iter().filter_map(move |&(dc, dr)| {
-        let (cc, rr) = (c + dc, r + dr);
-        if !at(cc, rr) {
-            return None;
-        }
-        if dc != 0 && dr != 0 && !(at(c + dc, r) && at(c, r + dr)) {
-            return None;
-        }
-        let cost = if dc != 0 && dr != 0 {
-            std::f64::consts::SQRT_2
-        } else {
-            1.0
-        };
-        Some((rr as usize * w + cc as usize, cost))
-    })
-}
-
 /// True when every point is in one component of the space a disc of
-/// `radius_m` can move in.
+/// `radius_m` can move in (8-connected moves without corner cutting, which
+/// join exactly the 4-connected cells).
 pub fn all_connected(world: &World, points: &[(f64, f64)], radius_m: f64) -> bool {
     let mask = clearance_mask(world, radius_m);
     let (w, h) = (world.width(), world.height());
-    let idx = |p: &(f64, f64)| -> Option<usize> {
+    let labels = label_components(w, h, &mask, true, Connectivity::Four).labels;
+    let label_of = |p: &(f64, f64)| -> u32 {
         let (c, r) = world.cell_of(p.0, p.1);
-        (c >= 0
-            && r >= 0
-            && (c as usize) < w
-            && (r as usize) < h
-            && mask[r as usize * w + c as usize])
-            .then(|| r as usize * w + c as usize)
+        if c >= 0 && r >= 0 && (c as usize) < w && (r as usize) < h {
+            labels[r as usize * w + c as usize]
+        } else {
+            0
+        }
     };
-    let Some(first) = points.first().and_then(idx) else {
+    let Some(first) = points.first().map(label_of).filter(|&l| l != 0) else {
         return false;
     };
-    let mut seen = vec![false; w * h];
-    let mut q = VecDeque::from([first]);
-    seen[first] = true;
-    while let Some(i) = q.pop_front() {
-        for (n, _) in neighbours(&mask, w, h, i) {
-            if !seen[n] {
-                seen[n] = true;
-                q.push_back(n);
-            }
-        }
-    }
-    points.iter().all(|p| idx(p).is_some_and(|i| seen[i]))
-}
-
-#[derive(PartialEq)]
-struct Node(f64, usize);
-impl Eq for Node {}
-impl PartialOrd for Node {
-    fn partial_cmp(&self, o: &Self) -> Option<std::cmp::Ordering> {
-        Some(self.cmp(o))
-    }
-}
-impl Ord for Node {
-    fn cmp(&self, o: &Self) -> std::cmp::Ordering {
-        o.0.total_cmp(&self.0).then(o.1.cmp(&self.1))
-    }
-}
-
-/// Shortest 8-connected path of cells from `a` to `b` inside `mask` (A*).
-fn grid_path(mask: &[bool], w: usize, h: usize, a: usize, b: usize) -> Option<Vec<usize>> {
-    let (bc, br) = ((b % w) as f64, (b / w) as f64);
-    let heur = |i: usize| {
-        let (dx, dy) = (((i % w) as f64 - bc).abs(), ((i / w) as f64 - br).abs());
-        dx.max(dy) + (std::f64::consts::SQRT_2 - 1.0) * dx.min(dy)
-    };
-    let mut g = vec![f64::INFINITY; w * h];
-    let mut parent = vec![usize::MAX; w * h];
-    let mut open = BinaryHeap::new();
-    g[a] = 0.0;
-    open.push(Node(heur(a), a));
-    while let Some(Node(_, i)) = open.pop() {
-        if i == b {
-            let mut path = vec![b];
-            let mut k = b;
-            while k != a {
-                k = parent[k];
-                path.push(k);
-            }
-            path.reverse();
-            return Some(path);
-        }
-        for (n, c) in neighbours(mask, w, h, i) {
-            let ng = g[i] + c;
-            if ng < g[n] - 1e-12 {
-                g[n] = ng;
-                parent[n] = i;
-                open.push(Node(ng + heur(n), n));
-            }
-        }
-    }
-    None
-}
-
-/// True when the straight segment between two cell centres stays in `mask`
-/// (sampled every quarter cell).
-fn line_of_sight(mask: &[bool], w: usize, a: usize, b: usize) -> bool {
-    let (ax, ay) = ((a % w) as f64 + 0.5, (a / w) as f64 + 0.5);
-    let (bx, by) = ((b % w) as f64 + 0.5, (b / w) as f64 + 0.5);
-    let n = ((bx - ax).hypot(by - ay) * 4.0).ceil().max(1.0) as usize;
-    (0..=n).all(|k| {
-        let t = k as f64 / n as f64;
-        let (x, y) = (ax + (bx - ax) * t, ay + (by - ay) * t);
-        mask[y as usize * w + x as usize]
-    })
+    points.iter().all(|p| label_of(p) == first)
 }
 
 /// A route: a polyline in world coordinates plus whether it is a closed loop.
@@ -298,6 +163,12 @@ pub fn plan_waypoints(
     }
     let (w, h) = (world.width(), world.height());
     let mask = clearance_mask(world, body_radius_m + PLAN_MARGIN_M);
+    // The mask always has w × h cells, so only a degenerate world fails here.
+    let mut planner = GridPlanner::new(w, h, &mask, PlannerConfig::default()).map_err(|_| {
+        RouteError::NoLoop {
+            offset_m: body_radius_m + PLAN_MARGIN_M,
+        }
+    })?;
     let mut cells = Vec::with_capacity(pts.len());
     for (index, &(x, y)) in pts.iter().enumerate() {
         let (c, r) = world.cell_of(x, y);
@@ -315,7 +186,8 @@ pub fn plan_waypoints(
                 radius_m: body_radius_m,
             });
         }
-        cells.push(nearest_in_mask(&mask, w, h, c as usize, r as usize, 2));
+        // Within two cells either way (the 5 × 5 square around the cell).
+        cells.push(planner.nearest_passable(c, r, 2.0 * std::f64::consts::SQRT_2));
     }
     let mut out: Vec<(f64, f64)> = vec![pts[0]];
     for k in 1..pts.len() {
@@ -328,23 +200,19 @@ pub fn plan_waypoints(
                 radius_m: body_radius_m + PLAN_MARGIN_M,
             });
         };
-        let path = grid_path(&mask, w, h, a, b).ok_or(RouteError::Unreachable {
+        let unreachable = RouteError::Unreachable {
             index: k,
             x: pts[k].0,
             y: pts[k].1,
             from: k - 1,
-        })?;
-        // String pulling: keep the farthest visible cell each time.
-        let mut i = 0;
-        while i + 1 < path.len() {
-            let mut j = path.len() - 1;
-            while j > i + 1 && !line_of_sight(&mask, w, path[i], path[j]) {
-                j -= 1;
-            }
-            if j < path.len() - 1 {
-                out.push(world.cell_center(path[j] % w, path[j] / w));
-            }
-            i = j;
+        };
+        let plan = planner
+            .plan(a, b, Algorithm::default())
+            .map_err(|_| unreachable)?;
+        // String pulling; the two ends are the waypoints themselves.
+        let short = planner.shorten(&plan.cells);
+        for c in short.iter().skip(1).take(short.len().saturating_sub(2)) {
+            out.push(world.cell_center(c.col, c.row));
         }
         out.push(pts[k]);
     }
@@ -358,133 +226,145 @@ pub fn plan_waypoints(
     })
 }
 
-/// The in-mask cell nearest to (c, r) within `reach` cells, if any.
-fn nearest_in_mask(
-    mask: &[bool],
-    w: usize,
-    h: usize,
-    c: usize,
-    r: usize,
-    reach: i64,
-) -> Option<usize> {
-    let mut best: Option<(i64, usize)> = None;
-    for dr in -reach..=reach {
-        for dc in -reach..=reach {
-            let (cc, rr) = (c as i64 + dc, r as i64 + dr);
-            if cc < 0 || rr < 0 || cc as usize >= w || rr as usize >= h {
-                continue;
-            }
-            let i = rr as usize * w + cc as usize;
-            let d = dc * dc + dr * dr;
-            if mask[i] && best.is_none_or(|(bd, _)| d < bd) {
-                best = Some((d, i));
-            }
-        }
-    }
-    best.map(|(_, i)| i)
-}
-
 /// Default offset of the "around" loop from the walls, m: the body radius
 /// plus 0.4 m, so the Kinect (0.8 m minimum range) still sees the near wall
 /// ahead at corners and the robot keeps clear of chairs.
 pub const AROUND_OFFSET_M: f64 = 0.6;
 
-/// A closed loop once around the largest room: the outer boundary of the
-/// largest connected region of cells at least `offset_m` from every
-/// obstacle, traced counter-clockwise and thinned to one point every ~0.25 m.
+/// Share of the most floor a loop can enclose that a loop keeping more
+/// clearance from islands must still enclose to be preferred (see
+/// [`plan_around`]). A loop around one pocket between pillars encloses a
+/// small fraction of the room; a loop that only bends around pillars where
+/// a lower clearance would run straight encloses most of it.
+const AROUND_ENCLOSED_SHARE: f64 = 0.75;
+
+/// Smallest region (cells) worth driving around.
+const AROUND_MIN_CELLS: usize = 9;
+
+/// A closed loop once around the largest room, traced counter-clockwise
+/// along the outer boundary of the largest connected region of cells at
+/// least `offset_m` from the walls and thinned to one point every ~0.25 m.
+///
+/// Islands are the obstacles that do not touch the grid's edge and are at
+/// most twice the offset across (pillars, table legs, chairs, small tables:
+/// what the loop can pass on one side while keeping the offset on the
+/// other); every other obstacle is a wall, which the loop always keeps
+/// `offset_m` from, so it never squeezes through a door. Islands are kept
+/// `offset_m` away too unless that cuts the loop short: pillars closer than twice the
+/// offset to a wall or to each other split the space at the offset into
+/// pockets, and a loop around one pocket drives a few metres and stops. So
+/// the clearance kept from islands drops, one cell at a time down to the
+/// robot's body radius plus [`PLAN_MARGIN_M`], until the loop encloses at
+/// least three quarters of the floor the loop at the lowest clearance
+/// encloses: the largest clearance that still goes around the room. Where no island pinches
+/// the loop (the conference room) that is `offset_m` itself.
 pub fn plan_around(world: &World, offset_m: f64) -> Result<Route, RouteError> {
     let (w, h) = (world.width(), world.height());
-    let mask = clearance_mask(world, offset_m);
-    // Largest 8-connected component.
-    let mut label = vec![u32::MAX; w * h];
-    let mut best = (0usize, usize::MAX);
-    let mut next = 0u32;
-    for s in 0..w * h {
-        if !mask[s] || label[s] != u32::MAX {
-            continue;
+    let res = world.resolution_m();
+    let no_loop = RouteError::NoLoop { offset_m };
+    let walls = wall_cells(world, offset_m / res);
+    let near_wall = dilate(w, h, &walls, &DiscStencil::overlapping(offset_m / res));
+    // Clearances from islands to try, largest first.
+    let min_clear_m = (RobotParams::KOBUKI.body_radius_m + PLAN_MARGIN_M).min(offset_m);
+    let steps = ((offset_m - min_clear_m) / res).floor().max(0.0) as usize;
+    let mut candidates: Vec<(Vec<bool>, u32, usize)> = Vec::new();
+    for k in 0..=steps {
+        let clear_m = if k == steps {
+            min_clear_m
+        } else {
+            offset_m - k as f64 * res
+        };
+        let mut region = clearance_mask(world, clear_m);
+        for (r, &n) in region.iter_mut().zip(&near_wall) {
+            *r &= !n;
         }
-        let mut q = VecDeque::from([s]);
-        label[s] = next;
-        let mut n = 0;
-        while let Some(i) = q.pop_front() {
-            n += 1;
-            for (j, _) in neighbours(&mask, w, h, i) {
-                if label[j] == u32::MAX {
-                    label[j] = next;
-                    q.push_back(j);
-                }
+        let comps = label_components(w, h, &region, true, Connectivity::Four);
+        let Some(best) = comps
+            .largest()
+            .filter(|&l| comps.sizes[l as usize] >= AROUND_MIN_CELLS)
+        else {
+            candidates.push((Vec::new(), 0, 0));
+            continue;
+        };
+        let inside: Vec<bool> = comps.labels.iter().map(|&l| l == best).collect();
+        let enclosed = enclosed_cells(w, h, &inside);
+        candidates.push((inside, best, enclosed));
+        if k == steps {
+            break;
+        }
+    }
+    let most = candidates.iter().map(|c| c.2).max().unwrap_or(0);
+    let (inside, _, _) = candidates
+        .into_iter()
+        .find(|c| c.2 > 0 && c.2 as f64 >= AROUND_ENCLOSED_SHARE * most as f64)
+        .ok_or(no_loop)?;
+    trace_loop(world, &inside, offset_m)
+}
+
+/// Obstacle cells of the walls: the 8-connected obstacles that touch the
+/// grid's edge or are more than `max_island_cells` across either way. The
+/// others are islands.
+fn wall_cells(world: &World, max_island_cells: f64) -> Vec<bool> {
+    let (w, h) = (world.width(), world.height());
+    let obst = label_components(w, h, world.blocked(), true, Connectivity::Eight);
+    // Bounding box per obstacle: (c0, r0, c1, r1).
+    let mut bbox = vec![(usize::MAX, usize::MAX, 0usize, 0usize); obst.sizes.len()];
+    for (i, &l) in obst.labels.iter().enumerate() {
+        let (c, r) = (i % w, i / w);
+        let b = &mut bbox[l as usize];
+        *b = (b.0.min(c), b.1.min(r), b.2.max(c), b.3.max(r));
+    }
+    let wall: Vec<bool> = bbox
+        .iter()
+        .enumerate()
+        .map(|(l, &(c0, r0, c1, r1))| {
+            l != 0
+                && (c0 == 0
+                    || r0 == 0
+                    || c1 + 1 == w
+                    || r1 + 1 == h
+                    || (c1 - c0 + 1) as f64 > max_island_cells
+                    || (r1 - r0 + 1) as f64 > max_island_cells)
+        })
+        .collect();
+    obst.labels.iter().map(|&l| wall[l as usize]).collect()
+}
+
+/// Cells of a region plus its holes (what its outer boundary encloses).
+fn enclosed_cells(w: usize, h: usize, inside: &[bool]) -> usize {
+    let outside = label_components(w, h, inside, false, Connectivity::Four);
+    let mut touches_edge = vec![false; outside.sizes.len()];
+    for row in 0..h {
+        for col in 0..w {
+            if col == 0 || row == 0 || col + 1 == w || row + 1 == h {
+                touches_edge[outside.labels[row * w + col] as usize] = true;
             }
         }
-        if n > best.0 {
-            best = (n, s);
-        }
-        next += 1;
     }
-    if best.0 < 9 {
-        return Err(RouteError::NoLoop { offset_m });
-    }
-    let comp = label[best.1];
-    let inside = |c: i64, r: i64| {
+    let holes: usize = (1..outside.sizes.len())
+        .filter(|&l| !touches_edge[l])
+        .map(|l| outside.sizes[l])
+        .sum();
+    inside.iter().filter(|&&b| b).count() + holes
+}
+
+/// The outer boundary of the region `inside` (one 8-connected region) as a
+/// closed route, one point per ~0.25 m.
+fn trace_loop(world: &World, inside: &[bool], offset_m: f64) -> Result<Route, RouteError> {
+    let (w, h) = (world.width(), world.height());
+    let no_loop = || RouteError::NoLoop { offset_m };
+    let start = inside.iter().position(|&b| b).ok_or_else(no_loop)?;
+    let at = |c: i64, r: i64| {
         c >= 0
             && r >= 0
             && (c as usize) < w
             && (r as usize) < h
-            && label[r as usize * w + c as usize] == comp
+            && inside[r as usize * w + c as usize]
     };
-    // Moore-neighbour tracing from the first cell in scan order (lowest row, then column).
-    let start = best.1;
-    let (sc, sr) = ((start % w) as i64, (start / w) as i64);
-    // Directions counter-clockwise starting east (rows grow northwards).
-    const DIRS: [(i64, i64); 8] = [
-        (1, 0),
-        (1, 1),
-        (0, 1),
-        (-1, 1),
-        (-1, 0),
-        (-1, -1),
-        (0, -1),
-        (1, -1),
-    ];
-    let dir_of = |dc: i64, dr: i64| DIRS.iter().position(|&d| d == (dc, dr)).unwrap_or(6);
-    let mut cells = vec![(sc, sr)];
-    let (mut c, mut r) = (sc, sr);
-    // Backtrack cell: outside, a neighbour of the current cell (south of the start).
-    let (b0c, b0r) = (sc, sr - 1);
-    let (mut bc, mut br) = (b0c, b0r);
-    let mut first_move: Option<(i64, i64)> = None;
-    for _ in 0..4 * w * h {
-        let from = dir_of(bc - c, br - r);
-        let mut found = None;
-        let (mut pc, mut pr) = (bc, br);
-        for k in 1..=8 {
-            let d = (from + k) % 8;
-            let (nc, nr) = (c + DIRS[d].0, r + DIRS[d].1);
-            if inside(nc, nr) {
-                found = Some((nc, nr, pc, pr));
-                break;
-            }
-            (pc, pr) = (nc, nr);
-        }
-        let Some((nc, nr, pc, pr)) = found else {
-            break; // a single isolated cell
-        };
-        // Stop when the first move (start → second cell) would repeat.
-        if (c, r) == (sc, sr) {
-            match first_move {
-                None => first_move = Some((nc, nr)),
-                Some(m) if m == (nc, nr) => break,
-                Some(_) => {}
-            }
-        }
-        (c, r, bc, br) = (nc, nr, pc, pr);
-        if (c, r) != (sc, sr) {
-            cells.push((c, r));
-        }
-    }
+    let cells = trace_outer(at, ((start % w) as i64, (start / w) as i64));
     if cells.len() < 8 {
-        return Err(RouteError::NoLoop { offset_m });
+        return Err(no_loop());
     }
-    // Thin: one point per ~0.25 m of boundary.
     let step = ((0.25 / world.resolution_m()).round() as usize).max(1);
     let mut points: Vec<(f64, f64)> = cells
         .iter()
@@ -492,7 +372,7 @@ pub fn plan_around(world: &World, offset_m: f64) -> Result<Route, RouteError> {
         .map(|&(c, r)| world.cell_center(c as usize, r as usize))
         .collect();
     if points.len() < 4 {
-        return Err(RouteError::NoLoop { offset_m });
+        return Err(no_loop());
     }
     // Close the loop.
     points.push(points[0]);

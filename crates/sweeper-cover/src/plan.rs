@@ -503,7 +503,7 @@ fn finish(space: &Space, cfg: &CoverConfig, prepared: Prepared) -> Candidate {
     // Coarse cells up to the robot diameter: the configuration space on two
     // sides of a wall is at least that far apart, so no field leaks through.
     let factor = coarse_factor(space.robot_radius_cells);
-    let fields = CoarseFields::new(&space.cspace, factor);
+    let mut fields = CoarseFields::new(&space.cspace, factor);
     let mut key_group = vec![0usize; keys.len()];
     for (ci, e) in entry.iter().enumerate() {
         for &k in e.iter().chain(exit[ci].iter()) {

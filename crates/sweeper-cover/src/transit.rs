@@ -4,8 +4,6 @@
 //! coarse distance fields for transit costs.
 
 use crate::mask::Mask;
-use std::cmp::Reverse;
-use std::collections::BinaryHeap;
 use sweeper_map::GridCell;
 use sweeper_plan::{Algorithm, GridPlanner, PlannerConfig};
 
@@ -53,18 +51,6 @@ pub fn clip_segment(m: &Mask, a: Pt, b: Pt, min_len: f64) -> Vec<(f64, f64)> {
         .filter(|(t0, t1)| t1 >= t0 && (t1 - t0) * len >= min_len)
         .collect()
 }
-
-/// The eight moves with their lengths (coarse distance fields).
-const DIRS: [(i64, i64, f32); 8] = [
-    (1, 0, 1.0),
-    (-1, 0, 1.0),
-    (0, 1, 1.0),
-    (0, -1, 1.0),
-    (1, 1, std::f32::consts::SQRT_2),
-    (-1, 1, std::f32::consts::SQRT_2),
-    (1, -1, std::f32::consts::SQRT_2),
-    (-1, -1, std::f32::consts::SQRT_2),
-];
 
 /// Shortest paths on the fine grid (8-connected, no corner cutting): the
 /// planning crate's [`GridPlanner`] over the configuration-space mask, its
@@ -166,14 +152,17 @@ pub fn shorten(m: &Mask, a: Pt, pts: &[Pt]) -> Vec<Pt> {
     out
 }
 
-/// Dijkstra distance fields on a coarsened copy of the mask (a coarse cell is
-/// open when any of its fine cells is), in fine-cell units. Cheap all-pairs
-/// transit estimates between many key points.
+/// Distance fields on a coarsened copy of the mask (a coarse cell is open
+/// when any of its fine cells is), in fine-cell units: cheap all-pairs
+/// transit estimates between many key points. The fields are the planning
+/// crate's bounded Dijkstra ([`GridPlanner::distance_field_until`]), with
+/// corner cutting: coarse cells are open when only part of them is, so a
+/// corner blocked at the coarse level may be passable at the fine one.
 pub struct CoarseFields {
     factor: usize,
     w: usize,
     h: usize,
-    open: Vec<bool>,
+    planner: Option<GridPlanner>,
 }
 
 impl CoarseFields {
@@ -188,13 +177,24 @@ impl CoarseFields {
                 }
             }
         }
-        CoarseFields { factor, w, h, open }
+        let config = PlannerConfig {
+            allow_corner_cutting: true,
+            ..PlannerConfig::default()
+        };
+        let planner = GridPlanner::new(w, h, &open, config).ok();
+        CoarseFields {
+            factor,
+            w,
+            h,
+            planner,
+        }
     }
 
-    fn cell(&self, p: Pt) -> usize {
-        let c = ((p.0.max(0.0) as usize) / self.factor).min(self.w - 1);
-        let r = ((p.1.max(0.0) as usize) / self.factor).min(self.h - 1);
-        r * self.w + c
+    fn cell(&self, p: Pt) -> GridCell {
+        GridCell {
+            col: ((p.0.max(0.0) as usize) / self.factor).min(self.w.max(1) - 1),
+            row: ((p.1.max(0.0) as usize) / self.factor).min(self.h.max(1) - 1),
+        }
     }
 
     /// Distances (fine cells) from each source to each target; `INFINITY`
@@ -203,113 +203,86 @@ impl CoarseFields {
     /// groups are settled and the frontier is 1.5× farther than the last of
     /// them; targets not reached get 1.5 × the straight-line distance + the
     /// search radius (an estimate only the far, unlikely pairs receive).
-    pub fn distances(&self, sources: &[Pt], targets: &[Pt]) -> Vec<Vec<f64>> {
+    pub fn distances(&mut self, sources: &[Pt], targets: &[Pt]) -> Vec<Vec<f64>> {
         self.distances_bounded(sources, targets, None, usize::MAX)
     }
 
     pub fn distances_bounded(
-        &self,
+        &mut self,
         sources: &[Pt],
         targets: &[Pt],
         group: Option<&[usize]>,
         near_groups: usize,
     ) -> Vec<Vec<f64>> {
-        let n = self.w * self.h;
-        let mut dist = vec![f32::INFINITY; n];
-        let mut touched: Vec<usize> = Vec::new();
-        let mut heap = BinaryHeap::new();
-        let tcells: Vec<usize> = targets.iter().map(|&p| self.cell(p)).collect();
+        let tcells: Vec<GridCell> = targets.iter().map(|&p| self.cell(p)).collect();
+        let scells: Vec<GridCell> = sources.iter().map(|&p| self.cell(p)).collect();
+        let Some(planner) = self.planner.as_mut() else {
+            return vec![vec![f64::INFINITY; targets.len()]; sources.len()];
+        };
+        let w = self.w;
         // Coarse cell -> targets in it.
+        let n = self.w * self.h;
         let mut first_t = vec![u32::MAX; n];
         let mut next_t = vec![u32::MAX; targets.len()];
-        for (i, &c) in tcells.iter().enumerate().rev() {
-            next_t[i] = first_t[c];
-            first_t[c] = i as u32;
+        for (i, c) in tcells.iter().enumerate().rev() {
+            let k = c.row * w + c.col;
+            next_t[i] = first_t[k];
+            first_t[k] = i as u32;
         }
         let ngroups = group
             .map(|g| g.iter().copied().max().map_or(0, |m| m + 1))
             .unwrap_or(0);
         let mut group_seen = vec![u32::MAX; ngroups];
         let f = self.factor as f64;
-        sources
-            .iter()
-            .enumerate()
-            .map(|(si, &s)| {
-                for &c in &touched {
-                    dist[c] = f32::INFINITY;
-                }
-                touched.clear();
-                let sc = self.cell(s);
-                dist[sc] = 0.0;
-                touched.push(sc);
-                heap.clear();
-                heap.push(Reverse((0f32.to_bits(), sc as u32)));
-                let mut groups_done = 0usize;
-                let mut stop_at = f32::INFINITY;
-                let mut radius = 0f32;
-                while let Some(Reverse((db, cu))) = heap.pop() {
-                    let cu = cu as usize;
-                    let d = f32::from_bits(db);
-                    if d > dist[cu] {
-                        continue;
-                    }
-                    if d > stop_at {
-                        break;
-                    }
-                    radius = d;
-                    if let Some(g) = group {
-                        let mut t = first_t[cu];
-                        while t != u32::MAX {
-                            let gi = g[t as usize];
-                            if group_seen[gi] != si as u32 {
-                                group_seen[gi] = si as u32;
-                                groups_done += 1;
-                                if groups_done >= near_groups && stop_at.is_infinite() {
-                                    stop_at = (d * 1.5).max(d + 4.0);
+        let mut out = Vec::with_capacity(sources.len());
+        for (si, &s) in sources.iter().enumerate() {
+            let c = scells[si];
+            let start = planner.nearest_passable(c.col as i64, c.row as i64, 2.0);
+            let mut groups_done = 0usize;
+            let mut stop_at = f64::INFINITY;
+            let mut radius = 0f64;
+            let searched = start.is_some_and(|sc| {
+                planner
+                    .distance_field_until(&[sc], |cell, d| {
+                        if d > stop_at {
+                            return false;
+                        }
+                        radius = d;
+                        if let Some(g) = group {
+                            let mut t = first_t[cell.row * w + cell.col];
+                            while t != u32::MAX {
+                                let gi = g[t as usize];
+                                if group_seen[gi] != si as u32 {
+                                    group_seen[gi] = si as u32;
+                                    groups_done += 1;
+                                    if groups_done >= near_groups && stop_at.is_infinite() {
+                                        stop_at = (d * 1.5).max(d + 4.0);
+                                    }
                                 }
+                                t = next_t[t as usize];
                             }
-                            t = next_t[t as usize];
                         }
-                    }
-                    let (x, y) = ((cu % self.w) as i64, (cu / self.w) as i64);
-                    for &(dx, dy, cost) in &DIRS {
-                        let (nx, ny) = (x + dx, y + dy);
-                        if nx < 0 || ny < 0 || nx >= self.w as i64 || ny >= self.h as i64 {
-                            continue;
-                        }
-                        let nb = ny as usize * self.w + nx as usize;
-                        if !self.open[nb] {
-                            continue;
-                        }
-                        let nd = d + cost;
-                        if nd < dist[nb] {
-                            if dist[nb].is_infinite() {
-                                touched.push(nb);
-                            }
-                            dist[nb] = nd;
-                            heap.push(Reverse((nd.to_bits(), nb as u32)));
-                        }
-                    }
-                }
-                let bounded = stop_at.is_finite();
-                targets
-                    .iter()
-                    .zip(&tcells)
-                    .map(|(&t, &tc)| {
-                        let e = ((t.0 - s.0).powi(2) + (t.1 - s.1).powi(2)).sqrt();
-                        let d = dist[tc];
-                        if d.is_finite() && d <= radius {
-                            // Never below the straight-line distance.
-                            (d as f64 * f).max(e)
-                        } else if bounded {
-                            1.5 * e + radius as f64 * f
-                        } else {
-                            f64::INFINITY
-                        }
+                        true
                     })
-                    .collect()
-            })
-            .collect()
+                    .is_ok()
+            });
+            let bounded = stop_at.is_finite();
+            let row = targets
+                .iter()
+                .zip(&tcells)
+                .map(|(&t, &tc)| {
+                    let e = ((t.0 - s.0).powi(2) + (t.1 - s.1).powi(2)).sqrt();
+                    match planner.settled_cost(tc).filter(|_| searched) {
+                        // Never below the straight-line distance.
+                        Some(d) if d <= radius => (d * f).max(e),
+                        _ if bounded => 1.5 * e + radius * f,
+                        _ => f64::INFINITY,
+                    }
+                })
+                .collect();
+            out.push(row);
+        }
+        out
     }
 }
 
@@ -345,7 +318,7 @@ mod tests {
         }
         // Around the wall end at row 17: about 2 × √(7² + 12²) + 6 ≈ 33.8.
         assert!(len > 32.0 && len < 36.0, "{len}");
-        let f = CoarseFields::new(&m, 2);
+        let mut f = CoarseFields::new(&m, 2);
         let d = f.distances(&[a], &[b])[0][0];
         assert!(d > 30.0 && d < 42.0, "{d}");
     }

@@ -7,9 +7,15 @@
 //!   Euclidean, Manhattan or the thesis's heuristic, and [`Algorithm::Jps`]
 //!   (jump point search) — all exactly optimal except the thesis heuristic;
 //! - [`GridPlanner::distance_field`]: the cost from one (or several) sources
-//!   to every cell, for coverage planning;
+//!   to every cell, and [`GridPlanner::distance_field_until`], the same
+//!   search stopped when the caller has what it needs (coverage transits);
 //! - unreachable goals are reported from connected-component labels without
 //!   searching.
+//!
+//! Module layout: [`grid`] (the padded grid, moves, components) and the
+//! private `search` (fixed-point costs, stamped nodes) are shared by the A*
+//! core in [`planner`] and jump point search (`jps`, its own type); nothing
+//! reaches back up from them into the planner.
 //!
 //! Cost model (Moving AI benchmarks; the thesis): 8-connected, straight 1,
 //! diagonal √2 cells, no corner cutting unless asked for. [`post`] turns cell

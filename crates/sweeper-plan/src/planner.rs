@@ -342,7 +342,54 @@ impl GridPlanner {
         Ok(())
     }
 
+    /// Dijkstra from the nearest of several sources, calling
+    /// `settle(cell, cost_cells)` on every cell in order of its final cost
+    /// (costmap factors included) and stopping as soon as it returns false:
+    /// a distance field bounded by what the caller needs. Afterwards
+    /// [`Self::settled_cost`] gives the cost of every cell settled.
+    pub fn distance_field_until(
+        &mut self,
+        sources: &[GridCell],
+        mut settle: impl FnMut(GridCell, f64) -> bool,
+    ) -> Result<(), PlanError> {
+        let mut idx = Vec::with_capacity(sources.len());
+        for &s in sources {
+            idx.push(self.grid.check_cell("source", s)?);
+        }
+        let pw = self.grid.pw();
+        let visit = |i: usize, g: u64| {
+            let c = GridCell {
+                col: i % pw - 1,
+                row: i / pw - 1,
+            };
+            settle(c, g as f64 / SCALE)
+        };
+        self.run_astar_with(&idx, None, Prio::Zero, visit);
+        Ok(())
+    }
+
+    /// Cost (cells) of a cell settled by the last
+    /// [`Self::distance_field_until`] (or [`Self::distance_field_into`]),
+    /// `None` if that search did not settle it.
+    pub fn settled_cost(&self, c: GridCell) -> Option<f64> {
+        if !self.grid.is_passable(c) {
+            return None;
+        }
+        let n = self.search.nodes.get(self.grid.idx(c))?;
+        (n.stamp == (self.search.generation() << 1 | 1)).then(|| n.g as f64 / SCALE)
+    }
+
     fn run_astar(&mut self, sources: &[usize], target: Option<usize>, prio: Prio) -> (bool, usize) {
+        self.run_astar_with(sources, target, prio, |_, _| true)
+    }
+
+    fn run_astar_with<V: FnMut(usize, u64) -> bool>(
+        &mut self,
+        sources: &[usize],
+        target: Option<usize>,
+        prio: Prio,
+        mut visit: V,
+    ) -> (bool, usize) {
         let pw = self.grid.pw();
         let t = target.unwrap_or(0);
         let (tx, ty) = ((t % pw) as i64, (t / pw) as i64);
@@ -368,18 +415,28 @@ impl GridPlanner {
             ($f:expr) => {{
                 let f = $f;
                 match (self.factor.is_some(), bucketed) {
-                    (true, true) => {
-                        self.astar_core::<true, _, _>(sources, target, ties, f, &mut buckets)
-                    }
-                    (false, true) => {
-                        self.astar_core::<false, _, _>(sources, target, ties, f, &mut buckets)
-                    }
-                    (true, false) => {
-                        self.astar_core::<true, _, _>(sources, target, ties, f, &mut heap)
-                    }
-                    (false, false) => {
-                        self.astar_core::<false, _, _>(sources, target, ties, f, &mut heap)
-                    }
+                    (true, true) => self.astar_core::<true, _, _, _>(
+                        sources,
+                        target,
+                        ties,
+                        f,
+                        &mut buckets,
+                        &mut visit,
+                    ),
+                    (false, true) => self.astar_core::<false, _, _, _>(
+                        sources,
+                        target,
+                        ties,
+                        f,
+                        &mut buckets,
+                        &mut visit,
+                    ),
+                    (true, false) => self.astar_core::<true, _, _, _>(
+                        sources, target, ties, f, &mut heap, &mut visit,
+                    ),
+                    (false, false) => self.astar_core::<false, _, _, _>(
+                        sources, target, ties, f, &mut heap, &mut visit,
+                    ),
                 }
             }};
         }
@@ -412,13 +469,20 @@ impl GridPlanner {
     /// key of padded cell (x, y) reached at cost g. Returns (target found,
     /// nodes expanded). Closed nodes are reopened if reached cheaper, so an
     /// inconsistent priority still terminates with a valid path.
-    fn astar_core<const COSTED: bool, P: Fn(i64, i64, u64) -> u64, Q: OpenList + ResetQueue>(
+    #[allow(clippy::too_many_arguments)]
+    fn astar_core<
+        const COSTED: bool,
+        P: Fn(i64, i64, u64) -> u64,
+        Q: OpenList + ResetQueue,
+        V: FnMut(usize, u64) -> bool,
+    >(
         &mut self,
         sources: &[usize],
         target: Option<usize>,
         use_ties: bool,
         prio: P,
         heap: &mut Q,
+        visit: &mut V,
     ) -> (bool, usize) {
         let gen2 = self.search.begin(self.grid.len());
         let pw = self.grid.pw();
@@ -459,6 +523,9 @@ impl GridPlanner {
             expanded += 1;
             if n == target {
                 return (true, expanded);
+            }
+            if !visit(n, g) {
+                return (false, expanded);
             }
             let yu = n as u32 / pw as u32;
             let (x, y) = ((n as u32 - yu * pw as u32) as i64, yu as i64);

@@ -275,8 +275,11 @@ pub fn plan_around(world: &World, offset_m: f64) -> Result<Route, RouteError> {
             offset_m - k as f64 * res
         };
         let mut region = clearance_mask(world, clear_m);
-        for (r, &n) in region.iter_mut().zip(&near_wall) {
-            *r &= !n;
+        // The grid's edge is a wall too.
+        let rb = (offset_m / res).ceil() as usize;
+        for (i, (r, &n)) in region.iter_mut().zip(&near_wall).enumerate() {
+            let (col, row) = (i % w, i / w);
+            *r &= !n && col >= rb && row >= rb && col + rb < w && row + rb < h;
         }
         let comps = label_components(w, h, &region, true, Connectivity::Four);
         let Some(best) = comps

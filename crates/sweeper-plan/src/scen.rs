@@ -2,6 +2,10 @@
 //! query per line, tab-separated: `bucket map width height start_x start_y
 //! goal_x goal_y optimal_length`. Coordinates are (column, row) with row 0 at
 //! the top of the map, i.e. image pixels. LF or CRLF line endings.
+//!
+//! The 2011 release's files (`version 1.0`) hold the same nine fields
+//! separated by spaces, with optimal lengths printed to two decimals; they
+//! are read too, and compared at that precision.
 
 use std::path::Path;
 use sweeper_map::{OccupancyGrid, Pixel};
@@ -63,26 +67,34 @@ pub fn parse_scen(text: &str, name: &str) -> Result<Vec<Scenario>, ScenError> {
         message,
     };
     let mut lines = text.lines().enumerate().map(|(i, l)| (i + 1, l));
-    match lines.next() {
-        Some((_, l)) if l.split_whitespace().collect::<Vec<_>>() == ["version", "1"] => {}
+    // `version 1`: tab-separated, lengths to 6 significant digits or more;
+    // `version 1.0` (2011): space-separated, lengths to two decimals.
+    let v2011 = match lines.next() {
+        Some((_, l)) if l.split_whitespace().collect::<Vec<_>>() == ["version", "1"] => false,
+        Some((_, l)) if l.split_whitespace().collect::<Vec<_>>() == ["version", "1.0"] => true,
         Some((_, l)) if l.trim_start().starts_with("version") => {
             return Err(err(
                 1,
-                format!("unsupported {:?} (only version 1)", l.trim()),
+                format!("unsupported {:?} (only version 1 and 1.0)", l.trim()),
             ))
         }
         _ => return Err(err(1, "first line must be `version 1`".into())),
-    }
+    };
     let mut out = Vec::new();
     for (n, line) in lines {
         if line.trim().is_empty() {
             continue;
         }
-        let f: Vec<&str> = line.split('\t').collect();
+        let f: Vec<&str> = if v2011 {
+            line.split_whitespace().collect()
+        } else {
+            line.split('\t').collect()
+        };
         if f.len() != 9 {
+            let sep = if v2011 { "space" } else { "tab" };
             return Err(err(
                 n,
-                format!("expected 9 tab-separated fields, got {}", f.len()),
+                format!("expected 9 {sep}-separated fields, got {}", f.len()),
             ));
         }
         let int = |i: usize, what: &str| -> Result<usize, ScenError> {
@@ -115,7 +127,7 @@ pub fn parse_scen(text: &str, name: &str) -> Result<Vec<Scenario>, ScenError> {
                 row: int(7, "goal y")?,
             },
             optimal_length,
-            tolerance: printed_precision(len_text, optimal_length) + 1e-9 * optimal_length,
+            tolerance: printed_precision(len_text, optimal_length, !v2011) + 1e-9 * optimal_length,
             line: n,
         };
         if s.start.col >= s.width
@@ -136,12 +148,12 @@ pub fn parse_scen(text: &str, name: &str) -> Result<Vec<Scenario>, ScenError> {
     Ok(out)
 }
 
-/// One unit of the last printed digit, at most one unit of the 6th
-/// significant digit.
-fn printed_precision(text: &str, value: f64) -> f64 {
+/// One unit of the last printed digit, with `significant`: at most one unit
+/// of the 6th significant digit (C's `%g`, which drops trailing zeros).
+fn printed_precision(text: &str, value: f64, significant: bool) -> f64 {
     let decimals = text.split_once('.').map_or(0, |(_, d)| d.len()) as i32;
     let by_decimals = 10f64.powi(-decimals);
-    let by_sig = if value > 0.0 {
+    let by_sig = if significant && value > 0.0 {
         10f64.powi(value.log10().floor() as i32 - 5)
     } else {
         by_decimals
@@ -187,7 +199,30 @@ mod tests {
         assert!((s[0].tolerance - 1e-5).abs() < 1e-8);
         assert!((s[1].tolerance - 1e-8).abs() < 1e-8);
         assert!((s[2].tolerance - 1e-5).abs() < 1e-8);
-        assert!((printed_precision("1234.56", 1234.56) - 1e-2).abs() < 1e-15);
+        assert!((printed_precision("1234.56", 1234.56, true) - 1e-2).abs() < 1e-15);
+    }
+
+    #[test]
+    fn reads_the_2011_format_at_two_decimals() {
+        let t = "version 1.0\n0 maps/dao/a.map 49 49 1 11 1 12 1.00\n\
+                 3 a.map 49 49 2 3 7 9 8.07\n";
+        let s = parse_scen(t, "x.scen").unwrap();
+        assert_eq!(s.len(), 2);
+        assert_eq!(s[1].bucket, 3);
+        assert_eq!(s[1].start, Pixel { col: 2, row: 3 });
+        assert_eq!(s[1].goal, Pixel { col: 7, row: 9 });
+        assert_eq!(s[1].map_file_name(), "a.map");
+        // 5 diagonal + 1 straight = 8.0711: within one unit of 8.07.
+        assert!((s[1].tolerance - 1e-2).abs() < 1e-8);
+        assert!((5.0 * 2f64.sqrt() + 1.0 - s[1].optimal_length).abs() <= s[1].tolerance);
+        assert!((8.09f64 - s[1].optimal_length).abs() > s[1].tolerance);
+        // Tabs are not what the 2011 files use, but whitespace is whitespace.
+        assert_eq!(
+            parse_scen("version 1.0\n0\ta.map 4 4 1 1 2 2 1.41\n", "t")
+                .unwrap()
+                .len(),
+            1
+        );
     }
 
     #[test]
@@ -195,6 +230,7 @@ mod tests {
         for (t, want) in [
             ("", "version 1"),
             ("version 2\n", "only version 1"),
+            ("version 1.0\n0 a.map 4 4 1 1 2\n", "9 space-separated"),
             ("version 1\n0\ta.map\t4\t4\t1\t1\t2\n", "9 tab-separated"),
             ("version 1\n0\ta.map\t4\t4\t1\tx\t2\t2\t1\n", "start y"),
             ("version 1\n0\ta.map\t4\t4\t1\t1\t2\t9\t1\n", "outside"),

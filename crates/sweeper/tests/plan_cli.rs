@@ -209,28 +209,97 @@ fn bad_requests_fail_with_one_line() {
 }
 
 #[test]
-fn bench_scen_checks_lengths_and_compares_with_pathfinding() {
-    let Some(d) = movingai() else { return };
-    let scen = d.join("scen/arena.map.scen");
+fn bench_scen_reads_the_2011_format_and_compares_at_two_decimals() {
+    // A 6 × 5 map with a wall; lengths from the cost model of the benchmark
+    // (straight 1, diagonal √2, no corner cutting), printed to two decimals
+    // as the 2011 release prints them.
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::write(
+        dir.path().join("tiny.map"),
+        "type octile\nheight 5\nwidth 6\nmap\n......\n..@...\n..@...\n..@...\n......\n",
+    )
+    .unwrap();
+    let scen = dir.path().join("tiny.map.scen");
+    let write = |lines: &[(usize, usize, usize, usize, f64)]| {
+        let mut t = String::from("version 1.0\n");
+        for (i, &(sx, sy, gx, gy, l)) in lines.iter().enumerate() {
+            t += &format!("{i} maps/tiny.map 6 5 {sx} {sy} {gx} {gy} {l:.2}\n");
+        }
+        std::fs::write(&scen, t).unwrap();
+    };
+    // (1,2) -> (3,2) goes round the wall's end through (2,0): no diagonal
+    // may cut the wall's corner, so 6 straight steps.
+    let good = [
+        (0, 0, 5, 0, 5.0),
+        (0, 0, 0, 4, 4.0),
+        (0, 0, 1, 1, std::f64::consts::SQRT_2),
+        (1, 2, 3, 2, 6.0),
+    ];
+    write(&good);
     let o = sweeper(&[
         "bench",
         "scen",
         scen.to_str().unwrap(),
         "--algo",
-        "astar,dijkstra,jps",
-        "--vs",
-        "pathfinding",
+        "astar,jps",
         "--json",
     ]);
     assert!(o.status.success(), "{}", stderr(&o));
     let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(v["queries"].as_u64(), Some(4));
+    for r in v["results"].as_array().unwrap() {
+        assert_eq!(r["mismatches"].as_u64(), Some(0), "{r}");
+    }
+    // One hundredth off is still a match at two decimals; two are not.
+    let mut off = good;
+    off[3].4 += 0.01;
+    write(&off);
+    let o = sweeper(&["bench", "scen", scen.to_str().unwrap(), "--json"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    off[3].4 += 0.01;
+    write(&off);
+    let o = sweeper(&["bench", "scen", scen.to_str().unwrap(), "--json"]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(stderr(&o).contains("mismatch"), "{}", stderr(&o));
+}
+
+#[test]
+fn bench_scen_checks_lengths_and_compares_with_pathfinding() {
+    let Some(d) = movingai() else { return };
+    let scen = d.join("scen/arena.map.scen");
+    let mut args = vec![
+        "bench",
+        "scen",
+        scen.to_str().unwrap(),
+        "--algo",
+        "astar,dijkstra,jps",
+        "--json",
+    ];
+    let peer = ["--vs", "pathfinding"];
+    // The peer is in the binary only with the `bench-peers` feature
+    // (`cargo test --release -p sweeper --features bench-peers`); without
+    // it, asking for it is one clear error.
+    if cfg!(feature = "bench-peers") {
+        args.extend(peer);
+    } else {
+        let o = sweeper(&[args.as_slice(), &peer].concat());
+        assert_fails(&o, &["--vs pathfinding", "--features bench-peers"]);
+    }
+    let o = sweeper(&args);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
     assert_eq!(v["queries"].as_u64(), Some(160));
     let rows = v["results"].as_array().unwrap();
-    assert_eq!(rows.len(), 4);
+    assert_eq!(
+        rows.len(),
+        if cfg!(feature = "bench-peers") { 4 } else { 3 }
+    );
     for r in rows {
         assert_eq!(r["mismatches"].as_u64(), Some(0), "{r}");
         assert!(r["expanded"].as_u64().unwrap() > 0);
-        assert!(r.get("speedup_vs_peer").is_some());
+        if cfg!(feature = "bench-peers") {
+            assert!(r.get("speedup_vs_peer").is_some());
+        }
     }
 
     // A malformed scenario file and one whose map size disagrees.

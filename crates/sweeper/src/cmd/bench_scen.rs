@@ -1,6 +1,8 @@
-//! `sweeper bench scen`: every query of a Moving AI scenario file, checked
-//! against the file's optimal lengths and timed; optionally the same queries
-//! through the `pathfinding` crate's A* in the same run.
+//! `sweeper bench scen`: every query of a Moving AI scenario file (the
+//! `version 1` format or the 2011 `version 1.0` one), checked against the
+//! file's optimal lengths and timed; optionally the same queries through the
+//! `pathfinding` crate's A* in the same run (builds with the `bench-peers`
+//! feature only: `cargo build --release --features bench-peers`).
 
 use super::clock::CpuClock;
 use super::plan::{algorithm, AlgoArg, HeuristicArg};
@@ -79,6 +81,31 @@ fn find_map(args: &BenchScenArgs, s: &Scenario) -> Result<PathBuf> {
         })
 }
 
+#[cfg(feature = "bench-peers")]
+fn peer_grid(grid: &OccupancyGrid) -> Result<super::bench_peer::PfGrid> {
+    Ok(super::bench_peer::PfGrid::new(grid))
+}
+
+/// Never returns a grid: without the feature there is no peer to run.
+#[cfg(not(feature = "bench-peers"))]
+fn peer_grid(_: &OccupancyGrid) -> Result<Never> {
+    bail!(
+        "--vs pathfinding: this sweeper was built without its benchmark peers; \
+         build it with `cargo build --release --features bench-peers`"
+    )
+}
+
+/// A peer that cannot exist (builds without `bench-peers`).
+#[cfg(not(feature = "bench-peers"))]
+enum Never {}
+
+#[cfg(not(feature = "bench-peers"))]
+impl Never {
+    fn astar(&self, _: GridCell, _: GridCell) -> (f64, u64) {
+        match *self {}
+    }
+}
+
 fn median(mut v: Vec<f64>) -> f64 {
     v.sort_by(f64::total_cmp);
     v[v.len() / 2]
@@ -146,7 +173,10 @@ pub fn run(args: BenchScenArgs) -> Result<()> {
         planner.prepare_jps();
         t.elapsed().as_secs_f64() * 1e3
     });
-    let pf = PfGrid::new(&grid);
+    let peer = match args.vs {
+        None => None,
+        Some(Peer::Pathfinding) => Some(peer_grid(&grid)?),
+    };
     let n_solvers = algos.len() + args.vs.is_some() as usize;
     let mut times = vec![vec![0f64; args.runs]; n_solvers];
     let mut expanded = vec![0u64; n_solvers];
@@ -165,7 +195,7 @@ pub fn run(args: BenchScenArgs) -> Result<()> {
                         Err(_) => (f64::NAN, exp),
                     };
                 }
-            } else {
+            } else if let Some(pf) = &peer {
                 for (len, &(a, b, _)) in lengths.iter_mut().zip(&queries) {
                     let (l, e) = pf.astar(a, b);
                     *len = l;
@@ -279,86 +309,4 @@ pub fn run(args: BenchScenArgs) -> Result<()> {
         );
     }
     Ok(())
-}
-
-/// Straight step cost for the peer (integer costs, as its API requires).
-const PF_ONE: u64 = 1_000_000;
-/// round(√2 · PF_ONE).
-const PF_DIAG: u64 = 1_414_214;
-
-/// The grid as the peer sees it.
-struct PfGrid {
-    w: i32,
-    h: i32,
-    free: Vec<bool>,
-}
-
-impl PfGrid {
-    fn new(grid: &OccupancyGrid) -> Self {
-        PfGrid {
-            w: grid.width() as i32,
-            h: grid.height() as i32,
-            free: grid
-                .cells()
-                .iter()
-                .map(|&c| c == sweeper_map::CellState::Free)
-                .collect(),
-        }
-    }
-
-    #[inline]
-    fn ok(&self, x: i32, y: i32) -> bool {
-        x >= 0 && y >= 0 && x < self.w && y < self.h && self.free[(y * self.w + x) as usize]
-    }
-
-    /// One query through `pathfinding::directed::astar::astar` with the same
-    /// cost model (8-connected, no corner cutting, octile heuristic, integer
-    /// costs, successors as an allocation-free iterator). Returns the length
-    /// in cells (from the path's moves, NaN if none) and the number of
-    /// successor calls (its expansions).
-    fn astar(&self, a: GridCell, b: GridCell) -> (f64, u64) {
-        let start = (a.col as i32, a.row as i32);
-        let goal = (b.col as i32, b.row as i32);
-        let mut expanded = 0u64;
-        let r = pathfinding::directed::astar::astar(
-            &start,
-            |&(x, y)| {
-                expanded += 1;
-                sweeper_map::MOVES_8.iter().filter_map(move |&(dx, dy)| {
-                    let (nx, ny) = (x + dx, y + dy);
-                    if !self.ok(nx, ny) {
-                        return None;
-                    }
-                    if dx != 0 && dy != 0 {
-                        (self.ok(x + dx, y) && self.ok(x, y + dy)).then_some(((nx, ny), PF_DIAG))
-                    } else {
-                        Some(((nx, ny), PF_ONE))
-                    }
-                })
-            },
-            |&(x, y)| {
-                let (dx, dy) = (
-                    (x - goal.0).unsigned_abs() as u64,
-                    (y - goal.1).unsigned_abs() as u64,
-                );
-                let (lo, hi) = if dx < dy { (dx, dy) } else { (dy, dx) };
-                (hi - lo) * PF_ONE + lo * PF_DIAG
-            },
-            |&p| p == goal,
-        );
-        let len = match r {
-            Some((path, _)) => path
-                .windows(2)
-                .map(|s| {
-                    if s[0].0 != s[1].0 && s[0].1 != s[1].1 {
-                        std::f64::consts::SQRT_2
-                    } else {
-                        1.0
-                    }
-                })
-                .sum(),
-            None => f64::NAN,
-        };
-        (len, expanded)
-    }
 }

@@ -1,6 +1,8 @@
 //! One module per command. Each exposes a clap `Args`/`Subcommand` type and a
 //! `run` function returning `anyhow::Result<()>`.
 
+#[cfg(feature = "bench-peers")]
+pub mod bench_peer;
 pub mod bench_scen;
 pub mod clock;
 pub mod common;

@@ -10,7 +10,7 @@ use anyhow::{bail, Context, Result};
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 use sweeper_map::movingai::read_movingai;
-use sweeper_map::{GridCell, OccupancyGrid};
+use sweeper_map::OccupancyGrid;
 use sweeper_plan::scen::{read_scen, Scenario};
 use sweeper_plan::{GridPlanner, PlannerConfig};
 
@@ -101,7 +101,7 @@ enum Never {}
 
 #[cfg(not(feature = "bench-peers"))]
 impl Never {
-    fn astar(&self, _: GridCell, _: GridCell) -> (f64, u64) {
+    fn astar(&self, _: sweeper_map::GridCell, _: sweeper_map::GridCell) -> (f64, u64) {
         match *self {}
     }
 }

@@ -36,7 +36,7 @@ fn bench(c: &mut Criterion) {
     // The frame as an OpenNI driver would publish it: millimetres.
     let mm = DepthImageMm::new(640, 480, raw.iter().map(|&r| r / 5).collect()).expect("size");
     for h in [480u32, 1] {
-        let cfg = DepthToScanConfig::default().with_scan_height(h);
+        let cfg = DepthToScanConfig::default().with_centered_rows(h);
         // depth_to_scan keeps the last prepared conversion, so this is the
         // per-frame cost of a stream from one camera.
         c.bench_function(&format!("depth_to_scan 640x480 scan_height {h}"), |b| {

@@ -21,7 +21,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         .join("../../../shared/data/depth/tum_fr2_1_depth.png");
     let img = read_depth_file(&path, 5000.0)?;
     let cam = CameraIntrinsics::new(640, 480, 520.908620, 521.007327, 325.141442, 249.701764)?;
-    let cfg = DepthToScanConfig::default().with_scan_height(h);
+    let cfg = DepthToScanConfig::default().with_centered_rows(h);
     let conv = DepthToScan::new(&cam, &cfg)?;
     let raw = sweeper_sense::depth::file::to_u16(&img, 5000.0)?;
     let mut scan = conv.empty_scan();

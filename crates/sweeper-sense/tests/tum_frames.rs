@@ -152,7 +152,7 @@ fn tum_frames_geometric_facts() {
         let holes = raw.iter().filter(|&&d| d == 0).count() as f64 / raw.len() as f64;
         assert!((0.1..0.6).contains(&holes), "hole fraction {holes}");
         for h in [1u32, 20, 480] {
-            let cfg = DepthToScanConfig::default().with_scan_height(h);
+            let cfg = DepthToScanConfig::default().with_centered_rows(h);
             let conv = DepthToScan::new(&cam, &cfg).unwrap();
             let scan = conv.convert(&img).unwrap();
             let rows = conv.rows();

@@ -83,6 +83,7 @@ fn json_scan_of_a_real_frame_matches_the_library() {
             vec![
                 "--scan-height",
                 "480",
+                "--center-rows",
                 "--range-min",
                 "0.8",
                 "--range-max",
@@ -91,7 +92,7 @@ fn json_scan_of_a_real_frame_matches_the_library() {
             DepthToScanConfig {
                 range_min_m: 0.8,
                 range_max_m: 6.0,
-                ..DepthToScanConfig::default().with_scan_height(480)
+                ..DepthToScanConfig::default().with_centered_rows(480)
             },
         ),
         (
@@ -138,6 +139,63 @@ fn json_scan_of_a_real_frame_matches_the_library() {
         assert!(got.iter().any(|r| r.is_finite()));
         assert!(v["ranges"].as_array().unwrap().iter().any(|r| r.is_null()));
     }
+}
+
+/// depthimage_to_laserscan's row offset, as its `convert` writes it:
+/// `int offset = (int)(cam_model.cy() - scan_height / 2);` with an int
+/// `scan_height` (integer halving, truncating cast).
+fn ros_offset(cy: f64, scan_height: i64) -> i64 {
+    (cy - (scan_height / 2) as f64) as i64
+}
+
+#[test]
+fn default_rows_are_depthimage_to_laserscans_on_a_tum_frame() {
+    let Some(frame) = tum_frame() else { return };
+    let f = frame.to_str().unwrap();
+    // The TUM calibration (cy = 249.70) and the same camera with cy = 240.25,
+    // where integer and fractional halving pick different rows.
+    for cy in ["249.701764", "240.25"] {
+        let cam = [
+            "--fx",
+            "520.908620",
+            "--fy",
+            "521.007327",
+            "--cx",
+            "325.141442",
+            "--cy",
+            cy,
+        ];
+        let cy_f: f64 = cy.parse().unwrap();
+        for h in [1i64, 2, 3, 10, 101, 459] {
+            let hs = h.to_string();
+            let mut args = vec![f, "--depth-scale", "5000", "--json", "--scan-height", &hs];
+            args.extend(cam);
+            let v = json(&sweeper(&args));
+            let off = ros_offset(cy_f, h);
+            assert_eq!(
+                v["rows"],
+                serde_json::json!([off, off + h]),
+                "cy {cy}, scan_height {h}"
+            );
+            // The scan is that band's scan.
+            let first = off.to_string();
+            let mut band = vec![f, "--depth-scale", "5000", "--json", "--scan-height", &hs];
+            band.extend(["--first-row", &first]);
+            band.extend(cam);
+            assert_eq!(ranges(&json(&sweeper(&band))), ranges(&v), "cy {cy}, h {h}");
+        }
+    }
+    // cy = 240.25, one row: (int)(240.25 - 0) = 240; halving by 2.0 would
+    // have given (int)239.75 = 239.
+    assert_eq!(ros_offset(240.25, 1), 240);
+    // Refused exactly where depthimage_to_laserscan refuses: H/2 > height − cy
+    // (480 − 249.70 = 230.3): 461 rows are taken (from 19), 462 are not.
+    let mut args = vec![f, "--depth-scale", "5000", "--json", "--scan-height", "461"];
+    args.extend(TUM);
+    assert_eq!(json(&sweeper(&args))["rows"], serde_json::json!([19, 480]));
+    let mut args = vec![f, "--depth-scale", "5000", "--scan-height", "462"];
+    args.extend(TUM);
+    assert_user_error(&sweeper(&args), "too large for the image height");
 }
 
 #[test]
@@ -228,17 +286,18 @@ fn picture_is_written_and_summary_printed() {
     );
     let text = String::from_utf8_lossy(&out.stdout);
     assert!(text.contains("640 beams"), "{text}");
-    assert!(text.contains("rows 250..251"), "{text}");
-    // depthimage_to_laserscan's own row choice: trunc(cy − 1/2) = 249.
-    let mut ros = vec![
+    // depthimage_to_laserscan's row choice by default: (int)(cy − 1/2) = 249.
+    assert!(text.contains("rows 249..250"), "{text}");
+    // Centred on cy = 249.70: the row nearest it.
+    let mut centred = vec![
         frame.to_str().unwrap(),
         "--depth-scale",
         "5000",
-        "--ros-rows",
+        "--center-rows",
     ];
-    ros.extend(TUM);
-    let out = sweeper(&ros);
-    assert!(String::from_utf8_lossy(&out.stdout).contains("rows 249..250"));
+    centred.extend(TUM);
+    let out = sweeper(&centred);
+    assert!(String::from_utf8_lossy(&out.stdout).contains("rows 250..251"));
     let bytes = std::fs::read(&png).unwrap();
     assert_eq!(&bytes[..8], b"\x89PNG\r\n\x1a\n");
     // IHDR: the depth panel (640 wide) plus the top view beside it, as tall
@@ -286,8 +345,8 @@ fn bad_input_is_one_line_exit_2_and_no_output() {
         ),
         (vec![f, "--kinect", "--scan-height", "0"], "scan height"),
         (
-            vec![f, "--kinect", "--scan-height", "480", "--ros-rows"],
-            "leaves the image",
+            vec![f, "--kinect", "--scan-height", "480"],
+            "too large for the image height",
         ),
         (
             vec![f, "--kinect", "--scan-height", "50", "--first-row", "450"],

@@ -31,9 +31,12 @@
 //! # Differences from depthimage_to_laserscan (documented on purpose)
 //! - ROS leaves beams with no data as NaN; we use +∞ as REP 117 and
 //!   [`LaserScan`] ask.
-//! - ROS takes rows trunc(cy − h/2) … and refuses a band that pokes out of the
-//!   image; we take the `h` rows whose centre is nearest cy and shift the band
-//!   inside the image, so `scan_height` = image height uses every row.
+//! - Rows: by default exactly depthimage_to_laserscan's (ROS 1): the
+//!   `scan_height` rows from `(int)(cy − scan_height/2)`, the halving in
+//!   integers, refused when `scan_height/2` exceeds cy or height − cy (and,
+//!   where ROS would read past the last row, refused too). As an option
+//!   ([`ScanRows::Centered`]) the `h` rows whose centres are nearest cy,
+//!   shifted inside the image, so `scan_height` = image height uses every row.
 //! - ⌊·⌋ gets a 1e-9-beam guard so rounding never moves column 0 off the last
 //!   beam.
 //! - Distortion is ignored (see [`super::camera`]).
@@ -48,21 +51,23 @@ use std::ops::Range;
 /// Which image rows feed the scan.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 pub enum ScanRows {
-    /// `scan_height` rows centred on the principal point row cy
-    /// (depthimage_to_laserscan's `scan_height`, default 1).
+    /// depthimage_to_laserscan's choice (the default): `scan_height` rows
+    /// from `(int)(cy − scan_height/2)` with `scan_height/2` in integers, as
+    /// its `convert` computes the offset; refused, as it refuses them, when
+    /// `scan_height/2 > cy` or `scan_height/2 > height − cy`.
+    Ros { scan_height: u32 },
+    /// `scan_height` rows centred on the principal point row cy (the rows
+    /// whose centres are nearest it), shifted inside the image when they
+    /// would leave it.
     Centered { scan_height: u32 },
     /// An explicit band: rows `first_row .. first_row + rows` (0 = top).
     Band { first_row: u32, rows: u32 },
-    /// depthimage_to_laserscan's own choice, to reproduce its output: rows
-    /// from trunc(cy − h/2), refused (as ROS does) when cy ± ⌊h/2⌋ leaves the
-    /// image.
-    Ros { scan_height: u32 },
 }
 
 impl Default for ScanRows {
-    /// One row through cy: depthimage_to_laserscan's default `scan_height: 1`.
+    /// depthimage_to_laserscan's default: `scan_height: 1`, its row choice.
     fn default() -> Self {
-        ScanRows::Centered { scan_height: 1 }
+        ScanRows::Ros { scan_height: 1 }
     }
 }
 
@@ -75,7 +80,8 @@ pub struct DepthToScanConfig {
     /// Farthest accepted range, metres. Default 10.0: depthimage_to_laserscan's
     /// `range_max` default (the Kinect preset uses the thesis's 6.0).
     pub range_max_m: f64,
-    /// Rows used. Default: 1 row centred on cy (depthimage_to_laserscan).
+    /// Rows used. Default: depthimage_to_laserscan's 1 row at
+    /// `(int)(cy − 0)`.
     pub rows: ScanRows,
     /// Number of beams N ≥ 2; `None` = one per image column
     /// (depthimage_to_laserscan).
@@ -94,8 +100,16 @@ impl Default for DepthToScanConfig {
 }
 
 impl DepthToScanConfig {
-    /// The same configuration with `scan_height` rows centred on cy.
+    /// The same configuration with `scan_height` rows chosen as
+    /// depthimage_to_laserscan chooses them ([`ScanRows::Ros`]).
     pub fn with_scan_height(mut self, scan_height: u32) -> Self {
+        self.rows = ScanRows::Ros { scan_height };
+        self
+    }
+
+    /// The same configuration with `scan_height` rows centred on cy
+    /// ([`ScanRows::Centered`]).
+    pub fn with_centered_rows(mut self, scan_height: u32) -> Self {
         self.rows = ScanRows::Centered { scan_height };
         self
     }
@@ -210,16 +224,28 @@ fn resolve_rows(rows: ScanRows, cam: &CameraIntrinsics) -> Result<Range<u32>, De
                     image_height: h,
                 });
             }
+            // depthimage_to_laserscan's `scan_height` is an int: the
+            // halving is integer division, the subtraction in double, and
+            // the cast to int truncates (toward zero; cy − half ≥ 0 here).
             let half = (scan_height / 2) as f64;
-            if !(cam.cy - half >= 0.0 && cam.cy + half < h as f64) {
+            if half > cam.cy || half > h as f64 - cam.cy {
                 return Err(DepthError::InvalidRows(format!(
-                    "ROS rows: cy {} ± {half} leaves the image (height {h})",
+                    "scan height {scan_height} is too large for the image height {h} \
+                     with cy {} (depthimage_to_laserscan refuses it too)",
                     cam.cy
                 )));
             }
-            let start = (cam.cy - scan_height as f64 / 2.0).trunc().max(0.0) as u32;
-            let start = start.min(h - scan_height);
-            Ok(start..start + scan_height)
+            let start = (cam.cy - half).trunc() as u32;
+            // An odd height with cy on the last row's far edge would make ROS
+            // read one row past the image: refuse rather than clamp.
+            match start.checked_add(scan_height) {
+                Some(end) if end <= h => Ok(start..end),
+                _ => Err(DepthError::InvalidRows(format!(
+                    "rows {start}..{} from cy {} leave the image (height {h})",
+                    start as u64 + scan_height as u64,
+                    cam.cy
+                ))),
+            }
         }
         ScanRows::Band { first_row, rows } => {
             if rows == 0 {
@@ -750,13 +776,31 @@ mod tests {
         assert!(hits.contains(&2));
         assert!(hits.contains(&0));
         assert_eq!(hits.iter().sum::<i32>(), 640);
-        // Default rows: the one row nearest cy = 249.70.
-        assert_eq!(conv.rows(), 250..251);
-        let all =
-            DepthToScan::new(&k, &DepthToScanConfig::default().with_scan_height(480)).unwrap();
-        assert_eq!(all.rows(), 0..480);
-        let ten = DepthToScan::new(&k, &DepthToScanConfig::default().with_scan_height(10)).unwrap();
-        assert_eq!(ten.rows(), 245..255);
+        // Default rows: depthimage_to_laserscan's (int)(cy − 1/2) with the
+        // halving in integers: (int)249.70 = 249.
+        assert_eq!(conv.rows(), 249..250);
+        // Centred on cy: the row nearest 249.70, and bands shifted inside.
+        let centred = |h| DepthToScan::new(&k, &DepthToScanConfig::default().with_centered_rows(h));
+        assert_eq!(centred(1).unwrap().rows(), 250..251);
+        assert_eq!(centred(480).unwrap().rows(), 0..480);
+        assert_eq!(centred(10).unwrap().rows(), 245..255);
+        // The halving is integer division: with cy = 249.3, one row is
+        // (int)(249.3 − 0) = 249 (not (int)248.8), three rows start at
+        // (int)(249.3 − 1) = 248.
+        let k3 = CameraIntrinsics { cy: 249.3, ..k };
+        let rows_of = |h| {
+            DepthToScan::new(&k3, &DepthToScanConfig::default().with_scan_height(h))
+                .unwrap()
+                .rows()
+        };
+        assert_eq!(rows_of(1), 249..250);
+        assert_eq!(rows_of(2), 248..250);
+        assert_eq!(rows_of(3), 248..251);
+        // cy on the far edge of the last row: an odd band would end past it.
+        let edge = CameraIntrinsics { cy: 479.0, ..k };
+        let band = |h| DepthToScan::new(&edge, &DepthToScanConfig::default().with_scan_height(h));
+        assert_eq!(band(2).unwrap().rows(), 478..480);
+        assert!(matches!(band(3), Err(DepthError::InvalidRows(_))));
         // depthimage_to_laserscan's own rows: trunc(cy − h/2) and refusal.
         let ros = |scan_height| {
             DepthToScan::new(
@@ -781,7 +825,7 @@ mod tests {
             let planes = [(f64::to_radians(psi_deg), d)];
             let img = render_planes(&k, &planes);
             for h in [1, 7, 480] {
-                let cfg = DepthToScanConfig::default().with_scan_height(h);
+                let cfg = DepthToScanConfig::default().with_centered_rows(h);
                 let conv = DepthToScan::new(&k, &cfg).unwrap();
                 let scan = conv.convert(&img).unwrap();
                 let want = analytic(&k, &conv, &planes, cfg.range_min_m, cfg.range_max_m);
@@ -859,7 +903,7 @@ mod tests {
         let k = cam();
         let planes = [(0.0, 2.0)];
         let mut img = render_planes(&k, &planes);
-        let cfg = DepthToScanConfig::default().with_scan_height(5);
+        let cfg = DepthToScanConfig::default().with_centered_rows(5);
         let conv = DepthToScan::new(&k, &cfg).unwrap();
         let rows = conv.rows();
         // Column 100: holes (0, NaN, −1, +∞) in every row used → no return
@@ -1262,7 +1306,7 @@ mod tests {
         let b = DepthToScanConfig {
             beams: Some(50),
             range_max_m: 2.5,
-            ..a.with_scan_height(30)
+            ..a.with_centered_rows(30)
         };
         let mut k2 = k;
         k2.fx = 480.0;

@@ -61,8 +61,12 @@ impl KinectV1 {
         }
     }
 
-    /// Scan settings for the Kinect: its 0.8–6.0 m range, one row through
-    /// cy and one beam per column (depthimage_to_laserscan defaults).
+    /// Scan settings for the Kinect: its 0.8–6.0 m range, one row centred
+    /// on cy and one beam per column. With this preset's cy = 239.5 (the
+    /// image's middle, between rows 239 and 240) the centred row is 240;
+    /// depthimage_to_laserscan's own choice ([`ScanRows::Ros`], the
+    /// converter's default) would be row 239. The simulator's recorded
+    /// scans use this preset.
     pub fn scan_config() -> DepthToScanConfig {
         DepthToScanConfig {
             range_min_m: Self::RANGE_MIN_M,

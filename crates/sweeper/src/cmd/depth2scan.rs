@@ -43,17 +43,18 @@ pub struct Depth2ScanArgs {
         allow_negative_numbers = true
     )]
     pub depth_scale: f64,
-    /// Image rows used per beam, centred on cy (depthimage_to_laserscan default 1)
+    /// Image rows used per beam (depthimage_to_laserscan default 1), picked
+    /// as depthimage_to_laserscan picks them: from (int)(cy − H/2), H/2 in
+    /// integers; refused, as there, when H/2 exceeds cy or height − cy
     #[arg(long, default_value_t = 1, value_name = "H")]
     pub scan_height: u32,
     /// Use the explicit band of --scan-height rows starting at this row (0 = top)
-    /// instead of centring on cy
     #[arg(long, value_name = "ROW")]
     pub first_row: Option<u32>,
-    /// Pick the rows exactly as depthimage_to_laserscan does (from
-    /// trunc(cy − H/2); refused when the band would leave the image)
+    /// Use the --scan-height rows whose centres are nearest cy instead,
+    /// shifted inside the image (so H = image height uses every row)
     #[arg(long, conflicts_with = "first_row")]
-    pub ros_rows: bool,
+    pub center_rows: bool,
     /// Nearest accepted range, metres (depthimage_to_laserscan default 0.45)
     #[arg(
         long,
@@ -97,10 +98,10 @@ pub fn run(args: Depth2ScanArgs) -> anyhow::Result<()> {
                 first_row,
                 rows: args.scan_height,
             },
-            None if args.ros_rows => ScanRows::Ros {
+            None if args.center_rows => ScanRows::Centered {
                 scan_height: args.scan_height,
             },
-            None => ScanRows::Centered {
+            None => ScanRows::Ros {
                 scan_height: args.scan_height,
             },
         },

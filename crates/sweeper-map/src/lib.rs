@@ -1,7 +1,7 @@
 //! sweeper-map: the bottom layer of sweeper.
 //!
-//! Plain data types shared by every stage of the pipeline — [`Pose2`] and
-//! [`OccupancyGrid`] — plus everything that turns grids into files, distance
+//! Plain data types shared by every stage of the pipeline — [`Pose2`],
+//! [`OccupancyGrid`] and [`Path`] (with the one path CSV format) — plus everything that turns grids into files, distance
 //! fields, costmaps and pictures.
 //!
 //! Frames and units follow ROS (REP 103/105): x forward, y left, yaw
@@ -12,12 +12,14 @@
 pub mod atomic;
 pub mod costmap;
 pub mod distance;
-pub mod grid_algo;
 pub mod grid;
+pub mod grid_algo;
 pub mod io;
 pub mod movingai;
+pub mod path;
 pub mod pose;
 pub mod render;
 
 pub use grid::{CellCounts, CellState, GridCell, GridError, OccupancyGrid, Pixel, MOVES_8};
+pub use path::{Path, PathError};
 pub use pose::{normalize_angle, Pose2};

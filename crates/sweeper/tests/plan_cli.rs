@@ -100,12 +100,40 @@ fn thesis_experiment_is_planned_and_drawn() {
     assert!(len_m >= 100.0 * 2f64.sqrt() * 0.05 - 1e-9, "{len_m}");
     let bytes = std::fs::read(&png).unwrap();
     assert_eq!(&bytes[1..4], b"PNG");
+    // The path CSV: header, then one x,y,yaw line per pose of the path,
+    // the same poses as the JSON's path_m.
     let text = std::fs::read_to_string(&csv).unwrap();
-    assert!(text.starts_with("x_m,y_m,yaw_rad,col_px,row_px\n"));
+    assert!(text.starts_with("x,y,yaw\n"));
     assert_eq!(
         text.lines().count() - 1,
         v["path_px"].as_array().unwrap().len()
     );
+    for (line, p) in text.lines().skip(1).zip(v["path_m"].as_array().unwrap()) {
+        let f: Vec<f64> = line.split(',').map(|x| x.parse().unwrap()).collect();
+        assert_eq!(f.len(), 3, "{line}");
+        assert!((f[0] - p[0].as_f64().unwrap()).abs() < 1e-6, "{line}");
+        assert!((f[1] - p[1].as_f64().unwrap()).abs() < 1e-6, "{line}");
+    }
+    // `eval coverage` reads what `plan --csv` wrote: the same path, so the
+    // same length (the JSON's length_m, to the CSV's micrometres).
+    let ev = sweeper(&[
+        "eval",
+        "coverage",
+        map.to_str().unwrap(),
+        csv.to_str().unwrap(),
+        "--robot-radius",
+        "0.15",
+        "--json",
+    ]);
+    assert!(ev.status.success(), "{}", stderr(&ev));
+    let e: serde_json::Value = serde_json::from_slice(&ev.stdout).unwrap();
+    let planned = v["length_m"].as_f64().unwrap();
+    let read_back = e["path_length_m"].as_f64().unwrap();
+    assert!(
+        (read_back - planned).abs() < 1e-4,
+        "{read_back} vs {planned}"
+    );
+    assert!(e["coverage"].as_f64().unwrap() > 0.0);
     // World coordinates: pixel (100, 50) is x = 5.025 m.
     assert!((v["path_m"][0][0].as_f64().unwrap() - 5.025).abs() < 1e-9);
 

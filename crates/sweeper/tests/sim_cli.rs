@@ -58,7 +58,7 @@ fn record_writes_a_carmen_log_and_tum_truth_deterministically() {
     let route = dir.path().join("route.txt");
     std::fs::write(
         &route,
-        "# corridor to the room\n1.0 1.0\n1.45 3.0\n4.0 3.2\n",
+        "# corridor to the room\n1.0,1.0\n1.45,3.0\n4.0,3.2\n",
     )
     .unwrap();
     let (a, b) = (dir.path().join("a.clf"), dir.path().join("b.clf"));
@@ -175,7 +175,7 @@ fn full_depth_image_gives_the_same_scans_as_the_rows_only_render() {
     // fast path) and the default rows-only render write the same log.
     let dir = tempfile::tempdir().unwrap();
     let route = dir.path().join("short.txt");
-    std::fs::write(&route, "1.45 2.8\n3.0 3.2\n").unwrap();
+    std::fs::write(&route, "1.45,2.8\n3.0,3.2\n").unwrap();
     let mut logs = Vec::new();
     for extra in [&["--full-depth"][..], &[][..]] {
         let out = dir.path().join(format!("k{}.clf", logs.len()));
@@ -211,7 +211,7 @@ fn bad_input_exits_2_with_one_line() {
     let out = dir.path().join("x.clf");
     let o = out.to_str().unwrap();
     let route = dir.path().join("wall.txt");
-    std::fs::write(&route, "1.45 3.0\n0.1 5.0\n").unwrap();
+    std::fs::write(&route, "1.45,3.0\n0.1,5.0\n").unwrap();
     run_err(
         &[
             "sim",
@@ -224,7 +224,7 @@ fn bad_input_exits_2_with_one_line() {
         ],
         "inside an obstacle",
     );
-    std::fs::write(&route, "1.45 3.0\nseven 5.0\n").unwrap();
+    std::fs::write(&route, "1.45,3.0\nseven,5.0\n").unwrap();
     run_err(
         &[
             "sim",

@@ -21,16 +21,8 @@ pub fn parse_xy(s: &str) -> Result<(f64, f64), String> {
 
 pub use super::clock::{peak_rss_mb, process_cpu_seconds as cpu_seconds};
 
-/// Writes poses as CSV (`x,y,yaw` per line, map frame, header first), atomically;
-/// `sweeper eval coverage` reads it back.
+/// Writes poses as the path CSV ([`sweeper_map::path`]), atomically.
 pub fn write_pose_csv(path: &std::path::Path, poses: &[sweeper_map::Pose2]) -> anyhow::Result<()> {
-    use anyhow::Context;
-    sweeper_map::atomic::write_atomic(path, |w| {
-        writeln!(w, "x,y,yaw")?;
-        for p in poses {
-            writeln!(w, "{:.4},{:.4},{:.5}", p.x, p.y, p.yaw)?;
-        }
-        Ok(())
-    })
-    .with_context(|| format!("{}", path.display()))
+    sweeper_map::Path::new(poses.to_vec()).save_csv(path)?;
+    Ok(())
 }

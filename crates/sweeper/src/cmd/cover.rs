@@ -62,7 +62,8 @@ pub struct CoverArgs {
     /// Write a picture: cells coloured, lanes, transits, uncovered floor in red
     #[arg(short = 'o', long, value_name = "PNG")]
     pub output: Option<PathBuf>,
-    /// Write the path as CSV (x,y,yaw per line, map frame)
+    /// Write the path CSV (`x,y,yaw` header, map-frame metres; read by
+    /// `eval coverage` and `sim record --route`)
     #[arg(long, value_name = "CSV")]
     pub csv: Option<PathBuf>,
 }

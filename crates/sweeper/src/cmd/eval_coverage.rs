@@ -1,8 +1,8 @@
 //! `sweeper eval coverage`: the coverage metrics of any path on a map, so
 //! paths from other planners can be scored exactly like sweeper's own.
 
-use anyhow::{bail, Context, Result};
-use std::path::{Path, PathBuf};
+use anyhow::{Context, Result};
+use std::path::PathBuf;
 use std::time::Instant;
 use sweeper_cover::cspace::build_space;
 use sweeper_cover::{evaluate, CoverConfig, CoverError};
@@ -12,7 +12,8 @@ use sweeper_map::io::{load_map, LoadOptions};
 pub struct EvalCoverageArgs {
     /// Map file: map_server .yaml, floor-plan .png/.pgm, or Moving AI .map
     pub map: PathBuf,
-    /// Path as CSV: x,y (optional yaw) per line in map-frame metres; a header line is allowed
+    /// Path CSV (`x,y,yaw` header, map-frame metres; see the README), as
+    /// `plan --csv` and `cover --csv` write it
     pub path: PathBuf,
     /// Robot radius in metres (defines the configuration space)
     #[arg(long, value_name = "M")]
@@ -28,49 +29,13 @@ pub struct EvalCoverageArgs {
     pub json: bool,
 }
 
-/// Reads `x,y[,yaw]` lines; the first line may be a header.
-pub fn read_path_csv(path: &Path) -> Result<Vec<(f64, f64)>> {
-    let text = std::fs::read_to_string(path).with_context(|| format!("{}", path.display()))?;
-    let mut pts = Vec::new();
-    for (i, line) in text.lines().enumerate() {
-        let line = line.trim();
-        if line.is_empty() || line.starts_with('#') {
-            continue;
-        }
-        let fields: Vec<&str> = line.split(',').map(str::trim).collect();
-        let nums: Option<Vec<f64>> = fields.iter().map(|f| f.parse::<f64>().ok()).collect();
-        match nums {
-            Some(v) if v.len() == 2 || v.len() == 3 => {
-                if !v.iter().all(|x| x.is_finite()) {
-                    bail!(
-                        "{}: line {}: coordinates must be finite",
-                        path.display(),
-                        i + 1
-                    );
-                }
-                pts.push((v[0], v[1]));
-            }
-            None if pts.is_empty() && i == 0 => {} // header
-            _ => bail!(
-                "{}: line {}: expected x,y or x,y,yaw numbers, got {line:?}",
-                path.display(),
-                i + 1
-            ),
-        }
-    }
-    if pts.is_empty() {
-        bail!("{}: no path points", path.display());
-    }
-    Ok(pts)
-}
-
 pub fn run(args: EvalCoverageArgs) -> Result<()> {
     let opts = LoadOptions {
         resolution_m: args.resolution,
         ..Default::default()
     };
     let grid = load_map(&args.map, &opts).with_context(|| format!("{}", args.map.display()))?;
-    let pts = read_path_csv(&args.path)?;
+    let pts = sweeper_map::Path::load_csv(&args.path)?.points();
     let t0 = Instant::now();
     let cfg = CoverConfig {
         robot_radius_m: args.robot_radius,

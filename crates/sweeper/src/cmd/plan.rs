@@ -121,7 +121,8 @@ pub struct PlanArgs {
     /// Draw the map and path into this PNG
     #[arg(short = 'o', long = "output", value_name = "PNG")]
     pub output: Option<PathBuf>,
-    /// Write the path as CSV (x_m,y_m,yaw_rad,col_px,row_px)
+    /// Write the path CSV (`x,y,yaw` header, map-frame metres; read by
+    /// `eval coverage` and `sim record --route`)
     #[arg(long, value_name = "CSV")]
     pub csv: Option<PathBuf>,
 }
@@ -287,14 +288,7 @@ pub fn run(args: PlanArgs) -> Result<()> {
         .collect();
 
     if let Some(csv) = &args.csv {
-        sweeper_map::atomic::write_atomic(csv, |w| {
-            writeln!(w, "x_m,y_m,yaw_rad,col_px,row_px")?;
-            for (p, px) in wp.poses.iter().zip(&path_px) {
-                writeln!(w, "{:.6},{:.6},{:.6},{},{}", p.x, p.y, p.yaw, px[0], px[1])?;
-            }
-            Ok(())
-        })
-        .with_context(|| csv.display().to_string())?;
+        super::common::write_pose_csv(csv, &wp.poses)?;
     }
     if let Some(png) = &args.output {
         draw(&grid, &wp.poses, start, goal, png)?;

@@ -11,7 +11,7 @@ use sweeper_sim::kinect::{KinectConfig, KinectRender};
 use sweeper_sim::lidar::LidarConfig;
 use sweeper_sim::noise::{GyroNoise, NoiseConfig};
 use sweeper_sim::record::{record, RecordConfig};
-use sweeper_sim::route::{plan_around, plan_waypoints, read_waypoints, Route, AROUND_OFFSET_M};
+use sweeper_sim::route::{plan_around, plan_waypoints, Route, AROUND_OFFSET_M};
 use sweeper_sim::worlds::{builtin, BUILTIN};
 use sweeper_sim::{RobotParams, SensorConfig, SimConfig, World};
 
@@ -57,7 +57,8 @@ pub enum LaserLineArg {
 pub struct RecordArgs {
     /// A built-in world name or any map file sweeper reads (.yaml, .png, .pgm, .map)
     pub world: String,
-    /// `around` (once around the largest room) or a waypoint file (one `x y` per line)
+    /// `around` (once around the largest room) or a path CSV of waypoints
+    /// (`x,y[,yaw]` per line, map-frame metres; see the README)
     #[arg(long, default_value = "around")]
     pub route: String,
     #[arg(long, value_enum, default_value = "kinect")]
@@ -228,7 +229,7 @@ fn run_record(a: RecordArgs) -> anyhow::Result<()> {
         plan_around(&world, a.offset).with_context(|| a.world.clone())?
     } else {
         let path = Path::new(&a.route);
-        let pts = read_waypoints(path).with_context(|| a.route.clone())?;
+        let pts = sweeper_map::Path::load_csv(path)?.points();
         plan_waypoints(&world, &pts, robot.body_radius_m).with_context(|| a.route.clone())?
     };
     let sensor = match a.sensor {

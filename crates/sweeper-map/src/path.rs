@@ -175,7 +175,7 @@ mod tests {
     #[test]
     fn csv_round_trip_keeps_every_pose_to_a_micrometre() {
         let p = Path::new(vec![
-            Pose2::new(1.025, -2.4751234, 0.6931472),
+            Pose2::new(1.025, -2.4751234, 0.8123457),
             Pose2::new(1e3, 0.0, -3.1),
         ]);
         let mut buf = Vec::new();

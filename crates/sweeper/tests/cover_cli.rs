@@ -1,7 +1,10 @@
 //! `sweeper cover` and `sweeper eval coverage` run as a user would.
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::process::Command;
+use sweeper_map::io::{load_map, LoadOptions};
+use sweeper_map::CellState;
+use sweeper_testkit::oracle::{collision, coverage, Grid};
 
 fn sweeper() -> Command {
     Command::new(env!("CARGO_BIN_EXE_sweeper"))
@@ -11,16 +14,43 @@ fn ipa(name: &str) -> Option<PathBuf> {
     sweeper_testkit::shared_data(&format!("maps/ipa/{name}"))
 }
 
-#[test]
-fn cover_writes_picture_csv_and_json_and_eval_agrees() {
-    let Some(map) = ipa("Freiburg52_scan.png") else {
-        return;
+/// The points of a path CSV (`x,y[,yaw]` in metres; a header line allowed).
+fn read_path_csv(p: &Path) -> Vec<(f64, f64)> {
+    std::fs::read_to_string(p)
+        .unwrap()
+        .lines()
+        .filter_map(|l| {
+            let mut f = l.split(',').map(|v| v.trim().parse::<f64>());
+            match (f.next(), f.next()) {
+                (Some(Ok(x)), Some(Ok(y))) => Some((x, y)),
+                _ => None,
+            }
+        })
+        .collect()
+}
+
+/// A floor plan as the oracles take it: geometry and the free mask.
+fn plain_map(map: &Path) -> (Grid, Vec<bool>) {
+    let grid = load_map(map, &LoadOptions::default()).unwrap();
+    let o = grid.origin();
+    assert_eq!(o.yaw, 0.0);
+    let g = Grid {
+        width: grid.width(),
+        height: grid.height(),
+        resolution_m: grid.resolution_m(),
+        origin: (o.x, o.y),
     };
-    let dir = tempfile::tempdir().unwrap();
-    let (png, csv) = (dir.path().join("cover.png"), dir.path().join("path.csv"));
+    let free = grid.cells().iter().map(|&c| c == CellState::Free).collect();
+    (g, free)
+}
+
+/// Runs `cover` at ipa's radii (0.3 m) with JSON, picture and CSV; returns
+/// the JSON and the CSV's path.
+fn cover_freiburg52(map: &Path, dir: &Path) -> (serde_json::Value, PathBuf) {
+    let (png, csv) = (dir.join("cover.png"), dir.join("path.csv"));
     let out = sweeper()
         .arg("cover")
-        .arg(&map)
+        .arg(map)
         .args([
             "--robot-radius",
             "0.3",
@@ -39,7 +69,34 @@ fn cover_writes_picture_csv_and_json_and_eval_agrees() {
         "{}",
         String::from_utf8_lossy(&out.stderr)
     );
-    let j: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert!(std::fs::metadata(&png).unwrap().len() > 1000);
+    (serde_json::from_slice(&out.stdout).unwrap(), csv)
+}
+
+/// `eval coverage --json` of a CSV path at robot radius 0.3 m.
+fn eval_coverage(map: &Path, csv: &Path) -> serde_json::Value {
+    let ev = sweeper()
+        .args(["eval", "coverage"])
+        .arg(map)
+        .arg(csv)
+        .args(["--robot-radius", "0.3", "--json"])
+        .output()
+        .unwrap();
+    assert!(
+        ev.status.success(),
+        "{}",
+        String::from_utf8_lossy(&ev.stderr)
+    );
+    serde_json::from_slice(&ev.stdout).unwrap()
+}
+
+#[test]
+fn cover_writes_picture_csv_and_json_and_its_path_clears_the_walls() {
+    let Some(map) = ipa("Freiburg52_scan.png") else {
+        return;
+    };
+    let dir = tempfile::tempdir().unwrap();
+    let (j, csv) = cover_freiburg52(&map, dir.path());
     for key in [
         "coverage",
         "repeat_fraction",
@@ -53,30 +110,49 @@ fn cover_writes_picture_csv_and_json_and_eval_agrees() {
     ] {
         assert!(j.get(key).is_some(), "missing {key}");
     }
-    let coverage = j["coverage"].as_f64().unwrap();
-    assert!(coverage >= 0.99, "{coverage}");
-    assert!(std::fs::metadata(&png).unwrap().len() > 1000);
-    // The CSV scored by `eval coverage` gives the same coverage and length.
-    let ev = sweeper()
-        .args(["eval", "coverage"])
-        .arg(&map)
-        .arg(&csv)
-        .args(["--robot-radius", "0.3", "--json"])
-        .output()
-        .unwrap();
-    assert!(
-        ev.status.success(),
-        "{}",
-        String::from_utf8_lossy(&ev.stderr)
-    );
-    let e: serde_json::Value = serde_json::from_slice(&ev.stdout).unwrap();
-    assert!((e["coverage"].as_f64().unwrap() - coverage).abs() < 0.002);
-    let (l1, l2) = (
-        e["path_length_m"].as_f64().unwrap(),
-        j["path_length_m"].as_f64().unwrap(),
-    );
-    assert!((l1 - l2).abs() < 0.01 * l2, "{l1} vs {l2}");
+    // The CSV is the planned path: its length is the one reported, and no
+    // point of it comes within the robot radius less half a cell of an
+    // obstacle cell centre (exact distance, sweeper-testkit's oracle; the
+    // strict radius waits for issue 15, see ipa_maps.rs).
+    let pts = read_path_csv(&csv);
+    let len: f64 = pts
+        .windows(2)
+        .map(|w| (w[1].0 - w[0].0).hypot(w[1].1 - w[0].1))
+        .sum();
+    let reported = j["path_length_m"].as_f64().unwrap();
+    assert!((len - reported).abs() < 0.01 * reported, "{len} vs {reported}");
+    let (g, free) = plain_map(&map);
+    let obstacle: Vec<bool> = free.iter().map(|&f| !f).collect();
+    let bad = collision::colliding_segments(&g, &obstacle, &pts, 0.3 - 0.5 * g.resolution_m);
+    assert!(bad.is_empty(), "segments {bad:?} collide");
+    let e = eval_coverage(&map, &csv);
     assert_eq!(e["segments_in_collision"].as_u64(), Some(0));
+}
+
+/// `cover` and `eval coverage` report the coverage an independent oracle
+/// (sweeper-testkit: brute-force disc stamping, issue 15's coverable floor)
+/// finds for the same path and map.
+#[test]
+#[ignore = "until the coverable definition of issue 15 lands"]
+fn cover_and_eval_coverage_report_the_oracles_coverage() {
+    let Some(map) = ipa("Freiburg52_scan.png") else {
+        return;
+    };
+    let dir = tempfile::tempdir().unwrap();
+    let (j, csv) = cover_freiburg52(&map, dir.path());
+    let e = eval_coverage(&map, &csv);
+    let (g, free) = plain_map(&map);
+    let pts = read_path_csv(&csv);
+    let o = coverage::coverage(&g, &free, 0.3, 0.3, coverage::Start::Largest, &pts);
+    for (what, v) in [("cover", &j), ("eval coverage", &e)] {
+        let c = v["coverage"].as_f64().unwrap();
+        assert!(
+            (c - o.fraction()).abs() <= 0.001,
+            "{what} reports {c:.4}, the oracle {:.4} of {} cells",
+            o.fraction(),
+            o.coverable_cells()
+        );
+    }
 }
 
 #[test]

@@ -2,6 +2,7 @@
 
 use std::path::{Path, PathBuf};
 use std::process::Command;
+use sweeper_testkit::oracle::relations::{relation_errors, RelationErrors};
 
 fn data(file: &str) -> Option<PathBuf> {
     sweeper_testkit::shared_data(&format!("slam/{file}"))
@@ -127,14 +128,67 @@ fn slam_writes_every_output_and_eval_scores_it() {
             "{s}"
         );
         assert!(s.contains("0 interpolated"), "{s}");
-        let mean: f64 = s
-            .lines()
-            .find(|l| l.starts_with("translational"))
-            .and_then(|l| l.split_whitespace().nth(2))
-            .and_then(|v| v.parse().ok())
-            .unwrap();
-        assert!(mean < 0.2, "{s}");
+        let mean = |line: &str| -> f64 {
+            s.lines()
+                .find(|l| l.starts_with(line))
+                .and_then(|l| l.split_whitespace().nth(2))
+                .and_then(|v| v.parse().ok())
+                .unwrap_or_else(|| panic!("no {line} line in {s}"))
+        };
+        assert!(mean("translational") < 0.2, "{s}");
+        // The same score by sweeper-testkit's direct relation loop.
+        let o = relation_oracle(&dir.path().join("out.tum"), &rel);
+        assert!(!o.errors.is_empty() && o.missing > 0, "{o:?}");
+        assert!(
+            (mean("translational") - o.mean_trans_m()).abs() <= 0.6e-4,
+            "eval says {}, oracle {:.5} m over {} relations",
+            mean("translational"),
+            o.mean_trans_m(),
+            o.errors.len()
+        );
+        assert!(
+            (mean("rotational") - o.mean_rot_rad().to_degrees()).abs() <= 0.6e-3,
+            "eval says {}°, oracle {:.4}°",
+            mean("rotational"),
+            o.mean_rot_rad().to_degrees()
+        );
+        assert!(
+            s.contains(&format!("{} of ", o.errors.len())),
+            "eval scored a different number of relations than the oracle's {}: {s}",
+            o.errors.len()
+        );
     }
+}
+
+/// Scores a TUM trajectory (`t x y z qx qy qz qw`) on a Kümmerle relation
+/// file (`t1 t2 dx dy dz droll dpitch dyaw`) with the oracle, poses matched
+/// within 1 ms.
+fn relation_oracle(tum: &Path, relations: &Path) -> RelationErrors {
+    let nums = |l: &str| -> Vec<f64> {
+        l.split_whitespace()
+            .map(|v| v.parse::<f64>().unwrap())
+            .collect()
+    };
+    let traj: Vec<(f64, (f64, f64, f64))> = std::fs::read_to_string(tum)
+        .unwrap()
+        .lines()
+        .filter(|l| !l.trim().is_empty() && !l.starts_with('#'))
+        .map(|l| {
+            let v = nums(l);
+            let (qz, qw) = (v[6], v[7]);
+            (v[0], (v[1], v[2], 2.0 * qz.atan2(qw)))
+        })
+        .collect();
+    let rels: Vec<(f64, f64, (f64, f64, f64))> = std::fs::read_to_string(relations)
+        .unwrap()
+        .lines()
+        .filter(|l| !l.trim().is_empty() && !l.starts_with('#'))
+        .map(|l| {
+            let v = nums(l);
+            (v[0], v[1], (v[2], v[3], v[7]))
+        })
+        .collect();
+    relation_errors(&rels, &traj, 1e-3)
 }
 
 #[test]

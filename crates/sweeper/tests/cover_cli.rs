@@ -120,7 +120,10 @@ fn cover_writes_picture_csv_and_json_and_its_path_clears_the_walls() {
         .map(|w| (w[1].0 - w[0].0).hypot(w[1].1 - w[0].1))
         .sum();
     let reported = j["path_length_m"].as_f64().unwrap();
-    assert!((len - reported).abs() < 0.01 * reported, "{len} vs {reported}");
+    assert!(
+        (len - reported).abs() < 0.01 * reported,
+        "{len} vs {reported}"
+    );
     let (g, free) = plain_map(&map);
     let obstacle: Vec<bool> = free.iter().map(|&f| !f).collect();
     let bad = collision::colliding_segments(&g, &obstacle, &pts, 0.3 - 0.5 * g.resolution_m);

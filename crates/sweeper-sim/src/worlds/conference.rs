@@ -5,6 +5,10 @@
 //! cabinet, and a 0.9 m door into a corridor. By default the tables are legs
 //! under an overhanging top 0.75 m high, which is what a camera at 0.3 m sees
 //! (the thesis's maps show the legs); `solid_tables` makes each a block.
+//!
+//! The same geometry is stated for people in maps/conference_room.world.yaml;
+//! tests/conference_room_description.rs rasterises that file independently
+//! and requires this world and maps/conference_room.pgm to match it.
 
 use crate::world::{Canvas, Extent, World, WorldError};
 use sweeper_map::{CellState, OccupancyGrid, Pose2};

@@ -8,7 +8,7 @@ fn shared(name: &str) -> Option<PathBuf> {
 }
 
 #[test]
-fn intel910_has_910_scans_of_180_beams() {
+fn intel910_has_910_scans_of_180_beams_and_81_83_m_is_no_hit() {
     let Some(p) = shared("intel910_odom.clf") else {
         return;
     };
@@ -17,13 +17,22 @@ fn intel910_has_910_scans_of_180_beams() {
     assert!(rec.warnings.is_empty(), "{:?}", rec.warnings.first());
     let s = rec.frames[0].scan.as_ref().unwrap();
     assert_eq!(s.ranges.len(), 180);
-    // 81.83 marks "no return" and must not count as a hit.
-    let maxed = rec
-        .scans()
-        .flat_map(|f| f.scan.as_ref().unwrap().ranges.iter())
-        .filter(|&&r| r >= 81.0)
-        .count();
-    assert!(maxed > 0);
+    // 81.83 marks "no return" (shared/README.md): such beams exist, and not
+    // one of them counts as a hit, while the other beams of the same scans do.
+    let (mut maxed, mut hits) = (0, 0);
+    for f in rec.scans() {
+        let scan = f.scan.as_ref().unwrap();
+        for (i, &r) in scan.ranges.iter().enumerate() {
+            if (r - 81.83).abs() < 0.01 {
+                maxed += 1;
+                assert!(!scan.is_hit(i), "81.83 m read as a hit at {} s", f.time_s);
+            } else if r > 0.1 && r < 50.0 {
+                hits += usize::from(scan.is_hit(i));
+            }
+        }
+    }
+    assert!(maxed > 1000, "{maxed} no-return beams");
+    assert!(hits > 100_000, "{hits} hits");
 }
 
 #[test]

@@ -652,7 +652,7 @@ mod tests {
     }
 
     #[test]
-    fn drawing_and_saving_writes_a_png() {
+    fn saved_png_holds_the_drawn_path_pose_and_map_pixel_for_pixel() {
         let g = grid();
         let mut p = Picture::from_grid(&g, 4.0).unwrap();
         p.polyline(&[(1.05, 2.05), (2.9, 2.95)], colors::PATH, 2.0);
@@ -661,8 +661,39 @@ mod tests {
         let dir = tempfile::tempdir().unwrap();
         let out = dir.path().join("x.png");
         p.save_png(&out).unwrap();
-        let bytes = std::fs::read(&out).unwrap();
-        assert_eq!(&bytes[1..4], b"PNG");
+        // Decode the file with the png crate, not with this module.
+        let decoder =
+            png::Decoder::new(std::io::BufReader::new(std::fs::File::open(&out).unwrap()));
+        let mut reader = decoder.read_info().unwrap();
+        let mut buf = vec![0; reader.output_buffer_size().unwrap()];
+        let info = reader.next_frame(&mut buf).unwrap();
+        assert_eq!((info.width, info.height), (80, 40));
+        assert_eq!(info.color_type, png::ColorType::Rgba);
+        let at = |x: u32, y: u32| {
+            let i = 4 * (y * info.width + x) as usize;
+            assert_eq!(buf[i + 3], 255, "opaque");
+            [buf[i], buf[i + 1], buf[i + 2]]
+        };
+        for y in 0..info.height {
+            for x in 0..info.width {
+                assert_eq!(Some(at(x, y)), p.pixel(x, y), "pixel ({x}, {y})");
+            }
+        }
+        let near = |wx: f64, wy: f64, c: Rgb| {
+            let (px, py) = p.world_to_px(wx, wy);
+            (-1..=1).any(|dy: i32| {
+                (-1..=1).any(|dx: i32| at((px as i32 + dx) as u32, (py as i32 + dy) as u32) == c)
+            })
+        };
+        // The path's middle, the pose's position, the unknown corner cell
+        // (the scale bar covers the occupied one at the bottom left).
+        assert!(near(1.975, 2.5, colors::PATH), "no path pixel mid-path");
+        assert!(near(1.5, 2.5, colors::START), "no pose pixel at the pose");
+        assert!(
+            !near(2.5, 2.2, colors::PATH),
+            "path pixel far from the path"
+        );
+        assert_eq!(at(78, 1), colors::UNKNOWN);
     }
 
     #[test]

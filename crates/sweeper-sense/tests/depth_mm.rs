@@ -11,8 +11,7 @@ mod common;
 use common::{frames, TUM_UNITS_PER_M};
 use std::path::Path;
 use sweeper_sense::depth::{
-    mm_to_m, read_depth_file, CameraIntrinsics, DepthImage, DepthImageMm, DepthToScan,
-    DepthToScanConfig, ScanRows,
+    read_depth_file, CameraIntrinsics, DepthImageMm, DepthToScan, DepthToScanConfig, ScanRows,
 };
 
 fn camera() -> CameraIntrinsics {
@@ -108,15 +107,32 @@ fn tum_frames_in_mm_give_the_metre_scan_bit_for_bit() {
     }
 }
 
+/// What a 16UC1 pixel means, checked from the definition (metres = mm /
+/// 1000, computed in f64 here) rather than from the library's own formula:
+/// every millimetre value becomes the f32 nearest to mm / 1000, and 0 is
+/// no data.
 #[test]
-fn mm_to_m_is_the_library_wide_millimetre_conversion() {
+fn millimetre_pixels_become_the_nearest_f32_metres_and_0_is_no_data() {
     let all: Vec<u16> = (0..=u16::MAX).collect();
-    let via_image = DepthImageMm::new(256, 256, all.clone())
+    let metres = DepthImageMm::new(256, 256, all.clone())
         .unwrap()
         .to_metres();
-    let via_u16 = DepthImage::from_u16(256, 256, &all, 1000.0).unwrap();
-    assert_eq!(via_image, via_u16);
-    for (&mm, &z) in all.iter().zip(via_image.data()) {
-        assert_eq!(z.to_bits(), mm_to_m(mm).to_bits());
+    assert_eq!(
+        metres.valid_count(),
+        all.len() - 1,
+        "only the 0 pixel is no data"
+    );
+    for (&mm, &z) in all.iter().zip(metres.data()).skip(1) {
+        let exact = mm as f64 / 1000.0;
+        let err = (z as f64 - exact).abs();
+        for neighbour in [
+            f32::from_bits(z.to_bits() + 1),
+            f32::from_bits(z.to_bits() - 1),
+        ] {
+            assert!(
+                err <= (neighbour as f64 - exact).abs(),
+                "{mm} mm -> {z} m, but {neighbour} is nearer to {exact}"
+            );
+        }
     }
 }

@@ -72,10 +72,21 @@ mod tests {
     }
 
     #[test]
-    fn normalised_weights_sum_to_one_and_follow_gain() {
-        let w = normalized_weights(&[-10.0, -10.0 - 90.0f64.ln() * 0.0, -100.0], 1.0 / 90.0);
-        assert!((w.iter().sum::<f64>() - 1.0).abs() < 1e-12);
-        assert!((w[0] - w[1]).abs() < 1e-12 && w[2] < w[0]);
+    fn normalised_weights_are_exp_of_gain_times_log_weight_differences() {
+        // With gain 1/90, log-weights 90·ln 2 and 90 below the best give
+        // weights 1/2 and 1/e of the best's.
+        let gain = 1.0 / 90.0;
+        let w = normalized_weights(&[-10.0, -10.0 - 90.0 * 2f64.ln(), -100.0], gain);
+        let e = (-1.0f64).exp();
+        let want = [1.0 / (1.5 + e), 0.5 / (1.5 + e), e / (1.5 + e)];
+        for (got, want) in w.iter().zip(want) {
+            assert!((got - want).abs() < 1e-12, "{w:?}");
+        }
+        // Only differences of log-weights matter.
+        let shifted = normalized_weights(&[1e3, 1e3 - 90.0 * 2f64.ln(), 1e3 - 90.0], gain);
+        for (a, b) in w.iter().zip(&shifted) {
+            assert!((a - b).abs() < 1e-12);
+        }
         let w2 = normalized_weights(&[f64::NEG_INFINITY; 2], 1.0);
         assert_eq!(w2, vec![0.5, 0.5]);
     }

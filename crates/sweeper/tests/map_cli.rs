@@ -412,21 +412,27 @@ fn bad_inputs_fail_cleanly_with_exit_code_2() {
         assert_refused(d, &y, want, &[]);
     }
 
-    let map_cases: Vec<(&str, &str)> = vec![
+    let map_cases: Vec<(&str, &str, &str)> = vec![
         (
             "short.map",
             "type octile\nheight 3\nwidth 4\nmap\n....\n....\n",
+            "line 6: header says height 3 but the file has only 2 map rows",
         ),
         (
             "wide.map",
             "type octile\nheight 2\nwidth 4\nmap\n....\n.....\n",
+            "line 6: map row 1 has 5 characters but the header says width 4",
         ),
-        ("nohdr.map", "height 2\nmap\n....\n"),
+        (
+            "nohdr.map",
+            "height 2\nmap\n....\n",
+            "line 2: header has no `type` line",
+        ),
     ];
-    for (name, text) in map_cases {
+    for (name, text, want) in map_cases {
         let p = d.join(name);
         std::fs::write(&p, text).unwrap();
-        assert_refused(d, &p, "", &[]);
+        assert_refused(d, &p, want, &[]);
     }
 
     // Missing file, unknown extension, bad options.

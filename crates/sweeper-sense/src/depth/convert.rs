@@ -876,9 +876,13 @@ mod tests {
         // (below range_min) in another row is ignored.
         img.set(300, rows.start + 2, 1.0);
         img.set(300, rows.start + 4, 0.3);
-        // Column 400: beyond range_max in every row → no return.
-        for v in rows.clone() {
-            img.set(400, v, 12.0);
+        // Column 400 and every column sharing its beam: beyond range_max in
+        // every row → no return.
+        let beam400 = conv.column_beam(400);
+        for u in (0..640).filter(|&u| conv.column_beam(u) == beam400) {
+            for v in rows.clone() {
+                img.set(u, v, 12.0);
+            }
         }
         let scan = conv.convert(&img).unwrap();
         let beam = |u| conv.column_beam(u).unwrap();
@@ -889,9 +893,7 @@ mod tests {
         assert!((scan.ranges[beam(200)] as f64 - r200).abs() < 1e-6);
         let r300 = (1.0 + ((300.0 - k.cx) / k.fx).powi(2)).sqrt();
         assert!((scan.ranges[beam(300)] as f64 - r300).abs() < 1e-6);
-        if shared(400) == 1 {
-            assert_eq!(scan.ranges[beam(400)], f32::INFINITY);
-        }
+        assert_eq!(scan.ranges[beam(400)], f32::INFINITY);
         // Rows outside the band do not count.
         let mut img2 = render_planes(&k, &planes);
         img2.set(320, rows.end, 1.0);

@@ -66,6 +66,12 @@ struct Particle {
     anchor_odom: Pose2,
     /// Whether the current scan was matched.
     matched: bool,
+    /// Reported pose at the particle's last filter update (or the first
+    /// scan), and at the update before it: the loop-closure back end takes
+    /// its node-to-node motion and each scan's pose relative to its node
+    /// from the best particle's own history.
+    node_pose: Pose2,
+    prev_node_pose: Pose2,
     log_w: f64,
     map: TiledMap,
     traj: Option<Arc<TrajNode>>,
@@ -79,6 +85,12 @@ pub struct StepInfo {
     pub updated: bool,
     pub resampled: bool,
     pub n_eff: f64,
+    /// The best particle's pose at this scan relative to its pose at its
+    /// last update (the scan's own pose on an update or the first scan).
+    pub since_node: Pose2,
+    /// On an update: the best particle's motion from its previous update
+    /// (or the first scan) to this one.
+    pub node_motion: Option<Pose2>,
 }
 
 /// Counters over the run.
@@ -115,6 +127,8 @@ impl ParticleFilter {
             anchor: Pose2::IDENTITY,
             anchor_odom: Pose2::IDENTITY,
             matched: true,
+            node_pose: Pose2::IDENTITY,
+            prev_node_pose: Pose2::IDENTITY,
             log_w: 0.0,
             map,
             traj: None,
@@ -168,6 +182,8 @@ impl ParticleFilter {
                 p.anchor = f.odom;
                 p.anchor_odom = f.odom;
                 p.matched = true;
+                p.node_pose = f.odom;
+                p.prev_node_pose = f.odom;
                 p.map = map.clone();
             }
         } else {
@@ -237,20 +253,25 @@ impl ParticleFilter {
             } else {
                 p.anchor.compose(&p.anchor_odom.between(&f.odom))
             };
+            if updated {
+                p.prev_node_pose = p.node_pose;
+                p.node_pose = reported;
+            }
             p.traj = Some(Arc::new(TrajNode {
                 time_s: f.time_s,
                 pose: reported,
                 parent: p.traj.take(),
             }));
         }
+        let best = &self.particles[self.best_index()];
+        let pose = best.traj.as_ref().map_or(f.odom, |n| n.pose);
         StepInfo {
-            pose: self.particles[self.best_index()]
-                .traj
-                .as_ref()
-                .map_or(f.odom, |n| n.pose),
+            pose,
             updated,
             resampled,
             n_eff: self.n_eff,
+            since_node: best.node_pose.between(&pose),
+            node_motion: updated.then(|| best.prev_node_pose.between(&best.node_pose)),
         }
     }
 

@@ -186,7 +186,11 @@ fn solve_block_sparse(
             continue;
         }
         done[k] = true;
-        let row: Vec<(usize, Mat3)> = off[k].drain().collect();
+        // In index order: a hash map's order differs from run to run, and
+        // the sums below must not (same input, same bits: runs are
+        // reproducible for a seed).
+        let mut row: Vec<(usize, Mat3)> = off[k].drain().collect();
+        row.sort_unstable_by_key(|(a, _)| *a);
         for (a, _) in &row {
             off[*a].remove(&k);
         }

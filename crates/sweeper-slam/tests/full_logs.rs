@@ -29,7 +29,7 @@ fn score(name: &str, params: &[&str]) -> Option<RelationReport> {
     for p in params {
         cfg.set_pair(p).unwrap();
     }
-    let out = run_recording(&rec, &cfg, 1, |_, _, _| {});
+    let out = run_recording(&rec, &cfg, 1, |_, _, _| {}).unwrap();
     assert_eq!(out.trajectory.len(), rec.scan_count());
     // Kümmerle's relations describe the laser pose (the first FLASER triple).
     let r = evaluate(&laser_trajectory(&rec, &out.trajectory), &rels, 0.001);

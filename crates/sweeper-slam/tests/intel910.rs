@@ -34,7 +34,7 @@ fn intel910_beats_gmapping_at_a_fixed_seed() {
     )
     .unwrap();
     let seed = 5;
-    let out = run_recording(&rec, &SlamConfig::default(), seed, |_, _, _| {});
+    let out = run_recording(&rec, &SlamConfig::default(), seed, |_, _, _| {}).unwrap();
     // One pose for every scan, at the scan's time stamp.
     assert_eq!(out.trajectory.len(), 910);
     let r = evaluate(&out.trajectory, &rels, 0.001);
@@ -97,7 +97,7 @@ fn intel910_mean_over_seeds_1_to_5_beats_gmapping() {
     let scores: Vec<(f64, f64)> = (1..=5u64)
         .into_par_iter()
         .map(|seed| {
-            let out = run_recording(&rec, &cfg, seed, |_, _, _| {});
+            let out = run_recording(&rec, &cfg, seed, |_, _, _| {}).unwrap();
             let r = evaluate(&out.trajectory, &rels, 0.001);
             eprintln!(
                 "intel910 seed {seed}: {:.4} ± {:.4} m, {:.3} ± {:.3} deg",

@@ -209,7 +209,7 @@ pub fn run(a: DemoArgs) -> anyhow::Result<()> {
         if let Some(b) = &b {
             b.set_position(done as u64);
         }
-    });
+    })?;
     let slam_cpu_s = cpu_seconds().unwrap_or(0.0) - t0;
     if let Some(b) = b {
         b.finish_and_clear();

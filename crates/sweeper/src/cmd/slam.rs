@@ -1,4 +1,5 @@
-//! `sweeper slam`: build a map from a recorded log with the particle filter.
+//! `sweeper slam`: build a map from a recorded log, fed message by message
+//! through the online SLAM API.
 
 use super::common::{cpu_seconds, peak_rss_mb};
 use std::io::IsTerminal;
@@ -31,7 +32,8 @@ pub struct SlamArgs {
     /// Worker threads across particles (default: all cores)
     #[arg(long)]
     pub threads: Option<usize>,
-    /// Output prefix: writes PREFIX.yaml/.pgm/.png/.tum/.clf
+    /// Output prefix: writes PREFIX.yaml/.pgm/.png/.tum/.clf (and
+    /// PREFIX.graph.png, the pose graph, when loop closure ran)
     #[arg(short = 'o', long = "output", value_name = "OUT_PREFIX")]
     pub output: PathBuf,
 }
@@ -93,11 +95,11 @@ pub fn run(args: SlamArgs) -> anyhow::Result<()> {
     });
     let cpu0 = cpu_seconds();
     let t0 = Instant::now();
-    let out = run_recording_threads(&rec, &cfg, args.seed, args.threads, |done, _, info| {
+    let out = run_recording_threads(&rec, &cfg, args.seed, args.threads, |done, _, p| {
         if let Some(b) = &bar {
             b.set_position(done as u64);
             if done % 10 == 0 {
-                b.set_message(format!("N_eff {:.1}", info.n_eff));
+                b.set_message(format!("N_eff {:.1}", p.n_eff));
             }
         }
     })?;
@@ -134,6 +136,23 @@ pub fn run(args: SlamArgs) -> anyhow::Result<()> {
     }
     pic.scale_bar();
     pic.save_png(&png)?;
+    if !out.graph_nodes.is_empty() {
+        // The pose graph beside the map: the optimised trajectory with each
+        // kept loop closure drawn between the two nodes it ties.
+        let graph_png = with_ext(&args.output, "graph.png");
+        let mut g = Picture::from_grid(&map, scale).context("cannot draw the pose graph")?;
+        g.polyline(&pts, colors::ESTIMATE, 1.0);
+        for &(a, b) in &out.graph_closures {
+            if let (Some(p), Some(q)) = (out.graph_nodes.get(a), out.graph_nodes.get(b)) {
+                g.polyline(&[*p, *q], colors::SCAN, 1.0);
+            }
+        }
+        for &(x, y) in &out.graph_nodes {
+            g.disc(x, y, 1.5, colors::GOAL);
+        }
+        g.scale_bar();
+        g.save_png(&graph_png)?;
+    }
     let tum = with_ext(&args.output, "tum");
     write_atomic(&tum, |w| out.trajectory.write_tum(w))
         .with_context(|| format!("{}", tum.display()))?;
@@ -155,9 +174,6 @@ pub fn run(args: SlamArgs) -> anyhow::Result<()> {
         rss,
         args.output.display()
     );
-    if let Some(t) = out.scan_odometry_s {
-        println!("scan-matched odometry: {t:.1} s wall");
-    }
     if let Some(l) = out.loop_closure {
         println!(
             "loop closure: {} nodes, {} full and {} narrow searches, {} closures accepted, {} kept, {} optimisations, {:.1} s wall",

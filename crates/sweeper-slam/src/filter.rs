@@ -66,12 +66,6 @@ struct Particle {
     anchor_odom: Pose2,
     /// Whether the current scan was matched.
     matched: bool,
-    /// Reported pose at the particle's last filter update (or the first
-    /// scan), and at the update before it: the loop-closure back end takes
-    /// its node-to-node motion and each scan's pose relative to its node
-    /// from the best particle's own history.
-    node_pose: Pose2,
-    prev_node_pose: Pose2,
     log_w: f64,
     map: TiledMap,
     traj: Option<Arc<TrajNode>>,
@@ -85,12 +79,6 @@ pub struct StepInfo {
     pub updated: bool,
     pub resampled: bool,
     pub n_eff: f64,
-    /// The best particle's pose at this scan relative to its pose at its
-    /// last update (the scan's own pose on an update or the first scan).
-    pub since_node: Pose2,
-    /// On an update: the best particle's motion from its previous update
-    /// (or the first scan) to this one.
-    pub node_motion: Option<Pose2>,
 }
 
 /// Counters over the run.
@@ -127,8 +115,6 @@ impl ParticleFilter {
             anchor: Pose2::IDENTITY,
             anchor_odom: Pose2::IDENTITY,
             matched: true,
-            node_pose: Pose2::IDENTITY,
-            prev_node_pose: Pose2::IDENTITY,
             log_w: 0.0,
             map,
             traj: None,
@@ -182,8 +168,6 @@ impl ParticleFilter {
                 p.anchor = f.odom;
                 p.anchor_odom = f.odom;
                 p.matched = true;
-                p.node_pose = f.odom;
-                p.prev_node_pose = f.odom;
                 p.map = map.clone();
             }
         } else {
@@ -253,10 +237,6 @@ impl ParticleFilter {
             } else {
                 p.anchor.compose(&p.anchor_odom.between(&f.odom))
             };
-            if updated {
-                p.prev_node_pose = p.node_pose;
-                p.node_pose = reported;
-            }
             p.traj = Some(Arc::new(TrajNode {
                 time_s: f.time_s,
                 pose: reported,
@@ -270,8 +250,6 @@ impl ParticleFilter {
             updated,
             resampled,
             n_eff: self.n_eff,
-            since_node: best.node_pose.between(&pose),
-            node_motion: updated.then(|| best.prev_node_pose.between(&best.node_pose)),
         }
     }
 
@@ -303,6 +281,22 @@ impl ParticleFilter {
             t.push(s, p);
         }
         t
+    }
+
+    /// The best particle's poses at the last `n` scans, oldest first (fewer
+    /// when fewer were processed).
+    pub fn best_recent(&self, n: usize) -> Vec<Pose2> {
+        let mut poses = Vec::with_capacity(n);
+        let mut node = self.particles[self.best_index()].traj.as_deref();
+        while let Some(t) = node {
+            if poses.len() == n {
+                break;
+            }
+            poses.push(t.pose);
+            node = t.parent.as_deref();
+        }
+        poses.reverse();
+        poses
     }
 
     /// The best particle's map as an occupancy grid (None before any scan).

@@ -105,6 +105,10 @@ pub struct LoopClosureConfig {
     /// along them: on the simulated conference room the back end accepted
     /// false closures there and made the map worse.
     pub min_fov_rad: f64,
+    /// Filter updates a scan waits before it reaches the back end
+    /// (`loopLag`, 20, ours): its pose is then read from the best
+    /// particle's history, which resampling has mostly settled by then.
+    pub lag_updates: usize,
 }
 
 impl Default for LoopClosureConfig {
@@ -139,6 +143,7 @@ impl Default for LoopClosureConfig {
             second_pass: false,
             outlier_chi: 3.0,
             min_fov_rad: 100f64.to_radians(),
+            lag_updates: 20,
         }
     }
 }
@@ -164,6 +169,7 @@ pub const LOOP_PARAM_NAMES: &[&str] = &[
     "loopSecondPass",
     "loopMinFov",
     "loopNearWindow",
+    "loopLag",
 ];
 
 impl LoopClosureConfig {
@@ -196,6 +202,7 @@ impl LoopClosureConfig {
             "loopMinFov" => self.min_fov_rad = non_neg()?,
             "loopSecondPass" => self.second_pass = flag()?,
             "loopLocalNodes" => self.local_nodes = p.count()?,
+            "loopLag" => self.lag_updates = p.count()?,
             "loopScanWindow" => {
                 let v = non_neg()?;
                 self.scan_window_xy_m = v;
@@ -251,6 +258,7 @@ pub struct LoopClosureResult {
 }
 
 /// One scan as the back end keeps it.
+#[derive(Clone)]
 struct ScanEntry {
     time_s: f64,
     /// The node it hangs off: the last node at or before it.
@@ -263,6 +271,7 @@ struct ScanEntry {
 }
 
 /// The search windows, from the configuration.
+#[derive(Clone)]
 struct Windows {
     loop_closure: Window,
     local: Window,
@@ -321,6 +330,7 @@ fn info(sxy: f64, syaw: f64) -> [f64; 3] {
 /// graph (final optimisation, outlier closures dropped), re-anchors every
 /// scan to its node and rebuilds the map; it leaves the incremental state
 /// as it was, so asking for the map mid-run does not change what follows.
+#[derive(Clone)]
 pub struct LoopCloser {
     slam: SlamConfig,
     cfg: LoopClosureConfig,
@@ -361,6 +371,11 @@ impl LoopCloser {
 
     fn max_range_m(&self) -> f64 {
         self.cfg.max_range_m.min(self.slam.max_urange_m)
+    }
+
+    /// The current estimate of the newest node's pose.
+    pub fn last_node_pose(&self) -> Pose2 {
+        self.g.poses.last().copied().unwrap_or(Pose2::IDENTITY)
     }
 
     /// Scans taken so far.
@@ -731,7 +746,7 @@ fn search_closures(
 /// nodes: consecutive query nodes along a revisited stretch mostly pick the
 /// same old stretch, and rebuilding its pyramid each time dominated the
 /// back end's cost. Cleared whenever the graph is re-optimised.
-#[derive(Default)]
+#[derive(Default, Clone)]
 struct SubmapCache {
     entries: Vec<(Vec<usize>, Option<Pyramid>)>,
 }

@@ -47,7 +47,72 @@ pub struct SlamResult {
 /// The stages that are chosen by the first scan's field of view.
 struct Stages {
     scan_odometry: Option<ScanOdometry>,
-    back_end: Option<LoopCloser>,
+    back_end: Option<BackEnd>,
+}
+
+/// A scan waiting for the back end.
+#[derive(Clone)]
+struct Pending {
+    time_s: f64,
+    scan: LaserScan,
+    laser_offset: Pose2,
+    odom: Pose2,
+    /// A filter update (or the first scan): a graph node.
+    node: bool,
+}
+
+/// The back end behind a fixed lag: a scan reaches it once `loopLag`
+/// filter updates have followed it, with its pose taken from the best
+/// particle's history then. Particles that survive resampling share their
+/// past, so by then the history rarely changes any more, and every node's
+/// motion and every scan's pose relative to its node come from one
+/// particle's consistent path (the best particle of the moment can change
+/// at every update, and its latest pose is its least settled).
+#[derive(Clone)]
+struct BackEnd {
+    lc: LoopCloser,
+    pending: VecDeque<Pending>,
+    pending_nodes: usize,
+    /// Scans fed since the last node fed, that node included (0: none fed).
+    fed_since_node: usize,
+    lag: usize,
+}
+
+impl BackEnd {
+    /// Feeds the pending scans while more than `lag` nodes wait (all of
+    /// them when `lag` is None), with poses from `filter`'s best particle.
+    fn feed(&mut self, filter: &ParticleFilter, lag: Option<usize>) {
+        let keep = lag.unwrap_or(0);
+        if self.pending_nodes <= keep && lag.is_some() {
+            return;
+        }
+        // The best particle's poses from the last node fed to the newest scan.
+        let hist = filter.best_recent(self.fed_since_node + self.pending.len());
+        let base = hist.len() - self.pending.len();
+        let mut node_pose = (self.fed_since_node > 0).then(|| hist[0]);
+        let mut k = 0;
+        while let Some(p) = self.pending.front() {
+            if lag.is_some() && self.pending_nodes <= keep {
+                break;
+            }
+            let pose = hist[base + k];
+            let motion = if p.node {
+                let m = node_pose.map(|n| n.between(&pose));
+                node_pose = Some(pose);
+                self.pending_nodes -= 1;
+                self.fed_since_node = 0;
+                m
+            } else {
+                None
+            };
+            let since = node_pose.map_or(Pose2::IDENTITY, |n| n.between(&pose));
+            self.lc
+                .push(p.time_s, &p.scan, p.laser_offset, p.odom, pose, since, motion);
+            self.fed_since_node += 1;
+            self.pending.pop_front();
+            k += 1;
+        }
+    }
 }
 
 /// Online SLAM over a stream of odometry and scans.
@@ -145,11 +210,18 @@ impl OnlineSlam {
         self.last_scan_s = Some(stamp_s);
         let off = self.laser_offset;
         let cfg = &self.cfg;
+        let first = self.stages.is_none();
         let stages = self.stages.get_or_insert_with(|| {
             let wide = is_wide(scan, &cfg.loop_closure);
             Stages {
                 scan_odometry: (wide && cfg.scan_odometry).then(|| ScanOdometry::new(cfg)),
-                back_end: (wide && cfg.loop_closure.enabled).then(|| LoopCloser::new(cfg)),
+                back_end: (wide && cfg.loop_closure.enabled).then(|| BackEnd {
+                    lc: LoopCloser::new(cfg),
+                    pending: VecDeque::new(),
+                    pending_nodes: 0,
+                    fed_since_node: 0,
+                    lag: cfg.loop_closure.lag_updates,
+                }),
             }
         });
         let odom = match &mut stages.scan_odometry {
@@ -163,18 +235,29 @@ impl OnlineSlam {
             laser_offset: off,
         });
         self.scans += 1;
-        Ok(match &mut stages.back_end {
-            Some(lc) => lc.push(
-                stamp_s,
-                scan,
-                off,
-                odom,
-                info.pose,
-                info.since_node,
-                info.node_motion,
-            ),
-            None => info.pose,
-        })
+        let Some(be) = &mut stages.back_end else {
+            return Ok(info.pose);
+        };
+        let node = first || info.updated;
+        be.pending.push_back(Pending {
+            time_s: stamp_s,
+            scan: scan.clone(),
+            laser_offset: off,
+            odom,
+            node,
+        });
+        be.pending_nodes += usize::from(node);
+        be.feed(&self.filter, Some(be.lag));
+        // The newest scan: the graph's estimate of the last node fed,
+        // carried to the scan by the best particle's motion since it.
+        if be.fed_since_node == 0 {
+            return Ok(info.pose);
+        }
+        let hist = self
+            .filter
+            .best_recent(be.fed_since_node + be.pending.len());
+        let since = hist[0].between(&info.pose);
+        Ok(be.lc.last_node_pose().compose(&since))
     }
 
     /// Scans pushed so far.
@@ -187,8 +270,13 @@ impl OnlineSlam {
         self.filter.n_eff()
     }
 
-    fn back_end(&self) -> Option<&LoopCloser> {
-        self.stages.as_ref().and_then(|s| s.back_end.as_ref())
+    /// The back end with every pending scan fed (on a copy when `self`
+    /// must stay as it is).
+    fn settled_back_end(&self) -> Option<LoopCloser> {
+        let be = self.stages.as_ref()?.back_end.as_ref()?;
+        let mut be = be.clone();
+        be.feed(&self.filter, None);
+        Some(be.lc)
     }
 
     /// Everything at once: the trajectory (one pose per scan), the map and
@@ -197,7 +285,7 @@ impl OnlineSlam {
     pub fn result(&self) -> SlamResult {
         let stats = self.filter.stats();
         let map_tiles = self.filter.map_memory();
-        match self.back_end() {
+        match self.settled_back_end() {
             Some(lc) => {
                 let r = lc.finish();
                 SlamResult {
@@ -224,7 +312,7 @@ impl OnlineSlam {
 
     /// The trajectory so far, one pose per scan.
     pub fn trajectory(&self) -> Trajectory {
-        match self.back_end() {
+        match self.settled_back_end() {
             Some(lc) => lc.finish().trajectory,
             None => self.filter.best_trajectory(),
         }
@@ -232,7 +320,7 @@ impl OnlineSlam {
 
     /// The map so far (None before a usable scan).
     pub fn map(&self) -> Option<OccupancyGrid> {
-        match self.back_end() {
+        match self.settled_back_end() {
             Some(lc) => lc.finish().map,
             None => self.filter.best_map(),
         }

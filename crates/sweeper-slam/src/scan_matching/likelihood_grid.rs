@@ -157,6 +157,7 @@ impl LikelihoodGrid {
 }
 
 /// A likelihood grid and its max pyramid (levels 0..=H, block side 2ʰ).
+#[derive(Clone)]
 pub(crate) struct Pyramid {
     pub(crate) levels: Vec<LikelihoodGrid>,
 }

@@ -215,3 +215,47 @@ fn bad_input_gives_one_line_errors_and_exit_2() {
     assert_eq!(o.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&o.stderr).contains("bad.tum: line 1"));
 }
+
+/// Online equals offline: the first 250 Intel scans pushed message by
+/// message into `OnlineSlam` (odometry, then the scan) give, for the same
+/// seed, the trajectory `sweeper slam` writes, within 1 mm and 1 mrad at
+/// every scan (the back end closes loops in these scans, behind its lag).
+#[test]
+fn online_api_fed_message_by_message_gives_what_sweeper_slam_writes() {
+    let dir = tempfile::tempdir().unwrap();
+    let Some(log) = short_intel(dir.path(), 250) else {
+        return;
+    };
+    let prefix = dir.path().join("out");
+    let o = sweeper(&[
+        "slam",
+        log.to_str().unwrap(),
+        "--seed",
+        "2",
+        "-o",
+        prefix.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let written = sweeper_log::tum::read_tum(&dir.path().join("out.tum")).unwrap();
+
+    let rec = sweeper_log::carmen::read_carmen(&log).unwrap();
+    let mut slam = sweeper_slam::OnlineSlam::new(sweeper_slam::SlamConfig::default(), 2);
+    let mut returned = Vec::new();
+    for f in rec.frames.iter() {
+        let Some(scan) = &f.scan else { continue };
+        slam.set_laser_offset(f.laser_offset);
+        slam.push_odometry(f.time_s, f.odom).unwrap();
+        returned.push(slam.push_scan(f.time_s, scan).unwrap());
+    }
+    let r = slam.result();
+    let closures = r.loop_closure.map_or(0, |l| l.kept);
+    assert!(closures > 0, "no loop closed in the test stretch");
+    assert_eq!(r.trajectory.len(), written.len());
+    assert_eq!(returned.len(), written.len());
+    for (k, (p, (t, w))) in r.trajectory.poses.iter().zip(&written).enumerate() {
+        assert!((p.time_s - t).abs() < 1e-6, "scan {k}: stamp {} vs {t}", p.time_s);
+        let d = p.pose.distance(w);
+        let dyaw = sweeper_map::normalize_angle(p.pose.yaw - w.yaw).abs();
+        assert!(d < 1e-3 && dyaw < 1e-3, "scan {k}: {d} m, {dyaw} rad apart");
+    }
+}

@@ -4,6 +4,7 @@
 //! means what it means in a GMapping launch file.
 
 use crate::error::SlamError;
+use crate::loop_closure::LoopClosureConfig;
 use crate::matcher::MatcherConfig;
 use crate::motion::MotionModel;
 use crate::tiled_map::LogOddsModel;
@@ -69,74 +70,44 @@ pub struct SlamConfig {
 }
 
 impl Default for SlamConfig {
+    /// The defaults of the parameter registry ([`crate::params::PARAMS`]).
     fn default() -> Self {
-        SlamConfig {
-            particles: 30,
-            resolution_m: 0.05,
-            linear_update_m: 1.0,
-            angular_update_rad: 0.5,
-            resample_threshold: 0.5,
-            ogain: 3.0,
-            max_urange_m: 80.0,
-            max_range_m: f64::INFINITY,
-            no_return_free_m: 3.0,
-            minimum_score: 0.0,
-            motion: MotionModel::default(),
-            matcher: MatcherConfig::default(),
-            log_odds: LogOddsModel::default(),
-            track_every_scan: false,
-            track_linear_m: 0.0,
-            track_angular_rad: 0.0,
-            scan_odometry: true,
-            occupied_thresh: 0.65,
-            free_thresh: 0.196,
-            loop_closure: Default::default(),
+        let mut c = SlamConfig::ZERO;
+        for p in crate::params::PARAMS {
+            // Every registered default parses (tested in `params`).
+            if let Err(e) = p.apply(&mut c, p.default) {
+                panic!("parameter registry: {e}");
+            }
         }
+        c
     }
 }
 
-/// Names accepted by [`SlamConfig::set`].
-pub const PARAM_NAMES: &[&str] = &[
-    "particles",
-    "delta",
-    "linearUpdate",
-    "angularUpdate",
-    "resampleThreshold",
-    "ogain",
-    "maxUrange",
-    "maxRange",
-    "noReturnFree",
-    "minimumScore",
-    "srr",
-    "srt",
-    "str",
-    "stt",
-    "sigma",
-    "kernelSize",
-    "lstep",
-    "astep",
-    "iterations",
-    "lsigma",
-    "refineIterations",
-    "beamSkip",
-    "coarseIterations",
-    "coarseKernel",
-    "pointToLine",
-    "refineSigma",
-    "lineMinRatio",
-    "lineMinFov",
-    "occLogOdds",
-    "hitLogOdds",
-    "missLogOdds",
-    "clampLogOdds",
-    "noReturnStop",
-    "trackEveryScan",
-    "trackLinear",
-    "trackAngular",
-    "scanOdometry",
-    "occupiedThresh",
-    "freeThresh",
-];
+impl SlamConfig {
+    /// Every field zero: the blank the registry's defaults are written on.
+    const ZERO: SlamConfig = SlamConfig {
+        particles: 0,
+        resolution_m: 0.0,
+        linear_update_m: 0.0,
+        angular_update_rad: 0.0,
+        resample_threshold: 0.0,
+        ogain: 0.0,
+        max_urange_m: 0.0,
+        max_range_m: 0.0,
+        no_return_free_m: 0.0,
+        minimum_score: 0.0,
+        motion: MotionModel::ZERO,
+        matcher: MatcherConfig::ZERO,
+        log_odds: LogOddsModel::ZERO,
+        track_every_scan: false,
+        track_linear_m: 0.0,
+        track_angular_rad: 0.0,
+        scan_odometry: false,
+        occupied_thresh: 0.0,
+        free_thresh: 0.0,
+        loop_closure: LoopClosureConfig::ZERO,
+    };
+}
 
 /// One `name=value` parameter, parsed into what its name asks for; every
 /// failure is the same one-line error naming the pair (shared by
@@ -184,77 +155,21 @@ impl ParamValue<'_> {
 }
 
 impl SlamConfig {
-    /// Sets one parameter by its GMapping name (see [`PARAM_NAMES`]).
+    /// Sets one parameter by its registered name (see
+    /// [`crate::params::PARAMS`]: GMapping's names where GMapping has the
+    /// parameter).
     pub fn set(&mut self, key: &str, value: &str) -> Result<(), SlamError> {
-        let p = ParamValue { key, value };
-        let bad = || p.bad();
-        // maxRange may be infinite (no limit); every other number is finite.
-        let num = || p.number(key == "maxRange");
-        let pos = || p.positive(key == "maxRange");
-        let nonneg = || p.non_negative();
-        let count = || p.count();
-        let flag = || p.flag();
-        match key {
-            "particles" => {
-                self.particles = count()?;
-                if self.particles == 0 {
-                    return Err(bad());
-                }
-            }
-            "delta" => self.resolution_m = pos()?,
-            "linearUpdate" => self.linear_update_m = nonneg()?,
-            "angularUpdate" => self.angular_update_rad = nonneg()?,
-            "resampleThreshold" => self.resample_threshold = nonneg()?,
-            "ogain" => self.ogain = pos()?,
-            "maxUrange" => self.max_urange_m = pos()?,
-            "maxRange" => self.max_range_m = pos()?,
-            "noReturnFree" => self.no_return_free_m = nonneg()?,
-            "minimumScore" => self.minimum_score = num()?,
-            "srr" => self.motion.srr = nonneg()?,
-            "srt" => self.motion.srt = nonneg()?,
-            "str" => self.motion.str = nonneg()?,
-            "stt" => self.motion.stt = nonneg()?,
-            "sigma" => self.matcher.sigma = pos()?,
-            "kernelSize" => self.matcher.kernel_size = count()?.min(8) as i32,
-            "lstep" => self.matcher.lstep_m = pos()?,
-            "astep" => self.matcher.astep_rad = pos()?,
-            "iterations" => self.matcher.iterations = count()?.min(30) as u32,
-            "lsigma" => self.matcher.lsigma = pos()?,
-            "refineIterations" => self.matcher.refine_iterations = count()?.min(100) as u32,
-            "beamSkip" => self.matcher.beam_skip = count()?,
-            "coarseIterations" => self.matcher.coarse_iterations = count()?.min(100) as u32,
-            "coarseKernel" => self.matcher.coarse_kernel = count()?.min(8) as i32,
-            "occLogOdds" => self.matcher.occupied_log_odds = num()? as f32,
-            "hitLogOdds" => self.log_odds.hit = pos()? as f32,
-            "missLogOdds" => self.log_odds.miss = -(num()?.abs() as f32),
-            "clampLogOdds" => self.log_odds.clamp = pos()? as f32,
-            // Beams without a return stop clearing at cells already mapped
-            // occupied (for depth cameras: see `LogOddsModel::stop_free_above`).
-            "noReturnStop" => {
-                self.log_odds.stop_free_above = if flag()? { 0.0 } else { f32::INFINITY }
-            }
-            "trackEveryScan" => self.track_every_scan = flag()?,
-            "trackLinear" => self.track_linear_m = nonneg()?,
-            "trackAngular" => self.track_angular_rad = nonneg()?,
-            "scanOdometry" => self.scan_odometry = flag()?,
-            "pointToLine" => self.matcher.point_to_line = flag()?,
-            "refineSigma" => self.matcher.refine_sigma = pos()?,
-            "lineMinRatio" => self.matcher.line_min_ratio = nonneg()?,
-            "lineMinFov" => self.matcher.line_min_fov_rad = nonneg()?,
-            "occupiedThresh" => self.occupied_thresh = nonneg()?,
-            "freeThresh" => self.free_thresh = nonneg()?,
-            k if crate::loop_closure::LOOP_PARAM_NAMES.contains(&k) => {
-                self.loop_closure.set(k, value)?
-            }
-            _ => {
-                return Err(SlamError::Param(format!(
-                    "unknown parameter {key:?}; known: {}, {}",
-                    PARAM_NAMES.join(", "),
-                    crate::loop_closure::LOOP_PARAM_NAMES.join(", ")
-                )))
-            }
+        match crate::params::find(key) {
+            Some(p) => p.apply(self, value),
+            None => Err(SlamError::Param(format!(
+                "unknown parameter {key:?}; known: {}",
+                crate::params::PARAMS
+                    .iter()
+                    .map(|p| p.name)
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            ))),
         }
-        Ok(())
     }
 
     /// Sets `key=value`.
@@ -271,12 +186,8 @@ mod tests {
     use super::*;
 
     #[test]
-    fn every_listed_name_is_settable_and_garbage_is_refused() {
+    fn set_pair_takes_registered_names_and_refuses_the_rest() {
         let mut c = SlamConfig::default();
-        for k in PARAM_NAMES {
-            let v = "1";
-            c.set(k, v).unwrap_or_else(|e| panic!("{k}: {e}"));
-        }
         assert!(c.set_pair("srr=abc").is_err());
         assert!(c.set_pair("nonsense=1").is_err());
         assert!(c.set_pair("delta=-1").is_err());
@@ -288,5 +199,11 @@ mod tests {
         assert_eq!(c.log_odds.stop_free_above, f32::INFINITY);
         c.set_pair("noReturnStop=true").unwrap();
         assert_eq!(c.log_odds.stop_free_above, 0.0);
+        c.set_pair("loopClosure=false").unwrap();
+        assert!(!c.loop_closure.enabled);
+        c.set_pair("loopMinScore=0.7").unwrap();
+        assert_eq!(c.loop_closure.min_score, 0.7);
+        assert!(c.set_pair("loopWindowXY=-2").is_err());
+        assert!(c.set_pair("loopClosure=maybe").is_err());
     }
 }

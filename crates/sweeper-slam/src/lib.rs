@@ -18,6 +18,7 @@ pub mod loop_closure;
 pub mod matcher;
 pub mod motion;
 pub mod online;
+pub mod params;
 pub mod pose_graph;
 pub mod relations;
 pub mod resample;

@@ -21,7 +21,6 @@ use sweeper_map::{OccupancyGrid, Pose2};
 use sweeper_sense::LaserScan;
 
 use crate::config::SlamConfig;
-use crate::error::SlamError;
 use crate::pose_graph::{Edge, PoseGraph};
 use crate::scan_matching::branch_and_bound::{best_match, correlative_match, Window};
 use crate::scan_matching::likelihood_grid::{submap_grid, Pyramid};
@@ -112,110 +111,46 @@ pub struct LoopClosureConfig {
 }
 
 impl Default for LoopClosureConfig {
+    /// The parameter registry's defaults ([`crate::params::PARAMS`]).
     fn default() -> Self {
-        LoopClosureConfig {
-            enabled: true,
-            resolution_m: 0.05,
-            sigma_m: 0.05,
-            voxel_m: 0.1,
-            max_range_m: 15.0,
-            min_travel_m: 8.0,
-            search_radius_m: 5.0,
-            window_xy_m: 3.0,
-            window_yaw_rad: 0.35,
-            yaw_step_rad: 0.01,
-            near_window_xy_m: 0.5,
-            near_window_yaw_rad: 0.1,
-            min_score: 0.6,
-            submap_half_nodes: 5,
-            local_nodes: 3,
-            local_window_xy_m: 0.3,
-            local_window_yaw_rad: 0.1,
-            local_min_score: 0.3,
-            scan_window_xy_m: 0.2,
-            scan_window_yaw_rad: 0.05,
-            max_candidates: 2,
-            odom_sigma_xy_m: 0.1,
-            odom_sigma_yaw_rad: 0.05,
-            loop_sigma_xy_m: 0.05,
-            loop_sigma_yaw_rad: 0.02,
-            huber_c: 1.0,
-            second_pass: false,
-            outlier_chi: 3.0,
-            min_fov_rad: 100f64.to_radians(),
-            lag_updates: 20,
-        }
+        crate::config::SlamConfig::default().loop_closure
     }
 }
 
-/// Names accepted by [`LoopClosureConfig::set`] (also through `SlamConfig::set`).
-pub const LOOP_PARAM_NAMES: &[&str] = &[
-    "loopClosure",
-    "loopMinScore",
-    "loopSearchRadius",
-    "loopWindowXY",
-    "loopWindowYaw",
-    "loopMinTravel",
-    "loopSigma",
-    "loopSubmapNodes",
-    "loopLocalNodes",
-    "loopScanWindow",
-    "loopOdomSigmaXY",
-    "loopOdomSigmaYaw",
-    "loopClosureSigmaXY",
-    "loopClosureSigmaYaw",
-    "loopHuber",
-    "loopLocalMinScore",
-    "loopSecondPass",
-    "loopMinFov",
-    "loopNearWindow",
-    "loopLag",
-];
-
 impl LoopClosureConfig {
-    /// Sets one parameter by name (see [`LOOP_PARAM_NAMES`]).
-    pub fn set(&mut self, key: &str, value: &str) -> Result<(), SlamError> {
-        let p = crate::config::ParamValue { key, value };
-        let pos = || p.positive(false);
-        let non_neg = || p.non_negative();
-        let flag = || p.flag();
-        match key {
-            "loopClosure" => self.enabled = flag()?,
-            "loopMinScore" => self.min_score = pos()?,
-            "loopSearchRadius" => self.search_radius_m = pos()?,
-            "loopWindowXY" => self.window_xy_m = pos()?,
-            "loopWindowYaw" => self.window_yaw_rad = pos()?,
-            "loopMinTravel" => self.min_travel_m = pos()?,
-            "loopSigma" => self.sigma_m = pos()?,
-            "loopSubmapNodes" => self.submap_half_nodes = p.count()?,
-            "loopOdomSigmaXY" => self.odom_sigma_xy_m = pos()?,
-            "loopOdomSigmaYaw" => self.odom_sigma_yaw_rad = pos()?,
-            "loopClosureSigmaXY" => self.loop_sigma_xy_m = pos()?,
-            "loopClosureSigmaYaw" => self.loop_sigma_yaw_rad = pos()?,
-            "loopHuber" => self.huber_c = pos()?,
-            "loopLocalMinScore" => self.local_min_score = pos()?,
-            "loopNearWindow" => {
-                let v = non_neg()?;
-                self.near_window_xy_m = v;
-                self.near_window_yaw_rad = v / 5.0;
-            }
-            "loopMinFov" => self.min_fov_rad = non_neg()?,
-            "loopSecondPass" => self.second_pass = flag()?,
-            "loopLocalNodes" => self.local_nodes = p.count()?,
-            "loopLag" => self.lag_updates = p.count()?,
-            "loopScanWindow" => {
-                let v = non_neg()?;
-                self.scan_window_xy_m = v;
-                self.scan_window_yaw_rad = v / 4.0;
-            }
-            _ => {
-                return Err(SlamError::Param(format!(
-                    "unknown loop-closure parameter {key:?}"
-                )))
-            }
-        }
-        Ok(())
-    }
+    /// Every field zero: the blank the registry's defaults are written on.
+    pub(crate) const ZERO: LoopClosureConfig = LoopClosureConfig {
+        enabled: false,
+        resolution_m: 0.0,
+        sigma_m: 0.0,
+        voxel_m: 0.0,
+        max_range_m: 0.0,
+        min_travel_m: 0.0,
+        search_radius_m: 0.0,
+        window_xy_m: 0.0,
+        window_yaw_rad: 0.0,
+        yaw_step_rad: 0.0,
+        near_window_xy_m: 0.0,
+        near_window_yaw_rad: 0.0,
+        min_score: 0.0,
+        submap_half_nodes: 0,
+        max_candidates: 0,
+        local_nodes: 0,
+        local_window_xy_m: 0.0,
+        local_window_yaw_rad: 0.0,
+        local_min_score: 0.0,
+        scan_window_xy_m: 0.0,
+        scan_window_yaw_rad: 0.0,
+        odom_sigma_xy_m: 0.0,
+        odom_sigma_yaw_rad: 0.0,
+        loop_sigma_xy_m: 0.0,
+        loop_sigma_yaw_rad: 0.0,
+        huber_c: 0.0,
+        second_pass: false,
+        outlier_chi: 0.0,
+        min_fov_rad: 0.0,
+        lag_updates: 0,
+    };
 }
 
 /// Whether a scan spans `cfg.min_fov_rad` or more (the sensor's field of
@@ -300,14 +235,12 @@ impl Windows {
                 yaw_step_rad: (cfg.yaw_step_rad * 0.5).min(cfg.scan_window_yaw_rad.max(1e-3)),
                 min_score: cfg.local_min_score,
             },
-            near: (cfg.near_window_xy_m > 0.0 && cfg.near_window_yaw_rad > 0.0).then_some(
-                Window {
-                    xy_m: cfg.near_window_xy_m,
-                    yaw_rad: cfg.near_window_yaw_rad,
-                    yaw_step_rad: cfg.yaw_step_rad,
-                    min_score: cfg.min_score,
-                },
-            ),
+            near: (cfg.near_window_xy_m > 0.0 && cfg.near_window_yaw_rad > 0.0).then_some(Window {
+                xy_m: cfg.near_window_xy_m,
+                yaw_rad: cfg.near_window_yaw_rad,
+                yaw_step_rad: cfg.yaw_step_rad,
+                min_score: cfg.min_score,
+            }),
         }
     }
 }
@@ -430,7 +363,14 @@ impl LoopCloser {
     }
 
     /// Adds node `i` (scan `s`), its consecutive edge and its closures.
-    fn add_node(&mut self, s: usize, cloud: &NodeCloud, odom: Pose2, z: Pose2, first: Option<Pose2>) {
+    fn add_node(
+        &mut self,
+        s: usize,
+        cloud: &NodeCloud,
+        odom: Pose2,
+        z: Pose2,
+        first: Option<Pose2>,
+    ) {
         let cfg = &self.cfg;
         let i = self.node_scan.len();
         self.node_scan.push(s);
@@ -641,7 +581,15 @@ pub fn close_loops(
             last_node = s;
         }
         let since = trajectory.poses[last_node].pose.between(&tp.pose);
-        lc.push(tp.time_s, r.scan, r.laser_offset, r.odom, tp.pose, since, motion);
+        lc.push(
+            tp.time_s,
+            r.scan,
+            r.laser_offset,
+            r.odom,
+            tp.pose,
+            since,
+            motion,
+        );
     }
     lc.finish()
 }
@@ -780,7 +728,6 @@ impl SubmapCache {
     }
 }
 
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -847,32 +794,5 @@ mod tests {
         let cfg = LoopClosureConfig::default();
         assert!(!is_wide(&narrow, &cfg));
         assert!(is_wide(&wide, &cfg));
-    }
-
-    #[test]
-    fn parameters_parse_and_reject_garbage() {
-        let mut c = LoopClosureConfig::default();
-        for k in LOOP_PARAM_NAMES {
-            let v = if *k == "loopClosure" || *k == "loopSecondPass" {
-                "true"
-            } else {
-                "2"
-            };
-            c.set(k, v).unwrap_or_else(|e| panic!("{k}: {e}"));
-        }
-        assert!(c.enabled);
-        // Through the filter's configuration, as `--param` sets it.
-        let mut slam = SlamConfig::default();
-        assert!(slam.loop_closure.enabled);
-        slam.set_pair("loopClosure=false").unwrap();
-        assert!(!slam.loop_closure.enabled);
-        slam.set_pair("loopClosure=true").unwrap();
-        slam.set_pair("loopMinScore=0.7").unwrap();
-        assert!(slam.loop_closure.enabled);
-        assert_eq!(slam.loop_closure.min_score, 0.7);
-        assert!(slam.set_pair("loopWindowXY=-2").is_err());
-        assert!(c.set("loopMinScore", "-1").is_err());
-        assert!(c.set("loopClosure", "maybe").is_err());
-        assert!(c.set("loopNonsense", "1").is_err());
     }
 }

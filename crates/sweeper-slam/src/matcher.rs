@@ -74,26 +74,32 @@ pub struct MatcherConfig {
 }
 
 impl Default for MatcherConfig {
+    /// The parameter registry's defaults ([`crate::params::PARAMS`]).
     fn default() -> Self {
-        MatcherConfig {
-            sigma: 0.05,
-            kernel_size: 1,
-            lstep_m: 0.05,
-            astep_rad: 0.05,
-            iterations: 2,
-            lsigma: 0.075,
-            null_likelihood: -0.5,
-            occupied_log_odds: 0.0,
-            refine_iterations: 4,
-            beam_skip: 1,
-            coarse_iterations: 0,
-            coarse_kernel: 2,
-            point_to_line: true,
-            refine_sigma: 0.05,
-            line_min_ratio: 0.1,
-            line_min_fov_rad: 100f64.to_radians(),
-        }
+        crate::config::SlamConfig::default().matcher
     }
+}
+
+impl MatcherConfig {
+    /// Every field zero: the blank the registry's defaults are written on.
+    pub(crate) const ZERO: MatcherConfig = MatcherConfig {
+        sigma: 0.0,
+        kernel_size: 0,
+        lstep_m: 0.0,
+        astep_rad: 0.0,
+        iterations: 0,
+        lsigma: 0.0,
+        null_likelihood: 0.0,
+        occupied_log_odds: 0.0,
+        refine_iterations: 0,
+        beam_skip: 0,
+        coarse_iterations: 0,
+        coarse_kernel: 0,
+        point_to_line: false,
+        refine_sigma: 0.0,
+        line_min_ratio: 0.0,
+        line_min_fov_rad: 0.0,
+    };
 }
 
 /// Result of matching one scan.

@@ -27,20 +27,23 @@ pub struct MotionModel {
 }
 
 impl Default for MotionModel {
+    /// The parameter registry's defaults ([`crate::params::PARAMS`]).
     fn default() -> Self {
-        MotionModel::GMAPPING
+        crate::config::SlamConfig::default().motion
     }
 }
 
 impl MotionModel {
-    /// GMapping's ROS defaults.
-    pub const GMAPPING: MotionModel = MotionModel {
-        srr: 0.1,
-        srt: 0.2,
-        str: 0.1,
-        stt: 0.2,
+    /// Every field zero: the blank the registry's defaults are written on.
+    pub(crate) const ZERO: MotionModel = MotionModel {
+        srr: 0.0,
+        srt: 0.0,
+        str: 0.0,
+        stt: 0.0,
     };
+}
 
+impl MotionModel {
     /// Scales every coefficient (1.0 = as configured).
     pub fn scaled(&self, k: f64) -> MotionModel {
         MotionModel {
@@ -75,7 +78,7 @@ mod tests {
     #[test]
     fn no_motion_means_no_noise_and_spread_grows_with_motion() {
         let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(1);
-        let m = MotionModel::GMAPPING;
+        let m = MotionModel::default();
         let p = Pose2::new(1.0, 2.0, 0.5);
         assert_eq!(m.sample(&mut rng, &p, &Pose2::IDENTITY), p);
         let d = Pose2::new(1.0, 0.0, 0.0);

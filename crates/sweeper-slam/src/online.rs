@@ -106,8 +106,15 @@ impl BackEnd {
                 None
             };
             let since = node_pose.map_or(Pose2::IDENTITY, |n| n.between(&pose));
-            self.lc
-                .push(p.time_s, &p.scan, p.laser_offset, p.odom, pose, since, motion);
+            self.lc.push(
+                p.time_s,
+                &p.scan,
+                p.laser_offset,
+                p.odom,
+                pose,
+                since,
+                motion,
+            );
             self.fed_since_node += 1;
             self.pending.pop_front();
             k += 1;
@@ -154,7 +161,8 @@ impl OnlineSlam {
     /// Feeds one odometry pose of the robot at `stamp_s`. Stamps must not
     /// go back in time.
     pub fn push_odometry(&mut self, stamp_s: f64, pose: Pose2) -> Result<(), SlamError> {
-        if !stamp_s.is_finite() || !(pose.x.is_finite() && pose.y.is_finite() && pose.yaw.is_finite())
+        if !stamp_s.is_finite()
+            || !(pose.x.is_finite() && pose.y.is_finite() && pose.yaw.is_finite())
         {
             return Err(SlamError::Input(format!(
                 "odometry at {stamp_s}: not a finite stamp and pose"
@@ -195,7 +203,9 @@ impl OnlineSlam {
     /// [`OnlineSlam::trajectory`]). Needs odometry pushed before it.
     pub fn push_scan(&mut self, stamp_s: f64, scan: &LaserScan) -> Result<Pose2, SlamError> {
         if !stamp_s.is_finite() {
-            return Err(SlamError::Input(format!("scan at {stamp_s}: not a finite stamp")));
+            return Err(SlamError::Input(format!(
+                "scan at {stamp_s}: not a finite stamp"
+            )));
         }
         if let Some(t) = self.last_scan_s {
             if stamp_s < t {
@@ -336,11 +346,17 @@ mod tests {
     fn odometry_is_interpolated_at_the_scan_stamp_and_order_is_enforced() {
         let mut s = OnlineSlam::new(SlamConfig::default(), 1);
         let scan = cast(&ring_world(), &Pose2::new(-4.75, -2.75, 0.0));
-        assert!(s.push_scan(0.0, &scan).is_err(), "a scan before any odometry");
+        assert!(
+            s.push_scan(0.0, &scan).is_err(),
+            "a scan before any odometry"
+        );
         s.push_odometry(0.0, Pose2::new(0.0, 0.0, 0.0)).unwrap();
         s.push_odometry(1.0, Pose2::new(1.0, 0.0, 0.2)).unwrap();
         let p = s.odom_at(0.5).unwrap();
-        assert!((p.x - 0.5).abs() < 0.02 && (p.yaw - 0.1).abs() < 1e-9, "{p:?}");
+        assert!(
+            (p.x - 0.5).abs() < 0.02 && (p.yaw - 0.1).abs() < 1e-9,
+            "{p:?}"
+        );
         assert!(s.push_odometry(0.5, Pose2::IDENTITY).is_err());
         s.push_scan(1.0, &scan).unwrap();
         assert!(s.push_scan(0.9, &scan).is_err());

@@ -77,14 +77,20 @@ pub struct LogOddsModel {
 }
 
 impl Default for LogOddsModel {
+    /// The parameter registry's defaults ([`crate::params::PARAMS`]).
     fn default() -> Self {
-        LogOddsModel {
-            hit: 0.85,
-            miss: -0.41,
-            clamp: 4.6,
-            stop_free_above: f32::INFINITY,
-        }
+        crate::config::SlamConfig::default().log_odds
     }
+}
+
+impl LogOddsModel {
+    /// Every field zero: the blank the registry's defaults are written on.
+    pub(crate) const ZERO: LogOddsModel = LogOddsModel {
+        hit: 0.0,
+        miss: 0.0,
+        clamp: 0.0,
+        stop_free_above: 0.0,
+    };
 }
 
 /// A growable tiled log-odds grid with copy-on-write tiles.

@@ -253,7 +253,11 @@ fn online_api_fed_message_by_message_gives_what_sweeper_slam_writes() {
     assert_eq!(r.trajectory.len(), written.len());
     assert_eq!(returned.len(), written.len());
     for (k, (p, (t, w))) in r.trajectory.poses.iter().zip(&written).enumerate() {
-        assert!((p.time_s - t).abs() < 1e-6, "scan {k}: stamp {} vs {t}", p.time_s);
+        assert!(
+            (p.time_s - t).abs() < 1e-6,
+            "scan {k}: stamp {} vs {t}",
+            p.time_s
+        );
         let d = p.pose.distance(w);
         let dyaw = sweeper_map::normalize_angle(p.pose.yaw - w.yaw).abs();
         assert!(d < 1e-3 && dyaw < 1e-3, "scan {k}: {d} m, {dyaw} rad apart");

@@ -245,5 +245,4 @@ mod tests {
         assert!(p.distance(&truth) < 0.02, "{p:?}");
         assert!(normalize_angle(p.yaw - truth.yaw).abs() < 0.005, "{p:?}");
     }
-
 }

@@ -37,7 +37,12 @@ impl Clone for LikelihoodGrid {
 }
 
 impl LikelihoodGrid {
-    pub(crate) fn build(points: &[(f64, f64)], res: f64, sigma: f64, margin_m: f64) -> Option<Self> {
+    pub(crate) fn build(
+        points: &[(f64, f64)],
+        res: f64,
+        sigma: f64,
+        margin_m: f64,
+    ) -> Option<Self> {
         if points.is_empty() {
             return None;
         }

@@ -49,7 +49,7 @@ pub fn run_recording(
             },
         );
     }
-    Ok(slam.result())
+    Ok(slam.finish())
 }
 
 /// [`run_recording`] on a pool of `threads` workers (None: all cores).

@@ -694,9 +694,17 @@ fn search_closures(
 /// nodes: consecutive query nodes along a revisited stretch mostly pick the
 /// same old stretch, and rebuilding its pyramid each time dominated the
 /// back end's cost. Cleared whenever the graph is re-optimised.
-#[derive(Default, Clone)]
+#[derive(Default)]
 struct SubmapCache {
     entries: Vec<(Vec<usize>, Option<Pyramid>)>,
+}
+
+impl Clone for SubmapCache {
+    /// A copy starts empty: the cache only saves rebuilding pyramids (a
+    /// rebuilt one is the same), and a copied one would double its memory.
+    fn clone(&self) -> Self {
+        SubmapCache::default()
+    }
 }
 
 impl SubmapCache {

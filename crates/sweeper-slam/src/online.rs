@@ -320,6 +320,29 @@ impl OnlineSlam {
         }
     }
 
+    /// [`OnlineSlam::result`] at the end of a run: the back end settles in
+    /// place, and the particles' maps are freed before the final map is
+    /// built (the two need not be held at once).
+    pub fn finish(mut self) -> SlamResult {
+        let stats = self.filter.stats();
+        let map_tiles = self.filter.map_memory();
+        let Some(mut be) = self.stages.as_mut().and_then(|s| s.back_end.take()) else {
+            return self.result();
+        };
+        be.feed(&self.filter, None);
+        drop(self);
+        let r = be.lc.finish();
+        SlamResult {
+            graph_nodes: r.nodes.iter().map(|p| (p.x, p.y)).collect(),
+            graph_closures: r.closures,
+            trajectory: r.trajectory,
+            map: r.map,
+            stats,
+            loop_closure: Some(r.stats),
+            map_tiles,
+        }
+    }
+
     /// The trajectory so far, one pose per scan.
     pub fn trajectory(&self) -> Trajectory {
         match self.settled_back_end() {

@@ -14,8 +14,11 @@ use std::sync::Arc;
 use sweeper_map::{CellState, OccupancyGrid, Pose2};
 
 /// log2 of the tile side in cells.
-pub const TILE_BITS: u32 = 5;
-/// Tile side in cells (32 × 32 cells = 1.6 m at 5 cm).
+pub const TILE_BITS: u32 = 4;
+/// Tile side in cells (16 × 16 cells = 0.8 m at 5 cm). Particles copy a
+/// tile on their first write to it after resampling, and a long beam writes
+/// a few cells of each tile it crosses: smaller tiles copy less (the
+/// 17 480-scan MIT Killian log peaked at 924 MB with 32 × 32).
 pub const TILE: i32 = 1 << TILE_BITS;
 const TILE_MASK: i32 = TILE - 1;
 const TILE_CELLS: usize = (TILE * TILE) as usize;

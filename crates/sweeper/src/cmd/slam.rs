@@ -95,7 +95,16 @@ pub fn run(args: SlamArgs) -> anyhow::Result<()> {
     });
     let cpu0 = cpu_seconds();
     let t0 = Instant::now();
+    // CPU per scan (process CPU between progress calls: the scan's odometry,
+    // filter and back-end work), for the live node's budget at 10 Hz.
+    let mut per_scan_ms: Vec<f64> = Vec::with_capacity(total);
+    let mut last_cpu = cpu0;
     let out = run_recording_threads(&rec, &cfg, args.seed, args.threads, |done, _, p| {
+        let now = cpu_seconds();
+        if let (Some(a), Some(b)) = (last_cpu, now) {
+            per_scan_ms.push(1000.0 * (b - a));
+        }
+        last_cpu = now;
         if let Some(b) = &bar {
             b.set_position(done as u64);
             if done % 10 == 0 {
@@ -174,6 +183,16 @@ pub fn run(args: SlamArgs) -> anyhow::Result<()> {
         rss,
         args.output.display()
     );
+    if !per_scan_ms.is_empty() {
+        per_scan_ms.sort_by(f64::total_cmp);
+        let q = |f: f64| per_scan_ms[((per_scan_ms.len() - 1) as f64 * f).round() as usize];
+        println!(
+            "per scan: {:.1} ms CPU median, {:.1} ms 99th percentile, {:.1} ms max",
+            q(0.5),
+            q(0.99),
+            q(1.0)
+        );
+    }
     if let Some(l) = out.loop_closure {
         println!(
             "loop closure: {} nodes, {} full and {} narrow searches, {} closures accepted, {} kept, {} optimisations, {:.1} s wall",

@@ -1,0 +1,135 @@
+//! The SLAM accuracy table in CI: the full Intel, FR079 and MIT CSAIL logs
+//! at the defaults (seed 1 each), scored with Kümmerle's relation metric
+//! against their complete relation files, with bounds on the mean
+//! translation and rotation errors and on the tail (the worst relation and
+//! the count off by more than 0.5 m). Each bound sits near the value
+//! measured when it was set (mean ≤ measured × 1.25, worst ≤ measured ×
+//! 1.25, count over 0.5 m ≤ measured + 25 %); the README's accuracy table
+//! ("SLAM accuracy", rows "…, this test") gives the same figures. The
+//! library's metric is checked against the testkit's independent oracle on
+//! every log. About 100 s of CPU in all; the three logs run in parallel.
+//! Data: ../shared/data/slam (see its README).
+
+use sweeper_slam::driver::{laser_trajectory, run_recording};
+use sweeper_slam::{evaluate, read_relations, SlamConfig};
+use sweeper_testkit::oracle::relations::relation_errors;
+use sweeper_testkit::shared_data;
+
+/// What a log scored when its bounds were set (seed 1, defaults).
+struct Measured {
+    name: &'static str,
+    trans_mean_m: f64,
+    rot_mean_deg: f64,
+    worst_m: f64,
+    over_half_m: usize,
+}
+
+fn check(m: &Measured) {
+    let (Some(log), Some(rel)) = (
+        shared_data(&format!("slam/{}.clf.gz", m.name)),
+        shared_data(&format!("slam/{}.relations", m.name)),
+    ) else {
+        return;
+    };
+    let rec = sweeper_log::carmen::read_carmen(&log).unwrap();
+    let rels = read_relations(
+        std::io::BufReader::new(std::fs::File::open(&rel).unwrap()),
+        m.name,
+    )
+    .unwrap();
+    let out = run_recording(&rec, &SlamConfig::default(), 1, |_, _, _| {}).unwrap();
+    assert_eq!(out.trajectory.len(), rec.scan_count());
+    // Kümmerle's relations describe the laser pose (the first FLASER triple).
+    let laser = laser_trajectory(&rec, &out.trajectory);
+    let r = evaluate(&laser, &rels, 0.001);
+    assert_eq!(r.used, r.total, "{}: relations without poses", m.name);
+    let worst = r.errors.iter().map(|e| e.trans_m).fold(0.0, f64::max);
+    let over = r.errors.iter().filter(|e| e.trans_m > 0.5).count();
+    eprintln!(
+        "{}: {:.4} ± {:.4} m, {:.3} ± {:.3} deg over {} relations; worst {:.3} m, {} over 0.5 m",
+        m.name, r.trans_m.mean, r.trans_m.std, r.rot_deg.mean, r.rot_deg.std, r.used, worst, over
+    );
+
+    // The oracle: a direct loop over the relations, sharing no code.
+    let o_rel: Vec<(f64, f64, (f64, f64, f64))> = rels
+        .iter()
+        .map(|q| (q.t1, q.t2, (q.delta.x, q.delta.y, q.delta.yaw)))
+        .collect();
+    let o_traj: Vec<(f64, (f64, f64, f64))> = laser
+        .poses
+        .iter()
+        .map(|p| (p.time_s, (p.pose.x, p.pose.y, p.pose.yaw)))
+        .collect();
+    let o = relation_errors(&o_rel, &o_traj, 0.001);
+    assert_eq!(o.missing, 0, "{}", m.name);
+    assert!(
+        (o.mean_trans_m() - r.trans_m.mean).abs() < 1e-9
+            && (o.mean_rot_rad().to_degrees() - r.rot_deg.mean).abs() < 1e-7,
+        "{}: library {} m / {}° against oracle {} m / {}°",
+        m.name,
+        r.trans_m.mean,
+        r.rot_deg.mean,
+        o.mean_trans_m(),
+        o.mean_rot_rad().to_degrees()
+    );
+
+    assert!(
+        r.trans_m.mean <= m.trans_mean_m * 1.25,
+        "{}: mean translation error {:.4} m, measured {:.4} m",
+        m.name,
+        r.trans_m.mean,
+        m.trans_mean_m
+    );
+    assert!(
+        r.rot_deg.mean <= m.rot_mean_deg * 1.25,
+        "{}: mean rotation error {:.3}°, measured {:.3}°",
+        m.name,
+        r.rot_deg.mean,
+        m.rot_mean_deg
+    );
+    assert!(
+        worst <= m.worst_m * 1.25,
+        "{}: worst relation {worst:.3} m, measured {:.3} m",
+        m.name,
+        m.worst_m
+    );
+    assert!(
+        over as f64 <= m.over_half_m as f64 * 1.25,
+        "{}: {over} relations off by more than 0.5 m, measured {}",
+        m.name,
+        m.over_half_m
+    );
+}
+
+#[test]
+fn intel_full_log_at_the_defaults() {
+    check(&Measured {
+        name: "intel",
+        trans_mean_m: 0.0339,
+        rot_mean_deg: 0.455,
+        worst_m: 0.85,
+        over_half_m: 18,
+    });
+}
+
+#[test]
+fn fr079_full_log_at_the_defaults() {
+    check(&Measured {
+        name: "fr079",
+        trans_mean_m: 0.0509,
+        rot_mean_deg: 0.629,
+        worst_m: 0.52,
+        over_half_m: 1,
+    });
+}
+
+#[test]
+fn mit_csail_full_log_at_the_defaults() {
+    check(&Measured {
+        name: "mit-csail",
+        trans_mean_m: 0.0417,
+        rot_mean_deg: 0.484,
+        worst_m: 1.81,
+        over_half_m: 11,
+    });
+}

@@ -243,11 +243,10 @@ impl ParticleFilter {
                 parent: p.traj.take(),
             }));
         }
+        let best = &self.particles[self.best_index()];
+        let pose = best.traj.as_ref().map_or(f.odom, |n| n.pose);
         StepInfo {
-            pose: self.particles[self.best_index()]
-                .traj
-                .as_ref()
-                .map_or(f.odom, |n| n.pose),
+            pose,
             updated,
             resampled,
             n_eff: self.n_eff,
@@ -282,6 +281,22 @@ impl ParticleFilter {
             t.push(s, p);
         }
         t
+    }
+
+    /// The best particle's poses at the last `n` scans, oldest first (fewer
+    /// when fewer were processed).
+    pub fn best_recent(&self, n: usize) -> Vec<Pose2> {
+        let mut poses = Vec::with_capacity(n);
+        let mut node = self.particles[self.best_index()].traj.as_deref();
+        while let Some(t) = node {
+            if poses.len() == n {
+                break;
+            }
+            poses.push(t.pose);
+            node = t.parent.as_deref();
+        }
+        poses.reverse();
+        poses
     }
 
     /// The best particle's map as an occupancy grid (None before any scan).

@@ -14,8 +14,11 @@ use std::sync::Arc;
 use sweeper_map::{CellState, OccupancyGrid, Pose2};
 
 /// log2 of the tile side in cells.
-pub const TILE_BITS: u32 = 5;
-/// Tile side in cells (32 × 32 cells = 1.6 m at 5 cm).
+pub const TILE_BITS: u32 = 4;
+/// Tile side in cells (16 × 16 cells = 0.8 m at 5 cm). Particles copy a
+/// tile on their first write to it after resampling, and a long beam writes
+/// a few cells of each tile it crosses: smaller tiles copy less (the
+/// 17 480-scan MIT Killian log peaked at 924 MB with 32 × 32).
 pub const TILE: i32 = 1 << TILE_BITS;
 const TILE_MASK: i32 = TILE - 1;
 const TILE_CELLS: usize = (TILE * TILE) as usize;
@@ -77,14 +80,20 @@ pub struct LogOddsModel {
 }
 
 impl Default for LogOddsModel {
+    /// The parameter registry's defaults ([`crate::params::PARAMS`]).
     fn default() -> Self {
-        LogOddsModel {
-            hit: 0.85,
-            miss: -0.41,
-            clamp: 4.6,
-            stop_free_above: f32::INFINITY,
-        }
+        crate::config::SlamConfig::default().log_odds
     }
+}
+
+impl LogOddsModel {
+    /// Every field zero: the blank the registry's defaults are written on.
+    pub(crate) const ZERO: LogOddsModel = LogOddsModel {
+        hit: 0.0,
+        miss: 0.0,
+        clamp: 0.0,
+        stop_free_above: 0.0,
+    };
 }
 
 /// A growable tiled log-odds grid with copy-on-write tiles.

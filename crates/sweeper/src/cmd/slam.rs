@@ -1,4 +1,5 @@
-//! `sweeper slam`: build a map from a recorded log with the particle filter.
+//! `sweeper slam`: build a map from a recorded log, fed message by message
+//! through the online SLAM API.
 
 use super::common::{cpu_seconds, peak_rss_mb};
 use std::io::IsTerminal;
@@ -31,7 +32,8 @@ pub struct SlamArgs {
     /// Worker threads across particles (default: all cores)
     #[arg(long)]
     pub threads: Option<usize>,
-    /// Output prefix: writes PREFIX.yaml/.pgm/.png/.tum/.clf
+    /// Output prefix: writes PREFIX.yaml/.pgm/.png/.tum/.clf (and
+    /// PREFIX.graph.png, the pose graph, when loop closure ran)
     #[arg(short = 'o', long = "output", value_name = "OUT_PREFIX")]
     pub output: PathBuf,
 }
@@ -93,11 +95,20 @@ pub fn run(args: SlamArgs) -> anyhow::Result<()> {
     });
     let cpu0 = cpu_seconds();
     let t0 = Instant::now();
-    let out = run_recording_threads(&rec, &cfg, args.seed, args.threads, |done, _, info| {
+    // CPU per scan (process CPU between progress calls: the scan's odometry,
+    // filter and back-end work), for the live node's budget at 10 Hz.
+    let mut per_scan_ms: Vec<f64> = Vec::with_capacity(total);
+    let mut last_cpu = cpu0;
+    let out = run_recording_threads(&rec, &cfg, args.seed, args.threads, |done, _, p| {
+        let now = cpu_seconds();
+        if let (Some(a), Some(b)) = (last_cpu, now) {
+            per_scan_ms.push(1000.0 * (b - a));
+        }
+        last_cpu = now;
         if let Some(b) = &bar {
             b.set_position(done as u64);
             if done % 10 == 0 {
-                b.set_message(format!("N_eff {:.1}", info.n_eff));
+                b.set_message(format!("N_eff {:.1}", p.n_eff));
             }
         }
     })?;
@@ -134,6 +145,23 @@ pub fn run(args: SlamArgs) -> anyhow::Result<()> {
     }
     pic.scale_bar();
     pic.save_png(&png)?;
+    if !out.graph_nodes.is_empty() {
+        // The pose graph beside the map: the optimised trajectory with each
+        // kept loop closure drawn between the two nodes it ties.
+        let graph_png = with_ext(&args.output, "graph.png");
+        let mut g = Picture::from_grid(&map, scale).context("cannot draw the pose graph")?;
+        g.polyline(&pts, colors::ESTIMATE, 1.0);
+        for &(a, b) in &out.graph_closures {
+            if let (Some(p), Some(q)) = (out.graph_nodes.get(a), out.graph_nodes.get(b)) {
+                g.polyline(&[*p, *q], colors::SCAN, 1.0);
+            }
+        }
+        for &(x, y) in &out.graph_nodes {
+            g.disc(x, y, 1.5, colors::GOAL);
+        }
+        g.scale_bar();
+        g.save_png(&graph_png)?;
+    }
     let tum = with_ext(&args.output, "tum");
     write_atomic(&tum, |w| out.trajectory.write_tum(w))
         .with_context(|| format!("{}", tum.display()))?;
@@ -155,8 +183,15 @@ pub fn run(args: SlamArgs) -> anyhow::Result<()> {
         rss,
         args.output.display()
     );
-    if let Some(t) = out.scan_odometry_s {
-        println!("scan-matched odometry: {t:.1} s wall");
+    if !per_scan_ms.is_empty() {
+        per_scan_ms.sort_by(f64::total_cmp);
+        let q = |f: f64| per_scan_ms[((per_scan_ms.len() - 1) as f64 * f).round() as usize];
+        println!(
+            "per scan: {:.1} ms CPU median, {:.1} ms 99th percentile, {:.1} ms max",
+            q(0.5),
+            q(0.99),
+            q(1.0)
+        );
     }
     if let Some(l) = out.loop_closure {
         println!(

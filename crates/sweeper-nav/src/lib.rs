@@ -1,0 +1,29 @@
+//! sweeper-nav: the robot's own software.
+//!
+//! It sees only what a real robot sees — odometry, range scans
+//! ([`sweeper_sense::LaserScan`]: the Kinect's 57° pseudo-scan or a lidar),
+//! the bumper and the saved map ([`sweeper_map::OccupancyGrid`]) — never the
+//! simulator's world or true pose, so the same code drives a real Kobuki.
+//!
+//! - [`controller`]: Regulated Pure Pursuit as Nav2 ships it, within the
+//!   Kobuki's limits, with the cross-track error measured.
+//! - [`costmap`]: the global costmap (saved map + obstacles seen since,
+//!   inflated) and the rolling local costmap (3 m × 3 m), as costmap_2d.
+//!
+//! Every algorithm takes one `Config` struct whose defaults say where they
+//! come from; errors are [`NavError`].
+
+#![forbid(unsafe_code)]
+
+pub mod command;
+pub mod controller;
+pub mod costmap;
+pub mod error;
+
+pub use command::{VelocityCommand, VelocityLimits};
+pub use controller::{
+    cross_track_error_m, ControlOutput, ControlState, CrossTrackStats, RegulatedPurePursuit,
+    RppConfig,
+};
+pub use costmap::{GlobalCostmap, GlobalCostmapConfig, LocalCostmap, LocalCostmapConfig};
+pub use error::NavError;

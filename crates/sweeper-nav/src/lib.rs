@@ -9,6 +9,8 @@
 //!   Kobuki's limits, with the cross-track error measured.
 //! - [`costmap`]: the global costmap (saved map + obstacles seen since,
 //!   inflated) and the rolling local costmap (3 m × 3 m), as costmap_2d.
+//! - [`localization`]: Monte Carlo localisation as ROS amcl (likelihood
+//!   field, KLD-sampling, odometry motion model).
 //!
 //! Every algorithm takes one `Config` struct whose defaults say where they
 //! come from; errors are [`NavError`].
@@ -19,6 +21,7 @@ pub mod command;
 pub mod controller;
 pub mod costmap;
 pub mod error;
+pub mod localization;
 
 pub use command::{VelocityCommand, VelocityLimits};
 pub use controller::{
@@ -27,3 +30,4 @@ pub use controller::{
 };
 pub use costmap::{GlobalCostmap, GlobalCostmapConfig, LocalCostmap, LocalCostmapConfig};
 pub use error::NavError;
+pub use localization::{Amcl, AmclConfig, PoseEstimate};

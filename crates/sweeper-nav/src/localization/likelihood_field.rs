@@ -1,0 +1,258 @@
+//! AMCL's likelihood-field sensor model (Thrun, Burgard, Fox, "Probabilistic
+//! Robotics", §6.4; amcl's `AMCLLaser::LikelihoodFieldModel`).
+//!
+//! Each beam's endpoint is looked up in a field of distances to the map's
+//! nearest occupied cell (sweeper-map's exact distance transform, capped at
+//! `laser_likelihood_max_dist`); the beam scores
+//! `pz = z_hit · exp(−d²/2σ²) + z_rand / range_max`. The beams combine as
+//! amcl's `likelihood_field_prob` model does, as the product `Π pz` (the
+//! textbook likelihood field), or as its `likelihood_field` model does,
+//! `1 + Σ pz³` (an ad hoc sum that barely tells 0.1 m off from on target:
+//! 22.5 against 25.5 on the conference room's first lidar scan, so the
+//! filter's spread settles near 0.25 m). Beams without a return (+∞, or at/after `range_max`) are
+//! skipped, as amcl skips max-range readings. Endpoints off the map or in
+//! unknown space score as `max_dist` away.
+
+use crate::error::{non_negative, positive, NavError};
+use sweeper_map::distance::distance_transform;
+use sweeper_map::{CellState, OccupancyGrid, Pose2};
+use sweeper_sense::LaserScan;
+
+/// Sensor model parameters: the amcl ROS wiki defaults.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct LikelihoodFieldConfig {
+    /// `laser_z_hit` 0.95.
+    pub z_hit: f64,
+    /// `laser_z_rand` 0.05.
+    pub z_rand: f64,
+    /// `laser_sigma_hit` 0.2 m.
+    pub sigma_hit_m: f64,
+    /// `laser_likelihood_max_dist` 2.0 m.
+    pub max_dist_m: f64,
+    /// `laser_max_beams` 30: beams used per update, evenly spread.
+    pub max_beams: usize,
+    /// How the beams combine. Default [`BeamCombination::Product`] (amcl
+    /// `laser_model_type: likelihood_field_prob`).
+    pub combination: BeamCombination,
+}
+
+/// amcl's two likelihood-field models.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum BeamCombination {
+    /// `likelihood_field_prob`: the product of the beams' pz.
+    Product,
+    /// `likelihood_field`: 1 + Σ pz³.
+    SumOfCubes,
+}
+
+impl Default for LikelihoodFieldConfig {
+    fn default() -> Self {
+        LikelihoodFieldConfig {
+            z_hit: 0.95,
+            z_rand: 0.05,
+            sigma_hit_m: 0.2,
+            max_dist_m: 2.0,
+            max_beams: 30,
+            combination: BeamCombination::Product,
+        }
+    }
+}
+
+impl LikelihoodFieldConfig {
+    pub fn check(&self) -> Result<(), NavError> {
+        non_negative("z_hit", self.z_hit)?;
+        non_negative("z_rand", self.z_rand)?;
+        positive("sigma_hit_m", self.sigma_hit_m)?;
+        positive("max_dist_m", self.max_dist_m)?;
+        if self.max_beams < 2 {
+            return Err(NavError::BadParameter {
+                name: "max_beams",
+                expected: "at least 2",
+                value: self.max_beams as f64,
+            });
+        }
+        Ok(())
+    }
+}
+
+/// The precomputed field over one map.
+#[derive(Debug, Clone)]
+pub struct LikelihoodField {
+    cfg: LikelihoodFieldConfig,
+    width: usize,
+    height: usize,
+    resolution_m: f64,
+    /// Map frame → grid frame (metres, cell (0, 0)'s corner at 0).
+    to_grid: Pose2,
+    /// exp(−d²/2σ²) per cell, d capped at max_dist (unknown: max_dist).
+    gauss: Vec<f32>,
+    /// The same for points off the map.
+    gauss_far: f32,
+}
+
+/// Beam endpoints of one scan in the sensor frame, the ones the model uses.
+#[derive(Debug, Clone, Default)]
+pub struct BeamSet {
+    pub points: Vec<(f64, f64)>,
+    /// z_rand / range_max of the scan.
+    rand_term: f64,
+}
+
+impl LikelihoodField {
+    pub fn new(map: &OccupancyGrid, cfg: LikelihoodFieldConfig) -> Result<Self, NavError> {
+        cfg.check()?;
+        let res = map.resolution_m();
+        let dist = distance_transform(map, |c| c == CellState::Occupied);
+        let two_s2 = 2.0 * cfg.sigma_hit_m * cfg.sigma_hit_m;
+        let g = |d_m: f64| (-(d_m * d_m) / two_s2).exp() as f32;
+        let gauss_far = g(cfg.max_dist_m);
+        let gauss = dist
+            .iter()
+            .zip(map.cells())
+            .map(|(&d, &s)| {
+                if s == CellState::Unknown {
+                    gauss_far
+                } else {
+                    g((f64::from(d) * res).min(cfg.max_dist_m))
+                }
+            })
+            .collect();
+        Ok(LikelihoodField {
+            cfg,
+            width: map.width(),
+            height: map.height(),
+            resolution_m: res,
+            to_grid: map.origin().inverse(),
+            gauss,
+            gauss_far,
+        })
+    }
+
+    pub fn config(&self) -> &LikelihoodFieldConfig {
+        &self.cfg
+    }
+
+    /// Picks up to `max_beams` evenly spread beams with a return and turns
+    /// them into sensor-frame points (amcl's `step = (n − 1)/(max_beams − 1)`).
+    pub fn beams(&self, scan: &LaserScan) -> BeamSet {
+        let n = scan.ranges.len();
+        let mut points = Vec::with_capacity(self.cfg.max_beams);
+        if n > 0 {
+            let used = self.cfg.max_beams.min(n);
+            let step = if used > 1 {
+                (n - 1) as f64 / (used - 1) as f64
+            } else {
+                0.0
+            };
+            for k in 0..used {
+                let i = ((k as f64 * step).round() as usize).min(n - 1);
+                if scan.is_hit(i) {
+                    let r = f64::from(scan.ranges[i]);
+                    let (s, c) = scan.angle(i).sin_cos();
+                    points.push((r * c, r * s));
+                }
+            }
+        }
+        let rand_term = if scan.range_max > 0.0 && scan.range_max.is_finite() {
+            self.cfg.z_rand / scan.range_max
+        } else {
+            0.0
+        };
+        BeamSet { points, rand_term }
+    }
+
+    /// The log of the scan's likelihood for a sensor at `sensor` (map
+    /// frame): Σ ln pz, or ln(1 + Σ pz³).
+    pub fn log_score(&self, sensor: &Pose2, beams: &BeamSet) -> f64 {
+        let g = self.to_grid.compose(sensor);
+        let (s, c) = g.yaw.sin_cos();
+        let inv = 1.0 / self.resolution_m;
+        let (w, h) = (self.width as i64, self.height as i64);
+        let z_hit = self.cfg.z_hit;
+        let product = self.cfg.combination == BeamCombination::Product;
+        let mut p = if product { 0.0 } else { 1.0 };
+        for &(bx, by) in &beams.points {
+            let gx = ((g.x + c * bx - s * by) * inv).floor() as i64;
+            let gy = ((g.y + s * bx + c * by) * inv).floor() as i64;
+            let gauss = if gx >= 0 && gy >= 0 && gx < w && gy < h {
+                self.gauss[(gy * w + gx) as usize]
+            } else {
+                self.gauss_far
+            };
+            let pz = z_hit * f64::from(gauss) + beams.rand_term;
+            p += if product {
+                pz.max(1e-300).ln()
+            } else {
+                pz * pz * pz
+            };
+        }
+        if product {
+            p
+        } else {
+            p.ln()
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use sweeper_map::GridCell;
+
+    #[test]
+    fn scores_peak_where_the_beams_meet_the_wall() {
+        let mut g = OccupancyGrid::new(60, 60, 0.05, Pose2::IDENTITY, CellState::Free).unwrap();
+        for row in 0..60 {
+            g.set(GridCell { col: 50, row }, CellState::Occupied);
+        }
+        let cfg = LikelihoodFieldConfig {
+            combination: BeamCombination::SumOfCubes,
+            ..LikelihoodFieldConfig::default()
+        };
+        let field = LikelihoodField::new(&g, cfg).unwrap();
+        let product = LikelihoodField::new(&g, LikelihoodFieldConfig::default()).unwrap();
+        // A sensor at x = 1.0 facing the wall (centre x 2.525): 1.525 m.
+        let scan = LaserScan {
+            angle_min: -0.2,
+            angle_max: 0.2,
+            angle_increment: 0.1,
+            range_min: 0.1,
+            range_max: 6.0,
+            ranges: (0..5)
+                .map(|i| (1.525 / (-0.2 + 0.1 * i as f64).cos()) as f32)
+                .collect(),
+        };
+        let beams = field.beams(&scan);
+        assert_eq!(beams.points.len(), 5);
+        let at = |x: f64| field.log_score(&Pose2::new(x, 1.5, 0.0), &beams).exp();
+        assert!(at(1.0) > at(1.1) && at(1.0) > at(0.9));
+        assert!(at(1.1) > at(1.4));
+        // Perfect: 1 + 5·(0.95 + 0.05/6)³.
+        let best = 1.0 + 5.0 * (0.95f64 + 0.05 / 6.0).powi(3);
+        assert!((at(1.0) - best).abs() < 0.05, "{} vs {best}", at(1.0));
+        // Off the map: every beam scores as max_dist away.
+        let far = at(100.0);
+        assert!(far < 1.01);
+        // The product: 5 · ln(0.95 + 0.05/6) on target, far sharper off it.
+        let lp = |x: f64| product.log_score(&Pose2::new(x, 1.5, 0.0), &beams);
+        assert!((lp(1.0) - 5.0 * (0.95f64 + 0.05 / 6.0).ln()).abs() < 0.05);
+        assert!(lp(1.0) - lp(1.1) > (at(1.0) / at(1.1)).ln());
+    }
+
+    #[test]
+    fn keeps_at_most_max_beams_and_skips_no_returns() {
+        let g = OccupancyGrid::new(10, 10, 0.05, Pose2::IDENTITY, CellState::Free).unwrap();
+        let field = LikelihoodField::new(&g, LikelihoodFieldConfig::default()).unwrap();
+        let mut ranges = vec![2.0f32; 640];
+        ranges[0] = f32::INFINITY;
+        let scan = LaserScan {
+            angle_min: -0.5,
+            angle_max: 0.5,
+            angle_increment: 1.0 / 639.0,
+            range_min: 0.8,
+            range_max: 6.0,
+            ranges,
+        };
+        assert_eq!(field.beams(&scan).points.len(), 29);
+    }
+}

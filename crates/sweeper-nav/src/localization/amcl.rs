@@ -13,7 +13,7 @@
 //! cluster of occupied bins, as amcl publishes; between updates the pose
 //! follows the odometry (amcl's map → odom correction).
 
-use super::likelihood_field::{LikelihoodField, LikelihoodFieldConfig};
+use super::likelihood_field::{BeamCombination, LikelihoodField, LikelihoodFieldConfig};
 use super::motion_model::{OdometryIncrement, OdometryMotionConfig};
 use crate::error::{non_negative, positive, NavError};
 use rand::seq::SliceRandom;
@@ -140,6 +140,8 @@ pub struct Amcl {
     map_from_odom: Pose2,
     estimate: PoseEstimate,
     updates: usize,
+    /// Beam values per particle (reused buffer).
+    values: Vec<f32>,
 }
 
 impl Amcl {
@@ -173,6 +175,7 @@ impl Amcl {
                 particles: 0,
             },
             updates: 0,
+            values: Vec::new(),
         };
         amcl.set_pose(initial, odom);
         Ok(amcl)
@@ -276,13 +279,69 @@ impl Amcl {
         self.map_from_odom = self.estimate.pose.compose(&odom.inverse());
     }
 
-    /// Multiplies each weight by the scan's likelihood and normalises.
+    /// Multiplies each weight by the scan's likelihood (with amcl's beam
+    /// skipping when configured) and normalises.
     pub(crate) fn weigh(&mut self, scan: &LaserScan, sensor_offset: &Pose2) {
         let beams = self.field.beams(scan);
+        let m = beams.points.len();
+        let n = self.particles.len();
+        let mut values = std::mem::take(&mut self.values);
+        values.clear();
+        values.resize(n * m, 0.0);
+        if m > 0 {
+            for (p, out) in self.particles.iter().zip(values.chunks_mut(m)) {
+                self.field
+                    .beam_values(&p.pose.compose(sensor_offset), &beams, out);
+            }
+        }
+        let sensor = self.field.config();
+        // Beam skipping judges beams against the particles' consensus, which
+        // only means something once they agree where the robot is (spread
+        // below half the skip distance); a filter still converging (or
+        // lost) uses every beam. The Kinect's recovery from 0.5 m / 20°
+        // diverged with skipping from the start.
+        let confident = self.estimate.std_xy_m < 0.5 * sensor.beam_skip_distance_m;
+        let mask = if sensor.do_beamskip
+            && sensor.combination == BeamCombination::Product
+            && m > 0
+            && confident
+        {
+            let near = self.field.skip_value();
+            let mut agree = vec![0usize; m];
+            for row in values.chunks(m) {
+                for (a, &g) in agree.iter_mut().zip(row) {
+                    *a += usize::from(g > near);
+                }
+            }
+            let keep: Vec<bool> = agree
+                .iter()
+                .map(|&a| a as f64 / n as f64 > sensor.beam_skip_threshold)
+                .collect();
+            let skipped = keep.iter().filter(|&&k| !k).count();
+            if skipped as f64 / m as f64 >= sensor.beam_skip_error_threshold {
+                // Nearly every beam disagrees with a confident filter: what
+                // the map lacks fills the view. amcl would use every beam
+                // (that made the estimate jump 0.5 rad in front of a box);
+                // this update keeps the motion prediction only.
+                self.values = values;
+                return;
+            }
+            Some(keep)
+        } else {
+            None
+        };
         let log_w: Vec<f64> = self
             .particles
             .iter()
-            .map(|p| p.weight.ln() + self.field.log_score(&p.pose.compose(sensor_offset), &beams))
+            .enumerate()
+            .map(|(j, p)| {
+                let row = if m > 0 {
+                    &values[j * m..(j + 1) * m]
+                } else {
+                    &[][..]
+                };
+                p.weight.ln() + self.field.combine(row, mask.as_deref(), &beams)
+            })
             .collect();
         for (p, w) in self
             .particles
@@ -291,6 +350,7 @@ impl Amcl {
         {
             p.weight = w;
         }
+        self.values = values;
     }
 
     /// KLD-adaptive low-variance resampling: passes of the low-variance

@@ -18,12 +18,15 @@ use sweeper_map::distance::distance_transform;
 use sweeper_map::{CellState, OccupancyGrid, Pose2};
 use sweeper_sense::LaserScan;
 
-/// Sensor model parameters: the amcl ROS wiki defaults.
+/// Sensor model parameters: the amcl ROS wiki defaults, except the mix of
+/// hits and random readings, which is Nav2 amcl's.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct LikelihoodFieldConfig {
-    /// `laser_z_hit` 0.95.
+    /// `laser_z_hit`: Nav2 amcl 0.5 (the ROS 1 wiki's 0.95 with the
+    /// product model lets a few beams on an unmapped box outvote the rest:
+    /// the estimate jumped 1 m in front of one in the navigator's tests).
     pub z_hit: f64,
-    /// `laser_z_rand` 0.05.
+    /// `laser_z_rand`: Nav2 amcl 0.5 (ROS 1 wiki 0.05).
     pub z_rand: f64,
     /// `laser_sigma_hit` 0.2 m.
     pub sigma_hit_m: f64,
@@ -34,6 +37,22 @@ pub struct LikelihoodFieldConfig {
     /// How the beams combine. Default [`BeamCombination::Product`] (amcl
     /// `laser_model_type: likelihood_field_prob`).
     pub combination: BeamCombination,
+    /// amcl's beam skipping (`do_beamskip`, product model only): a beam is
+    /// left out of an update when fewer than `beam_skip_threshold` of the
+    /// particles put its endpoint within `beam_skip_distance_m` of a mapped
+    /// obstacle — it most likely hit something the map lacks. When more
+    /// than `beam_skip_error_threshold` of the beams would go, amcl uses
+    /// them all; [`crate::Amcl`] skips that scan instead (see there).
+    /// amcl's default is off; on here,
+    /// because a box the map lacks fills much of the Kinect's 57° view
+    /// (the estimate jumped 1.2 m at the first update in front of one).
+    pub do_beamskip: bool,
+    /// amcl `beam_skip_distance` 0.5 m.
+    pub beam_skip_distance_m: f64,
+    /// amcl `beam_skip_threshold` 0.3.
+    pub beam_skip_threshold: f64,
+    /// amcl `beam_skip_error_threshold` 0.9.
+    pub beam_skip_error_threshold: f64,
 }
 
 /// amcl's two likelihood-field models.
@@ -48,12 +67,16 @@ pub enum BeamCombination {
 impl Default for LikelihoodFieldConfig {
     fn default() -> Self {
         LikelihoodFieldConfig {
-            z_hit: 0.95,
-            z_rand: 0.05,
+            z_hit: 0.5,
+            z_rand: 0.5,
             sigma_hit_m: 0.2,
             max_dist_m: 2.0,
             max_beams: 30,
             combination: BeamCombination::Product,
+            do_beamskip: true,
+            beam_skip_distance_m: 0.5,
+            beam_skip_threshold: 0.3,
+            beam_skip_error_threshold: 0.9,
         }
     }
 }
@@ -64,6 +87,9 @@ impl LikelihoodFieldConfig {
         non_negative("z_rand", self.z_rand)?;
         positive("sigma_hit_m", self.sigma_hit_m)?;
         positive("max_dist_m", self.max_dist_m)?;
+        non_negative("beam_skip_distance_m", self.beam_skip_distance_m)?;
+        non_negative("beam_skip_threshold", self.beam_skip_threshold)?;
+        non_negative("beam_skip_error_threshold", self.beam_skip_error_threshold)?;
         if self.max_beams < 2 {
             return Err(NavError::BadParameter {
                 name: "max_beams",
@@ -161,8 +187,57 @@ impl LikelihoodField {
         BeamSet { points, rand_term }
     }
 
+    /// exp(−d²/2σ²) of each beam's endpoint for a sensor at `sensor` (map
+    /// frame), into `out` (one value per beam).
+    pub fn beam_values(&self, sensor: &Pose2, beams: &BeamSet, out: &mut [f32]) {
+        let g = self.to_grid.compose(sensor);
+        let (s, c) = g.yaw.sin_cos();
+        let inv = 1.0 / self.resolution_m;
+        let (w, h) = (self.width as i64, self.height as i64);
+        for (o, &(bx, by)) in out.iter_mut().zip(&beams.points) {
+            let gx = ((g.x + c * bx - s * by) * inv).floor() as i64;
+            let gy = ((g.y + s * bx + c * by) * inv).floor() as i64;
+            *o = if gx >= 0 && gy >= 0 && gx < w && gy < h {
+                self.gauss[(gy * w + gx) as usize]
+            } else {
+                self.gauss_far
+            };
+        }
+    }
+
+    /// The value of [`Self::beam_values`] below which an endpoint is
+    /// farther than `beam_skip_distance_m` from the map's obstacles.
+    pub fn skip_value(&self) -> f32 {
+        let d = self.cfg.beam_skip_distance_m;
+        (-(d * d) / (2.0 * self.cfg.sigma_hit_m * self.cfg.sigma_hit_m)).exp() as f32
+    }
+
+    /// The log-likelihood from beam values, using the beams whose `mask`
+    /// entry is true (all without a mask).
+    pub fn combine(&self, values: &[f32], mask: Option<&[bool]>, beams: &BeamSet) -> f64 {
+        let z_hit = self.cfg.z_hit;
+        let pz = |g: f32| z_hit * f64::from(g) + beams.rand_term;
+        let used = |i: usize| mask.is_none_or(|m| m[i]);
+        match self.cfg.combination {
+            BeamCombination::Product => values
+                .iter()
+                .enumerate()
+                .filter(|&(i, _)| used(i))
+                .map(|(_, &g)| pz(g).max(1e-300).ln())
+                .sum(),
+            BeamCombination::SumOfCubes => (1.0
+                + values
+                    .iter()
+                    .enumerate()
+                    .filter(|&(i, _)| used(i))
+                    .map(|(_, &g)| pz(g).powi(3))
+                    .sum::<f64>())
+            .ln(),
+        }
+    }
+
     /// The log of the scan's likelihood for a sensor at `sensor` (map
-    /// frame): Σ ln pz, or ln(1 + Σ pz³).
+    /// frame), every beam used: Σ ln pz, or ln(1 + Σ pz³).
     pub fn log_score(&self, sensor: &Pose2, beams: &BeamSet) -> f64 {
         let g = self.to_grid.compose(sensor);
         let (s, c) = g.yaw.sin_cos();
@@ -205,12 +280,17 @@ mod tests {
         for row in 0..60 {
             g.set(GridCell { col: 50, row }, CellState::Occupied);
         }
-        let cfg = LikelihoodFieldConfig {
-            combination: BeamCombination::SumOfCubes,
+        let wiki = LikelihoodFieldConfig {
+            z_hit: 0.95,
+            z_rand: 0.05,
             ..LikelihoodFieldConfig::default()
         };
+        let cfg = LikelihoodFieldConfig {
+            combination: BeamCombination::SumOfCubes,
+            ..wiki
+        };
         let field = LikelihoodField::new(&g, cfg).unwrap();
-        let product = LikelihoodField::new(&g, LikelihoodFieldConfig::default()).unwrap();
+        let product = LikelihoodField::new(&g, wiki).unwrap();
         // A sensor at x = 1.0 facing the wall (centre x 2.525): 1.525 m.
         let scan = LaserScan {
             angle_min: -0.2,

@@ -16,8 +16,8 @@ use super::ScanObservationConfig;
 use crate::error::{non_negative, NavError};
 use sweeper_map::costmap::{Costmap, CostmapConfig};
 use sweeper_map::distance::distance_transform;
+use sweeper_map::grid_algo::bresenham;
 use sweeper_map::{CellState, GridCell, OccupancyGrid};
-use sweeper_slam::tiled_map::bresenham;
 
 /// Global costmap parameters.
 #[derive(Debug, Clone, Copy, PartialEq)]

@@ -13,8 +13,8 @@ use super::observe::ObstacleObservation;
 use super::ScanObservationConfig;
 use crate::error::{positive, NavError};
 use sweeper_map::costmap::{Costmap, CostmapConfig};
+use sweeper_map::grid_algo::bresenham;
 use sweeper_map::{CellState, OccupancyGrid, Pose2};
-use sweeper_slam::tiled_map::bresenham;
 
 /// Local costmap parameters.
 #[derive(Debug, Clone, Copy, PartialEq)]

@@ -285,13 +285,21 @@ impl Amcl {
         let beams = self.field.beams(scan);
         let m = beams.points.len();
         let n = self.particles.len();
+        let product = self.field.config().combination == BeamCombination::Product;
+        if product {
+            self.field.prepare_log_table(&beams);
+        }
         let mut values = std::mem::take(&mut self.values);
         values.clear();
         values.resize(n * m, 0.0);
         if m > 0 {
             for (p, out) in self.particles.iter().zip(values.chunks_mut(m)) {
-                self.field
-                    .beam_values(&p.pose.compose(sensor_offset), &beams, out);
+                let sensor = p.pose.compose(sensor_offset);
+                if product {
+                    self.field.beam_log_values(&sensor, &beams, out);
+                } else {
+                    self.field.beam_values(&sensor, &beams, out);
+                }
             }
         }
         let sensor = self.field.config();
@@ -306,7 +314,7 @@ impl Amcl {
             && m > 0
             && confident
         {
-            let near = self.field.skip_value();
+            let near = self.field.skip_log_value(&beams);
             let mut agree = vec![0usize; m];
             for row in values.chunks(m) {
                 for (a, &g) in agree.iter_mut().zip(row) {
@@ -340,7 +348,20 @@ impl Amcl {
                 } else {
                     &[][..]
                 };
-                p.weight.ln() + self.field.combine(row, mask.as_deref(), &beams)
+                let log_l = if product {
+                    match &mask {
+                        Some(keep) => row
+                            .iter()
+                            .zip(keep)
+                            .filter(|(_, &k)| k)
+                            .map(|(&v, _)| f64::from(v))
+                            .sum::<f64>(),
+                        None => row.iter().map(|&v| f64::from(v)).sum::<f64>(),
+                    }
+                } else {
+                    self.field.combine(row, None, &beams)
+                };
+                p.weight.ln() + log_l
             })
             .collect();
         for (p, w) in self

@@ -114,6 +114,11 @@ pub struct LikelihoodField {
     gauss: Vec<f32>,
     /// The same for points off the map.
     gauss_far: f32,
+    /// ln pz per cell for the scan's `z_rand / range_max` in `log_for`
+    /// (the product model's per-beam term, looked up instead of computed).
+    log_pz: Vec<f32>,
+    log_pz_far: f32,
+    log_for: f64,
 }
 
 /// Beam endpoints of one scan in the sensor frame, the ones the model uses.
@@ -151,7 +156,52 @@ impl LikelihoodField {
             to_grid: map.origin().inverse(),
             gauss,
             gauss_far,
+            log_pz: Vec::new(),
+            log_pz_far: 0.0,
+            log_for: f64::NAN,
         })
+    }
+
+    /// Tabulates ln pz for the beams' random term (once per sensor).
+    pub fn prepare_log_table(&mut self, beams: &BeamSet) {
+        if self.log_for == beams.rand_term {
+            return;
+        }
+        let (z_hit, r) = (self.cfg.z_hit, beams.rand_term);
+        let ln = |g: f32| (z_hit * f64::from(g) + r).max(1e-300).ln() as f32;
+        self.log_pz = self.gauss.iter().map(|&g| ln(g)).collect();
+        self.log_pz_far = ln(self.gauss_far);
+        self.log_for = r;
+    }
+
+    /// ln pz of each beam's endpoint for a sensor at `sensor` (map frame),
+    /// into `out`, from the table of [`Self::prepare_log_table`] (which
+    /// must have been called for these beams).
+    pub fn beam_log_values(&self, sensor: &Pose2, beams: &BeamSet, out: &mut [f32]) {
+        debug_assert_eq!(self.log_for, beams.rand_term);
+        let g = self.to_grid.compose(sensor);
+        let (s, c) = g.yaw.sin_cos();
+        let inv = 1.0 / self.resolution_m;
+        let (w, h) = (self.width as i64, self.height as i64);
+        let (gx0, gy0) = (g.x * inv, g.y * inv);
+        let (cs, sn) = (c * inv, s * inv);
+        for (o, &(bx, by)) in out.iter_mut().zip(&beams.points) {
+            let gx = (gx0 + cs * bx - sn * by).floor() as i64;
+            let gy = (gy0 + sn * bx + cs * by).floor() as i64;
+            *o = if gx >= 0 && gy >= 0 && gx < w && gy < h {
+                self.log_pz[(gy * w + gx) as usize]
+            } else {
+                self.log_pz_far
+            };
+        }
+    }
+
+    /// The ln pz below which an endpoint is farther than
+    /// `beam_skip_distance_m` from the map's obstacles.
+    pub fn skip_log_value(&self, beams: &BeamSet) -> f32 {
+        (self.cfg.z_hit * f64::from(self.skip_value()) + beams.rand_term)
+            .max(1e-300)
+            .ln() as f32
     }
 
     pub fn config(&self) -> &LikelihoodFieldConfig {

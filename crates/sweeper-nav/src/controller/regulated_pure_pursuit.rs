@@ -101,6 +101,12 @@ pub struct RppConfig {
     pub use_collision_detection: bool,
     /// Nav2 `max_allowed_time_to_collision_up_to_carrot` 1.0 s.
     pub max_allowed_time_to_collision_s: f64,
+    /// A projected centre on a cell of at least this cost is a collision.
+    /// Default 253 (inscribed: Nav2's test for a circular footprint); 254
+    /// tests the obstacle cells only, for paths planned right at the
+    /// robot's radius from walls when the localisation error is larger
+    /// than the costmap's cell.
+    pub collision_min_cost: u8,
     /// Control period, s. Nav2 `controller_frequency` 20 Hz.
     pub control_period_s: f64,
     /// The base's limits (Kobuki).
@@ -141,6 +147,7 @@ impl Default for RppConfig {
             max_robot_pose_search_dist_m: 1.5,
             use_collision_detection: true,
             max_allowed_time_to_collision_s: 1.0,
+            collision_min_cost: INSCRIBED,
             control_period_s: 0.05,
             limits: VelocityLimits::default(),
         }
@@ -524,7 +531,8 @@ impl RegulatedPurePursuit {
         let mut t = step_s;
         while t <= horizon_s + 1e-9 {
             let p = arc(pose, cmd, t);
-            if cost_at(cm, p.x, p.y).is_some_and(|c| (INSCRIBED..=254).contains(&c)) {
+            let min = self.cfg.collision_min_cost;
+            if cost_at(cm, p.x, p.y).is_some_and(|c| c >= min && c != NO_INFORMATION) {
                 return true;
             }
             t += step_s;

@@ -12,7 +12,7 @@
 //! a mark changed.
 
 use super::observe::ObstacleObservation;
-use super::ScanObservationConfig;
+use super::{ScanObservationConfig, BUMP, SCAN};
 use crate::error::{non_negative, NavError};
 use sweeper_map::costmap::{Costmap, CostmapConfig};
 use sweeper_map::distance::distance_transform;
@@ -41,9 +41,6 @@ impl Default for GlobalCostmapConfig {
         }
     }
 }
-
-const SCAN: u8 = 1;
-const BUMP: u8 = 2;
 
 /// The saved map with what has been seen since, inflated.
 #[derive(Debug, Clone)]

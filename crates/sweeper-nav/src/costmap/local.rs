@@ -10,7 +10,7 @@
 //! are inflated as the global costmap is.
 
 use super::observe::ObstacleObservation;
-use super::ScanObservationConfig;
+use super::{ScanObservationConfig, BUMP, SCAN};
 use crate::error::{positive, NavError};
 use sweeper_map::costmap::{Costmap, CostmapConfig};
 use sweeper_map::grid_algo::bresenham;
@@ -40,9 +40,6 @@ impl Default for LocalCostmapConfig {
         }
     }
 }
-
-const SCAN: u8 = 1;
-const BUMP: u8 = 2;
 
 /// The rolling window.
 #[derive(Debug, Clone)]

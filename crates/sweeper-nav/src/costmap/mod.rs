@@ -19,6 +19,11 @@ pub use local::{LocalCostmap, LocalCostmapConfig};
 pub use observe::{bumper_points, ObstacleObservation, ScanObservationConfig};
 
 use sweeper_map::costmap::Costmap;
+
+/// Layer flags of a marked cell: seen by a scan (cleared by rays) and hit
+/// by the bumper (kept: rays pass over what only the bumper finds).
+pub(crate) const SCAN: u8 = 1;
+pub(crate) const BUMP: u8 = 2;
 use sweeper_map::GridCell;
 
 /// The cost of the costmap cell holding the world point (x, y), `None`

@@ -1,10 +1,21 @@
 //! The robot's configuration space and the coverable floor.
 //!
-//! Configuration space = free cells whose exact Euclidean distance to the
-//! nearest obstacle exceeds the robot radius, after a morphological closing of
-//! the obstacles, restricted to the 8-connected component of the start (or the
-//! largest component). Coverable floor = that space dilated by the tool radius,
-//! restricted to free cells: exactly what a tool disc can reach.
+//! One definition, used by planning, `eval coverage` and the mission's
+//! scoring alike (issue 15, item 6), on the map as given:
+//!
+//! - a robot centre (a free cell's centre) is *collision-free* when it is
+//!   farther than the robot radius from every obstacle cell's centre (exact
+//!   Euclidean distance transform; unknown counts as obstacle);
+//! - the *configuration space* is the collision-free centres reachable from
+//!   the start (its 4-connected component, or the largest one);
+//! - the *coverable floor* is the free cells whose centre lies within the
+//!   tool radius of some configuration-space centre.
+//!
+//! No closing or smoothing enters the definition. The planner may decompose a
+//! smoothed space ([`Space::smoothed`]: the configuration space after a
+//! morphological closing of the obstacles, which only removes cells), but
+//! the floor that smoothing hides still counts as missed until some pass
+//! (the edge pass, the sweep-up) cleans it.
 
 use crate::config::CoverConfig;
 use crate::error::CoverError;
@@ -29,10 +40,15 @@ pub struct Space {
     pub width: usize,
     pub height: usize,
     pub resolution_m: f64,
-    /// Free cells of the input map (before closing).
+    /// Free cells of the input map.
     pub free: Mask,
-    /// The reachable configuration space (one 8-connected component).
+    /// The reachable configuration space (one 4-connected component), on the
+    /// map as given: every path must stay in it.
     pub cspace: Mask,
+    /// The part of `cspace` that stays collision-free after the obstacles'
+    /// morphological closing ([`CoverConfig::closing_kernel_cells`]): what the
+    /// decomposition sweeps. Equal to `cspace` without closing.
+    pub smoothed: Mask,
     /// Free cells within the tool radius of `cspace`.
     pub coverable: Mask,
     /// Start cell (col, row) inside `cspace`.
@@ -91,21 +107,9 @@ pub fn build_space(
         height: h,
         data: free.data.iter().map(|&f| !f).collect(),
     };
-    let closed = close(&obstacles, cfg.closing_kernel_cells);
-    lap("closing");
-    let d2 = squared_distance_transform(w, h, &closed.data);
-    lap("edt");
     let rc = cfg.robot_radius_m / res;
-    let limit = (rc + EPS_CELLS) * (rc + EPS_CELLS);
-    let all = Mask {
-        width: w,
-        height: h,
-        data: d2
-            .iter()
-            .zip(&closed.data)
-            .map(|(&d, &o)| !o && d as f64 > limit)
-            .collect(),
-    };
+    let all = collision_free(&obstacles, rc);
+    lap("edt");
     let (labels, sizes) = components(&all);
     lap("components");
     if sizes.len() <= 1 {
@@ -148,12 +152,29 @@ pub fn build_space(
     let tc = cfg.tool_radius_m / res;
     let coverable = dilate_disc(&cspace, tc, Some(&free));
     lap("coverable");
+    let smoothed = if cfg.closing_kernel_cells > 1 {
+        let closed = collision_free(&close(&obstacles, cfg.closing_kernel_cells), rc);
+        Mask {
+            width: w,
+            height: h,
+            data: closed
+                .data
+                .iter()
+                .zip(&cspace.data)
+                .map(|(&a, &b)| a && b)
+                .collect(),
+        }
+    } else {
+        cspace.clone()
+    };
+    lap("smoothed");
     Ok(Space {
         width: w,
         height: h,
         resolution_m: res,
         free,
         cspace,
+        smoothed,
         coverable,
         start: start_cell,
         robot_radius_cells: rc,
@@ -161,12 +182,29 @@ pub fn build_space(
     })
 }
 
+/// Cells whose centre is farther than `radius_cells` from the centre of
+/// every set cell of `obstacles` (and not an obstacle themselves).
+pub fn collision_free(obstacles: &Mask, radius_cells: f64) -> Mask {
+    let (w, h) = (obstacles.width, obstacles.height);
+    let d2 = squared_distance_transform(w, h, &obstacles.data);
+    let limit = (radius_cells + EPS_CELLS) * (radius_cells + EPS_CELLS);
+    Mask {
+        width: w,
+        height: h,
+        data: d2
+            .iter()
+            .zip(&obstacles.data)
+            .map(|(&d, &o)| !o && d as f64 > limit)
+            .collect(),
+    }
+}
+
 /// Cells whose centre lies within `radius` cells of a cell of `m`, optionally
 /// restricted to `within`. Stamps discs at the mask's boundary cells only.
 pub fn dilate_disc(m: &Mask, radius: f64, within: Option<&Mask>) -> Mask {
     let (w, h) = (m.width, m.height);
     let mut out = m.clone();
-    let ri = radius.floor() as i64;
+    let ri = (radius + EPS_CELLS).floor() as i64;
     let r2 = radius * radius + EPS_CELLS;
     let mut offsets = Vec::new();
     for dy in -ri..=ri {

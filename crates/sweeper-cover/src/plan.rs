@@ -145,6 +145,7 @@ pub fn plan_coverage(
         resolution_m: sp.resolution_m,
         free: pad(&sp.free),
         cspace: pad(&sp.cspace),
+        smoothed: pad(&sp.smoothed),
         coverable: pad(&sp.coverable),
         start: (sp.start.0 + c0, sp.start.1 + r0),
         robot_radius_cells: sp.robot_radius_cells,
@@ -165,7 +166,7 @@ pub fn plan_coverage(
 /// the robot diameter (the configuration space on two sides of a wall is at
 /// least that far apart, so no field leaks through), at most 12.
 fn coarse_factor(robot_radius_cells: f64) -> usize {
-    ((2.0 * robot_radius_cells).floor() as usize).clamp(1, 12)
+    ((2.0 * robot_radius_cells + crate::cspace::EPS_CELLS).floor() as usize).clamp(1, 12)
 }
 
 fn plan_on(
@@ -416,15 +417,17 @@ fn prepare(space: &Space, cfg: &CoverConfig, angle: f64) -> Prepared {
     let res = space.resolution_m;
     let rem = angle.rem_euclid(std::f64::consts::FRAC_PI_2);
     let frame = if angle.abs() < 1e-4 {
-        Frame::identity(&space.cspace)
+        Frame::identity(&space.smoothed)
     } else {
         let _ = rem;
-        Frame::new(&space.cspace, angle)
+        Frame::new(&space.smoothed, angle)
     };
-    let rot = frame.resample(&space.cspace);
+    // The decomposition sweeps the smoothed space (fewer ragged critical
+    // points); lanes, links and transits stay in the space as given.
+    let rot = frame.resample(&space.smoothed);
     let spacing = ((2.0 * cfg.tool_radius_m - cfg.overlap_m) / res).max(1.0);
     let min_area = (cfg.min_cell_area_m2 / (res * res)).ceil() as usize;
-    let min_width = (spacing / 2.0).floor() as usize;
+    let min_width = (spacing / 2.0 + crate::cspace::EPS_CELLS).floor() as usize;
     // Small obstacles are islands, not critical points: the sweep sees them
     // filled, the lanes (clipped to the free space) go around them.
     // (Boustrophedon only: spiral rings trace a cell's outer border.)

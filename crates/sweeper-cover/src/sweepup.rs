@@ -26,7 +26,7 @@ pub fn sweep_up_targets(space: &Space, path: &[Pt]) -> Vec<(usize, usize)> {
     let mut todo: Vec<bool> = (0..w * h)
         .map(|i| space.coverable.data[i] && passes[i] == 0)
         .collect();
-    let ri = rt.floor() as i64;
+    let ri = (rt + EPS_CELLS).floor() as i64;
     let r2 = rt * rt + EPS_CELLS;
     let mut disc = Vec::new();
     for dy in -ri..=ri {

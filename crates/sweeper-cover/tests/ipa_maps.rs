@@ -3,6 +3,8 @@
 //! coverage ≥ 0.99 of the coverable floor and every segment collision-free,
 //! checked here by brute force, independently of the planner's own checks.
 
+mod oracle;
+
 use std::path::{Path, PathBuf};
 use sweeper_cover::{plan_coverage, CoverConfig};
 use sweeper_map::io::{load_map, LoadOptions};
@@ -86,6 +88,15 @@ fn check_map(dir: &Path, name: &str) {
         m.cells, m.coverage, m.repeat_fraction, m.overlap_ratio, m.path_length_m, m.turns, m.compute_ms
     );
     let pts: Vec<(f64, f64)> = plan.poses.iter().map(|p| (p.x, p.y)).collect();
+    let o = oracle::score(&grid, &pts, cfg.robot_radius_m, cfg.tool_radius_m);
+    eprintln!(
+        "    oracle: coverage {:.4} of {} cells, {} segments within the robot radius of an obstacle",
+        o.coverage, o.coverable, o.colliding_segments
+    );
+    eprintln!(
+        "    library coverable {} cells",
+        plan.space.coverable.count()
+    );
     if let Some(s) = first_collision(&grid, &pts, cfg.robot_radius_m) {
         panic!(
             "{name}: segment {s} {:?} -> {:?} ({:?}) collides",

@@ -43,6 +43,12 @@ pub struct CoverConfig {
     /// Visit coverable pockets the lanes missed in a final sweep-up pass.
     /// Default true (needed for ≥ 99 % coverage near ragged walls).
     pub sweep_up: bool,
+    /// Follow every wall the configuration space touches (outer walls and
+    /// each piece of furniture) once, as robot vacuums' edge-cleaning mode
+    /// does (e.g. iRobot Roomba's wall following, Jones 2006 "Robots at the
+    /// tipping point", IEEE RAM 13(1)), so the strip along walls is cleaned
+    /// without many short sweep-up detours. Default true.
+    pub edge_pass: bool,
     /// Treat small obstacles as islands the lanes go around instead of
     /// critical points that split cells: holes of the configuration space no
     /// wider than 2 × robot radius + the lane spacing (an obstacle up to one
@@ -69,6 +75,7 @@ impl Default for CoverConfig {
             pattern: Pattern::Boustrophedon,
             try_perpendicular: true,
             sweep_up: true,
+            edge_pass: true,
             islands: true,
             merge_monotone: true,
             exact_order_max_cells: 11,

@@ -62,8 +62,17 @@ pub fn trace_outer(inside: impl Fn(i64, i64) -> bool, start: (i64, i64)) -> Vec<
 
 /// Douglas–Peucker simplification of an open polyline with tolerance `eps`.
 pub fn simplify(pts: &[(f64, f64)], eps: f64) -> Vec<(f64, f64)> {
+    simplify_indices(pts, eps)
+        .into_iter()
+        .map(|i| pts[i])
+        .collect()
+}
+
+/// Indices (ascending, first and last included) of the points that
+/// Douglas–Peucker simplification with tolerance `eps` keeps.
+pub fn simplify_indices(pts: &[(f64, f64)], eps: f64) -> Vec<usize> {
     if pts.len() <= 2 {
-        return pts.to_vec();
+        return (0..pts.len()).collect();
     }
     let mut keep = vec![false; pts.len()];
     keep[0] = true;
@@ -91,11 +100,7 @@ pub fn simplify(pts: &[(f64, f64)], eps: f64) -> Vec<(f64, f64)> {
             stack.push((best.1, b));
         }
     }
-    pts.iter()
-        .zip(keep)
-        .filter(|(_, k)| *k)
-        .map(|(p, _)| *p)
-        .collect()
+    (0..pts.len()).filter(|&i| keep[i]).collect()
 }
 
 #[cfg(test)]

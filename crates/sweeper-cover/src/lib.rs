@@ -7,7 +7,7 @@
 //! critical points, and cells merge while they stay monotone), lanes per
 //! cell with the outermost ones following the cell's border ([`lanes`]),
 //! cell order with entry corners ([`order`]), planned transits
-//! ([`transit`]), a sweep-up of missed pockets ([`sweepup`]), all joined into
+//! ([`transit`]), an edge pass along every wall ([`edge`]), a sweep-up of missed pockets ([`sweepup`]), all joined into
 //! one collision-free path by [`plan`] (on the free cells' bounding box,
 //! independent stages on two threads). [`metrics`] scores any path (ours or
 //! another planner's).
@@ -16,6 +16,7 @@ pub mod config;
 pub mod contour;
 pub mod cspace;
 pub mod decompose;
+pub mod edge;
 pub mod error;
 pub mod frame;
 pub mod lanes;

@@ -43,6 +43,9 @@ pub fn sweep_passes(path: &[Pt], radius: f64, width: usize, height: usize) -> Ve
     let mut passes = vec![0u16; width * height];
     let mut last = vec![u32::MAX; width * height];
     let r2 = radius * radius + EPS_CELLS;
+    // The radius with its tolerance, for the row range and the band: the
+    // radius itself may sit an ulp below a whole number of cells.
+    let re = r2.sqrt();
     let mut k: u32 = 0;
     let mut segs: Vec<(Pt, Pt)> = path
         .windows(2)
@@ -63,8 +66,8 @@ pub fn sweep_passes(path: &[Pt], radius: f64, width: usize, height: usize) -> Ve
             (1.0, 0.0)
         };
         let (nx, ny) = (-ty, tx);
-        let r0 = ((a.1.min(b.1) - radius - 0.5).ceil()).max(0.0) as i64;
-        let r1 = ((a.1.max(b.1) + radius - 0.5).floor()).min(height as f64 - 1.0) as i64;
+        let r0 = ((a.1.min(b.1) - re - 0.5).ceil()).max(0.0) as i64;
+        let r1 = ((a.1.max(b.1) + re - 0.5).floor()).min(height as f64 - 1.0) as i64;
         for row in r0..=r1 {
             let yc = row as f64 + 0.5;
             let mut lo = f64::INFINITY;
@@ -84,9 +87,7 @@ pub fn sweep_passes(path: &[Pt], radius: f64, width: usize, height: usize) -> Ve
                 let mut ilo = f64::NEG_INFINITY;
                 let mut ihi = f64::INFINITY;
                 let mut ok = true;
-                for (coef, c, mn, mx) in
-                    [(tx, cs, 0.0, len), (nx, cq, -radius - 1e-9, radius + 1e-9)]
-                {
+                for (coef, c, mn, mx) in [(tx, cs, 0.0, len), (nx, cq, -re, re)] {
                     if coef.abs() < 1e-12 {
                         if c < mn || c > mx {
                             ok = false;

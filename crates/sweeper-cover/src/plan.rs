@@ -4,6 +4,7 @@
 use crate::config::{CoverConfig, Pattern};
 use crate::cspace::{build_space, Space};
 use crate::decompose::{decompose, Decomposition};
+use crate::edge::{edge_loops, edge_visits};
 use crate::error::CoverError;
 use crate::frame::Frame;
 use crate::lanes::{cell_lanes, lane_positions, Lane};
@@ -31,6 +32,9 @@ pub enum SegmentKind {
     Transit,
     /// Out-and-back detour of the sweep-up pass.
     SweepUp,
+    /// Following a wall in the edge pass (the way to and from the wall is
+    /// `Transit`).
+    Edge,
 }
 
 /// One cell of the decomposition, in world coordinates.
@@ -194,10 +198,18 @@ fn plan_on(
     lap("space + orientation");
     // Decompose and lay lanes for each sweep direction; finish the plan for
     // the one whose lanes and links promise the shorter path.
+    let lane_space = lane_space(&space, cfg);
     let prepared = if cfg.try_perpendicular {
         let (p0, p1) = std::thread::scope(|sc| {
-            let h = sc.spawn(|| prepare(&space, cfg, orientation + std::f64::consts::FRAC_PI_2));
-            let p0 = prepare(&space, cfg, orientation);
+            let h = sc.spawn(|| {
+                prepare(
+                    &space,
+                    &lane_space,
+                    cfg,
+                    orientation + std::f64::consts::FRAC_PI_2,
+                )
+            });
+            let p0 = prepare(&space, &lane_space, cfg, orientation);
             (p0, h.join())
         });
         match p1 {
@@ -205,7 +217,7 @@ fn plan_on(
             _ => p0,
         }
     } else {
-        prepare(&space, cfg, orientation)
+        prepare(&space, &lane_space, cfg, orientation)
     };
     lap("prepare");
     let cand = finish(&space, cfg, prepared);
@@ -413,19 +425,41 @@ struct Prepared {
     estimate: f64,
 }
 
-fn prepare(space: &Space, cfg: &CoverConfig, angle: f64) -> Prepared {
+/// Lane spacing in cells: 2 × tool radius − overlap, at least one cell.
+fn lane_spacing_cells(space: &Space, cfg: &CoverConfig) -> f64 {
+    ((2.0 * cfg.tool_radius_m - cfg.overlap_m) / space.resolution_m).max(1.0)
+}
+
+/// Where lanes are laid: the smoothed space, and with the edge pass that
+/// space less a border one lane spacing wide. The edge pass's tool disc,
+/// centred on the border, cleans one tool radius into the space; lanes one
+/// spacing inside clean the next tool radius, so the band along walls is
+/// not swept twice.
+fn lane_space(space: &Space, cfg: &CoverConfig) -> Mask {
+    if !cfg.edge_pass {
+        return space.smoothed.clone();
+    }
+    let outside = Mask {
+        width: space.width,
+        height: space.height,
+        data: space.smoothed.data.iter().map(|&s| !s).collect(),
+    };
+    crate::cspace::collision_free(&outside, lane_spacing_cells(space, cfg))
+}
+
+fn prepare(space: &Space, lane_space: &Mask, cfg: &CoverConfig, angle: f64) -> Prepared {
     let res = space.resolution_m;
     let rem = angle.rem_euclid(std::f64::consts::FRAC_PI_2);
     let frame = if angle.abs() < 1e-4 {
-        Frame::identity(&space.smoothed)
+        Frame::identity(lane_space)
     } else {
         let _ = rem;
-        Frame::new(&space.smoothed, angle)
+        Frame::new(lane_space, angle)
     };
-    // The decomposition sweeps the smoothed space (fewer ragged critical
-    // points); lanes, links and transits stay in the space as given.
-    let rot = frame.resample(&space.smoothed);
-    let spacing = ((2.0 * cfg.tool_radius_m - cfg.overlap_m) / res).max(1.0);
+    // The decomposition sweeps the lane space (smoothed: fewer ragged
+    // critical points); lanes, links and transits stay in the space as given.
+    let rot = frame.resample(lane_space);
+    let spacing = lane_spacing_cells(space, cfg);
     let min_area = (cfg.min_cell_area_m2 / (res * res)).ceil() as usize;
     let min_width = (spacing / 2.0 + crate::cspace::EPS_CELLS).floor() as usize;
     // Small obstacles are islands, not critical points: the sweep sees them
@@ -603,44 +637,48 @@ fn finish(space: &Space, cfg: &CoverConfig, prepared: Prepared) -> Candidate {
         }
     }
     lap("assemble");
+    if cfg.edge_pass {
+        let loops = edge_loops(&space.cspace);
+        let visits = edge_visits(space, &path, &loops)
+            .into_iter()
+            .map(|v| {
+                let d = v.detour;
+                let mut ex: Vec<(Pt, SegmentKind)> = Vec::new();
+                ex.extend(d.out.iter().map(|&p| (p, SegmentKind::Transit)));
+                ex.extend(v.round.iter().map(|&p| (p, SegmentKind::Edge)));
+                ex.extend(
+                    d.out
+                        .iter()
+                        .rev()
+                        .skip(1)
+                        .map(|&p| (p, SegmentKind::Transit)),
+                );
+                ex.push((d.at, SegmentKind::Transit));
+                (d.seg, d.t, d.at, ex)
+            })
+            .collect();
+        (path, kinds) = splice(path, kinds, visits);
+    }
+    lap("edge pass");
     if cfg.sweep_up {
         let targets = sweep_up_targets(space, &path);
-        let mut ds = detours(space, &path, &targets);
-        ds.sort_by(|x, y| {
-            (x.seg, x.t)
-                .partial_cmp(&(y.seg, y.t))
-                .unwrap_or(std::cmp::Ordering::Equal)
-        });
-        let mut np = Vec::with_capacity(path.len() + ds.len() * 6);
-        let mut nk = Vec::with_capacity(np.capacity());
-        let mut di = 0;
-        for i in 0..path.len() {
-            np.push(path[i]);
-            nk.push(kinds[i]);
-            while di < ds.len() && ds[di].seg == i {
-                let dt = &ds[di];
-                let resume = if i + 1 < kinds.len() {
-                    kinds[i + 1]
-                } else {
-                    SegmentKind::SweepUp
-                };
-                np.push(dt.at);
-                nk.push(resume);
-                for &p in &dt.out {
-                    np.push(p);
-                    nk.push(SegmentKind::SweepUp);
-                }
-                for &p in dt.out.iter().rev().skip(1) {
-                    np.push(p);
-                    nk.push(SegmentKind::SweepUp);
-                }
-                np.push(dt.at);
-                nk.push(SegmentKind::SweepUp);
-                di += 1;
-            }
-        }
-        path = np;
-        kinds = nk;
+        let ds = detours(space, &path, &targets)
+            .into_iter()
+            .map(|d| {
+                let mut ex: Vec<(Pt, SegmentKind)> = Vec::new();
+                ex.extend(d.out.iter().map(|&p| (p, SegmentKind::SweepUp)));
+                ex.extend(
+                    d.out
+                        .iter()
+                        .rev()
+                        .skip(1)
+                        .map(|&p| (p, SegmentKind::SweepUp)),
+                );
+                ex.push((d.at, SegmentKind::SweepUp));
+                (d.seg, d.t, d.at, ex)
+            })
+            .collect();
+        (path, kinds) = splice(path, kinds, ds);
     }
     lap("sweep-up");
     // Drop repeated points.
@@ -660,6 +698,42 @@ fn finish(space: &Space, cfg: &CoverConfig, prepared: Prepared) -> Candidate {
         frame,
         visit_rank,
     }
+}
+
+/// An excursion from the path: leave segment `seg` at parameter `t` (point
+/// `at`), then the points with the kind of the segment arriving at each.
+type Excursion = (usize, f64, Pt, Vec<(Pt, SegmentKind)>);
+
+/// Inserts excursions into the path, in path order; the stretch up to each
+/// departure point keeps the kind of the segment it is part of.
+fn splice(
+    path: Vec<Pt>,
+    kinds: Vec<SegmentKind>,
+    mut items: Vec<Excursion>,
+) -> (Vec<Pt>, Vec<SegmentKind>) {
+    items.sort_by(|x, y| {
+        (x.0, x.1)
+            .partial_cmp(&(y.0, y.1))
+            .unwrap_or(std::cmp::Ordering::Equal)
+    });
+    let extra: usize = items.iter().map(|e| e.3.len() + 1).sum();
+    let mut np = Vec::with_capacity(path.len() + extra);
+    let mut nk = Vec::with_capacity(path.len() + extra);
+    let mut it = items.into_iter().peekable();
+    for i in 0..path.len() {
+        np.push(path[i]);
+        nk.push(kinds[i]);
+        while let Some((_, _, at, ex)) = it.next_if(|e| e.0 == i) {
+            let resume = kinds.get(i + 1).copied().unwrap_or(SegmentKind::SweepUp);
+            np.push(at);
+            nk.push(resume);
+            for (p, k) in ex {
+                np.push(p);
+                nk.push(k);
+            }
+        }
+    }
+    (np, nk)
 }
 
 #[cfg(test)]

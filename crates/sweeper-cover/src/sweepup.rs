@@ -92,7 +92,7 @@ fn moves8() -> [(i64, i64); 8] {
 
 /// Calls `f(cell, segment, t)` for every cell a segment of the path crosses
 /// properly (the crossing's midpoint then lies well inside the cell).
-fn path_cells(path: &[Pt], mut f: impl FnMut(i64, i64, usize, f64)) {
+pub(crate) fn path_cells(path: &[Pt], mut f: impl FnMut(i64, i64, usize, f64)) {
     if path.len() == 1 {
         f(path[0].0.floor() as i64, path[0].1.floor() as i64, 0, 0.0);
     }

@@ -1,7 +1,10 @@
 //! Whole-map coverage on the ipa_coverage_planning test maps (Bormann et al.
 //! ICRA 2018) at ipa's evaluation settings (robot and tool radius 0.3 m):
-//! coverage ≥ 0.99 of the coverable floor and every segment collision-free,
-//! checked here by brute force, independently of the planner's own checks.
+//! coverage ≥ 0.995 of the coverable floor (issue 15, item 6: the map as
+//! given, no smoothing), every segment collision-free, and paths no longer
+//! than ipa's boustrophedon explorer's where ../shared/README.md lists them
+//! — all checked by a brute-force oracle (tests/oracle), independently of the
+//! planner's own metrics.
 
 mod oracle;
 
@@ -21,6 +24,14 @@ const MAPS: [&str; 10] = [
     "office_b",
     "office_c",
     "office_d",
+];
+
+/// ipa_coverage_planning's boustrophedon path lengths (m) measured at its
+/// default parameters (../shared/README.md).
+const PEER_LENGTH_M: [(&str, f64); 3] = [
+    ("lab_ipa", 976.0),
+    ("lab_c_scan", 1033.0),
+    ("Freiburg52_scan", 1042.0),
 ];
 
 fn ipa_dir() -> Option<PathBuf> {
@@ -105,8 +116,26 @@ fn check_map(dir: &Path, name: &str) {
             plan.kinds[s + 1]
         );
     }
+    assert_eq!(o.colliding_segments, 0, "{name}: segments near obstacles");
     assert_eq!(m.segments_in_collision, 0, "{name}");
-    assert!(m.coverage >= 0.99, "{name}: coverage {}", m.coverage);
+    assert!(
+        o.coverage >= 0.995,
+        "{name}: oracle coverage {}",
+        o.coverage
+    );
+    assert!(
+        (m.coverage - o.coverage).abs() < 1e-3,
+        "{name}: planner reports {}, oracle {}",
+        m.coverage,
+        o.coverage
+    );
+    if let Some(&(_, peer)) = PEER_LENGTH_M.iter().find(|(n, _)| *n == name) {
+        assert!(
+            m.path_length_m <= peer,
+            "{name}: {:.1} m, ipa_coverage_planning {peer} m",
+            m.path_length_m
+        );
+    }
 }
 
 #[test]

@@ -6,8 +6,14 @@
 //! - a robot centre (a free cell's centre) is *collision-free* when it is
 //!   farther than the robot radius from every obstacle cell's centre (exact
 //!   Euclidean distance transform; unknown counts as obstacle);
-//! - the *configuration space* is the collision-free centres reachable from
-//!   the start (its 4-connected component, or the largest one);
+//! - the *reachable* centres are those the robot can drive to from the start
+//!   (or from the largest region) without collision: 4-neighbour steps
+//!   between collision-free centres, and diagonal steps where the two
+//!   regions touch only at a corner ([`Portal`]s) and the straight step
+//!   stays farther than the robot radius from every obstacle centre;
+//! - the *configuration space* a plan moves in is the start's 4-connected
+//!   part of that; the parts behind portals are planned on their own and
+//!   joined through the portal;
 //! - the *coverable floor* is the free cells whose centre lies within the
 //!   tool radius of some configuration-space centre.
 //!
@@ -42,20 +48,37 @@ pub struct Space {
     pub resolution_m: f64,
     /// Free cells of the input map.
     pub free: Mask,
-    /// The reachable configuration space (one 4-connected component), on the
-    /// map as given: every path must stay in it.
+    /// The start's configuration space (one 4-connected component), on the
+    /// map as given: every path must stay in it (or cross a portal).
     pub cspace: Mask,
+    /// Every reachable collision-free centre: `cspace` and the components
+    /// behind portals.
+    pub reachable: Mask,
+    /// The diagonal steps that join the components of `reachable`, in the
+    /// order a breadth-first search from `cspace` finds them: each portal's
+    /// `from` lies in `cspace` or behind an earlier portal.
+    pub portals: Vec<Portal>,
     /// The part of `cspace` that stays collision-free after the obstacles'
     /// morphological closing ([`CoverConfig::closing_kernel_cells`]): what the
     /// decomposition sweeps. Equal to `cspace` without closing.
     pub smoothed: Mask,
-    /// Free cells within the tool radius of `cspace`.
+    /// Free cells within the tool radius of `reachable`.
     pub coverable: Mask,
     /// Start cell (col, row) inside `cspace`.
     pub start: (usize, usize),
     /// Robot and tool radius in cells.
     pub robot_radius_cells: f64,
     pub tool_radius_cells: f64,
+}
+
+/// A diagonal step between collision-free centres of two 4-connected
+/// regions that touch only corner to corner (their shared 4-neighbours are
+/// not collision-free), whose straight segment keeps farther than the robot
+/// radius from every obstacle centre: the robot can drive through.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Portal {
+    pub from: (usize, usize),
+    pub to: (usize, usize),
 }
 
 /// Checks radii (and overlap) of a configuration.
@@ -149,8 +172,15 @@ pub fn build_space(
         height: h,
         data: labels.iter().map(|&l| l == keep).collect(),
     };
+    let (reached, portals) = portals_from(&obstacles, &all, &labels, sizes.len(), keep, rc);
+    let reachable = Mask {
+        width: w,
+        height: h,
+        data: labels.iter().map(|&l| reached[l as usize]).collect(),
+    };
+    lap("portals");
     let tc = cfg.tool_radius_m / res;
-    let coverable = dilate_disc(&cspace, tc, Some(&free));
+    let coverable = dilate_disc(&reachable, tc, Some(&free));
     lap("coverable");
     let smoothed = if cfg.closing_kernel_cells > 1 {
         let closed = collision_free(&close(&obstacles, cfg.closing_kernel_cells), rc);
@@ -174,12 +204,109 @@ pub fn build_space(
         resolution_m: res,
         free,
         cspace,
+        reachable,
+        portals,
         smoothed,
         coverable,
         start: start_cell,
         robot_radius_cells: rc,
         tool_radius_cells: tc,
     })
+}
+
+/// The components (labels of `all`) reachable from `start_label` through
+/// portals, and the portals of a breadth-first search over them.
+fn portals_from(
+    obstacles: &Mask,
+    all: &Mask,
+    labels: &[u32],
+    n_labels: usize,
+    start_label: u32,
+    radius_cells: f64,
+) -> (Vec<bool>, Vec<Portal>) {
+    let (w, h) = (all.width, all.height);
+    let mut links: Vec<Vec<Portal>> = vec![Vec::new(); n_labels];
+    for r in 0..h.saturating_sub(1) {
+        for c in 0..w {
+            let a = r * w + c;
+            if !all.data[a] {
+                continue;
+            }
+            for dc in [-1i64, 1] {
+                let c2 = c as i64 + dc;
+                if c2 < 0 || c2 >= w as i64 {
+                    continue;
+                }
+                let c2 = c2 as usize;
+                let b = (r + 1) * w + c2;
+                if !all.data[b] || labels[a] == labels[b] {
+                    continue;
+                }
+                let (pa, pb) = (
+                    (c as f64 + 0.5, r as f64 + 0.5),
+                    (c2 as f64 + 0.5, r as f64 + 1.5),
+                );
+                if segment_is_clear(obstacles, pa, pb, radius_cells) {
+                    let (la, lb) = (labels[a] as usize, labels[b] as usize);
+                    links[la].push(Portal {
+                        from: (c, r),
+                        to: (c2, r + 1),
+                    });
+                    links[lb].push(Portal {
+                        from: (c2, r + 1),
+                        to: (c, r),
+                    });
+                }
+            }
+        }
+    }
+    let mut reached = vec![false; n_labels];
+    reached[start_label as usize] = true;
+    let mut portals = Vec::new();
+    let mut queue = std::collections::VecDeque::from([start_label as usize]);
+    while let Some(l) = queue.pop_front() {
+        for p in &links[l] {
+            let t = labels[p.to.1 * w + p.to.0] as usize;
+            if !reached[t] {
+                reached[t] = true;
+                portals.push(*p);
+                queue.push_back(t);
+            }
+        }
+    }
+    (reached, portals)
+}
+
+/// True when every point of the segment `a`–`b` (continuous cell
+/// coordinates) is farther than `radius_cells` from the centre of every set
+/// cell of `obstacles` (exact point-to-segment distance).
+pub fn segment_is_clear(obstacles: &Mask, a: (f64, f64), b: (f64, f64), radius_cells: f64) -> bool {
+    let limit = (radius_cells + EPS_CELLS) * (radius_cells + EPS_CELLS);
+    let m = radius_cells.ceil() + 1.0;
+    let c0 = (a.0.min(b.0) - m).floor().max(0.0) as usize;
+    let r0 = (a.1.min(b.1) - m).floor().max(0.0) as usize;
+    let c1 = ((a.0.max(b.0) + m).ceil().max(0.0) as usize).min(obstacles.width);
+    let r1 = ((a.1.max(b.1) + m).ceil().max(0.0) as usize).min(obstacles.height);
+    let (dx, dy) = (b.0 - a.0, b.1 - a.1);
+    let l2 = dx * dx + dy * dy;
+    for r in r0..r1 {
+        for c in c0..c1 {
+            if !obstacles.data[r * obstacles.width + c] {
+                continue;
+            }
+            let (px, py) = (c as f64 + 0.5, r as f64 + 0.5);
+            let t = if l2 > 0.0 {
+                (((px - a.0) * dx + (py - a.1) * dy) / l2).clamp(0.0, 1.0)
+            } else {
+                0.0
+            };
+            let (ex, ey) = (a.0 + t * dx - px, a.1 + t * dy - py);
+            if ex * ex + ey * ey <= limit {
+                return false;
+            }
+        }
+    }
+    true
 }
 
 /// Cells whose centre is farther than `radius_cells` from the centre of

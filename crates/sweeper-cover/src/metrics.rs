@@ -13,8 +13,9 @@
 //!   ipa_coverage_planning's evaluation counts them), `total_rotation_rad`
 //!   the sum of all heading changes.
 
-use crate::cspace::{Space, EPS_CELLS};
-use crate::transit::{line_of_sight, Pt};
+use crate::cspace::{segment_is_clear, Space, EPS_CELLS};
+use crate::mask::Mask;
+use crate::transit::Pt;
 use serde::Serialize;
 
 /// Heading change above which a vertex counts as a turn (ipa's evaluation).
@@ -33,8 +34,9 @@ pub struct CoverageMetrics {
     pub compute_ms: f64,
     pub coverable_m2: f64,
     pub covered_m2: f64,
-    /// Segments that leave the reachable configuration space (0 for a
-    /// collision-free path).
+    /// Segments that come within the robot radius of an obstacle cell's
+    /// centre anywhere along them (exact distance; 0 for a collision-free
+    /// path).
     pub segments_in_collision: usize,
 }
 
@@ -185,11 +187,17 @@ pub fn evaluate(space: &Space, path: &[Pt], cells: usize, compute_ms: f64) -> Co
     let a = space.resolution_m * space.resolution_m;
     let len_m = len * space.resolution_m;
     let covered_m2 = covered as f64 * a;
+    let obstacles = Mask {
+        width: space.width,
+        height: space.height,
+        data: space.free.data.iter().map(|&f| !f).collect(),
+    };
+    let rr = space.robot_radius_cells;
     let collisions = path
         .windows(2)
-        .filter(|w| !line_of_sight(&space.cspace, w[0], w[1]))
+        .filter(|w| !segment_is_clear(&obstacles, w[0], w[1], rr))
         .count()
-        + usize::from(path.len() == 1 && !line_of_sight(&space.cspace, path[0], path[0]));
+        + usize::from(path.len() == 1 && !segment_is_clear(&obstacles, path[0], path[0], rr));
     CoverageMetrics {
         coverage: if coverable > 0 {
             cov as f64 / coverable as f64

@@ -119,19 +119,13 @@ pub fn plan_coverage(
     // the whole grid (snapping and errors see the real map).
     let small = c0 <= c1 && (c1 - c0 + 1) * (r1 - r0 + 1) * 10 < w * h * 9;
     if !small || start.is_some_and(|p| !inside(p)) {
-        return plan_on(grid, cfg, start);
+        return plan_on(grid, cfg, start, true);
     }
     let (cw, ch) = (c1 - c0 + 1, r1 - r0 + 1);
-    let (ox, oy) = grid.grid_f_to_world(c0 as f64, r0 as f64);
-    let origin = Pose2::new(ox, oy, grid.origin().yaw);
-    let mut cells = Vec::with_capacity(cw * ch);
-    for r in r0..=r1 {
-        cells.extend_from_slice(&grid.cells()[r * w + c0..=r * w + c1]);
-    }
-    let sub = OccupancyGrid::from_cells(cw, ch, grid.resolution_m(), origin, cells)
-        .map_err(|_| CoverError::NoFreeSpace(cfg.robot_radius_m))?;
+    let sub =
+        crop(grid, (c0, r0), (c1, r1)).map_err(|_| CoverError::NoFreeSpace(cfg.robot_radius_m))?;
     let crop_ms = t0.elapsed().as_secs_f64() * 1e3;
-    let mut plan = plan_on(&sub, cfg, start)?;
+    let mut plan = plan_on(&sub, cfg, start, true)?;
     let t1 = Instant::now();
     // Back to the full grid's cells.
     let pad = |m: &Mask| {
@@ -149,6 +143,15 @@ pub fn plan_coverage(
         resolution_m: sp.resolution_m,
         free: pad(&sp.free),
         cspace: pad(&sp.cspace),
+        reachable: pad(&sp.reachable),
+        portals: sp
+            .portals
+            .iter()
+            .map(|p| crate::cspace::Portal {
+                from: (p.from.0 + c0, p.from.1 + r0),
+                to: (p.to.0 + c0, p.to.1 + r0),
+            })
+            .collect(),
         smoothed: pad(&sp.smoothed),
         coverable: pad(&sp.coverable),
         start: (sp.start.0 + c0, sp.start.1 + r0),
@@ -166,6 +169,29 @@ pub fn plan_coverage(
     Ok(plan)
 }
 
+/// The cells `lo ..= hi` (col, row) of `grid` as a grid of their own, in
+/// the same world frame.
+fn crop(
+    grid: &OccupancyGrid,
+    lo: (usize, usize),
+    hi: (usize, usize),
+) -> Result<OccupancyGrid, sweeper_map::GridError> {
+    let w = grid.width();
+    let (ox, oy) = grid.grid_f_to_world(lo.0 as f64, lo.1 as f64);
+    let origin = Pose2::new(ox, oy, grid.origin().yaw);
+    let mut cells = Vec::with_capacity((hi.0 - lo.0 + 1) * (hi.1 - lo.1 + 1));
+    for r in lo.1..=hi.1 {
+        cells.extend_from_slice(&grid.cells()[r * w + lo.0..=r * w + hi.0]);
+    }
+    OccupancyGrid::from_cells(
+        hi.0 - lo.0 + 1,
+        hi.1 - lo.1 + 1,
+        grid.resolution_m(),
+        origin,
+        cells,
+    )
+}
+
 /// Side (fine cells) of the coarse cells of the transit-cost fields: up to
 /// the robot diameter (the configuration space on two sides of a wall is at
 /// least that far apart, so no field leaks through), at most 12.
@@ -173,10 +199,14 @@ fn coarse_factor(robot_radius_cells: f64) -> usize {
     ((2.0 * robot_radius_cells + crate::cspace::EPS_CELLS).floor() as usize).clamp(1, 12)
 }
 
+/// Plans on `grid` (already cropped). With `through_portals`, the parts of
+/// the reachable space behind portals are planned too (each from its
+/// portal) and joined to the path through their portal.
 fn plan_on(
     grid: &OccupancyGrid,
     cfg: &CoverConfig,
     start: Option<(f64, f64)>,
+    through_portals: bool,
 ) -> Result<CoveragePlan, CoverError> {
     let t0 = Instant::now();
     let start_g = start.map(|(x, y)| grid.world_to_grid_f(x, y));
@@ -220,7 +250,10 @@ fn plan_on(
         prepare(&space, &lane_space, cfg, orientation)
     };
     lap("prepare");
-    let cand = finish(&space, cfg, prepared);
+    let mut cand = finish(&space, cfg, prepared);
+    if through_portals && !space.portals.is_empty() {
+        (cand.path, cand.kinds) = join_portals(grid, cfg, &space, cand.path, cand.kinds)?;
+    }
     let compute_ms = t0.elapsed().as_secs_f64() * 1e3;
     let d = &cand.decomposition;
     let metrics = evaluate(&space, &cand.path, d.cells.len(), compute_ms);
@@ -698,6 +731,116 @@ fn finish(space: &Space, cfg: &CoverConfig, prepared: Prepared) -> Candidate {
         frame,
         visit_rank,
     }
+}
+
+/// Plans each component behind a portal from the portal's far side and
+/// joins it to the path: from the nearest point of the path (or of a
+/// component joined before) to the portal's near side, through it, the
+/// component's own plan, back to the portal and the same way back.
+fn join_portals(
+    grid: &OccupancyGrid,
+    cfg: &CoverConfig,
+    space: &Space,
+    mut path: Vec<Pt>,
+    mut kinds: Vec<SegmentKind>,
+) -> Result<(Vec<Pt>, Vec<SegmentKind>), CoverError> {
+    let centre = |(c, r): (usize, usize)| (c as f64 + 0.5, r as f64 + 0.5);
+    // The space the joins move in: the components planned so far.
+    let mut joined = space.clone();
+    let (w, h) = (space.width, space.height);
+    // Every obstacle centre that matters to a component's cells lies within
+    // the robot radius of them; the crop adds the tool radius, the closing
+    // kernel and a little more.
+    let margin = (space.robot_radius_cells.ceil() + space.tool_radius_cells.ceil()) as usize
+        + cfg.closing_kernel_cells
+        + 3;
+    for portal in &space.portals {
+        let (a, b) = (centre(portal.from), centre(portal.to));
+        // The component behind the portal and its bounding box.
+        let mut comp = vec![portal.to.1 * w + portal.to.0];
+        let mut in_comp = Mask::new(w, h, false);
+        in_comp.data[comp[0]] = true;
+        let mut k = 0;
+        while k < comp.len() {
+            let (x, y) = ((comp[k] % w) as i64, (comp[k] / w) as i64);
+            k += 1;
+            for (dx, dy) in [(1, 0), (-1, 0), (0, 1), (0, -1)] {
+                let (nx, ny) = (x + dx, y + dy);
+                if space.reachable.get(nx, ny) && !in_comp.get(nx, ny) {
+                    let j = ny as usize * w + nx as usize;
+                    in_comp.data[j] = true;
+                    comp.push(j);
+                }
+            }
+        }
+        let (mut lo, mut hi) = ((usize::MAX, usize::MAX), (0, 0));
+        for &i in &comp {
+            lo = (lo.0.min(i % w), lo.1.min(i / w));
+            hi = (hi.0.max(i % w), hi.1.max(i / w));
+        }
+        let lo = (lo.0.saturating_sub(margin), lo.1.saturating_sub(margin));
+        let hi = ((hi.0 + margin).min(w - 1), (hi.1 + margin).min(h - 1));
+        let Ok(sub_grid) = crop(grid, lo, hi) else {
+            continue;
+        };
+        let (wx, wy) = grid.grid_f_to_world(b.0, b.1);
+        let Ok(sub) = plan_on(&sub_grid, cfg, Some((wx, wy)), false) else {
+            continue;
+        };
+        let mut inner: Vec<(Pt, SegmentKind)> = sub
+            .poses
+            .iter()
+            .zip(&sub.kinds)
+            .map(|(p, &k)| {
+                let k = if k == SegmentKind::Start {
+                    SegmentKind::Transit
+                } else {
+                    k
+                };
+                (grid.world_to_grid_f(p.x, p.y), k)
+            })
+            .collect();
+        // Back to the portal inside the component (in the crop's cells).
+        let to_sub = |p: Pt| (p.0 - lo.0 as f64, p.1 - lo.1 as f64);
+        let end = inner.last().map_or(b, |e| e.0);
+        let mut router = Router::new(&sub.space.cspace);
+        if let Some(back) = router.connect(to_sub(end), to_sub(b)) {
+            inner.extend(
+                back.into_iter()
+                    .map(|p| ((p.0 + lo.0 as f64, p.1 + lo.1 as f64), SegmentKind::Transit)),
+            );
+        }
+        let Some(d) = detours(&joined, &path, &[portal.from]).into_iter().next() else {
+            continue;
+        };
+        let mut ex: Vec<(Pt, SegmentKind)> = Vec::new();
+        ex.extend(d.out.iter().map(|&p| (p, SegmentKind::Transit)));
+        ex.push((a, SegmentKind::Transit));
+        ex.push((b, SegmentKind::Transit));
+        ex.extend(inner);
+        ex.push((a, SegmentKind::Transit));
+        ex.extend(
+            d.out
+                .iter()
+                .rev()
+                .skip(1)
+                .map(|&p| (p, SegmentKind::Transit)),
+        );
+        ex.push((d.at, SegmentKind::Transit));
+        (path, kinds) = splice(path, kinds, vec![(d.seg, d.t, d.at, ex)]);
+        for (j, &s) in joined.cspace.data.iter_mut().zip(&in_comp.data) {
+            *j |= s;
+        }
+    }
+    let mut p2 = Vec::with_capacity(path.len());
+    let mut k2 = Vec::with_capacity(path.len());
+    for (p, k) in path.into_iter().zip(kinds) {
+        if p2.last() != Some(&p) {
+            p2.push(p);
+            k2.push(k);
+        }
+    }
+    Ok((p2, k2))
 }
 
 /// An excursion from the path: leave segment `seg` at parameter `t` (point

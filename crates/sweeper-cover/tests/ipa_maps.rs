@@ -9,7 +9,7 @@
 use std::path::{Path, PathBuf};
 use sweeper_cover::{plan_coverage, CoverConfig};
 use sweeper_map::io::{load_map, LoadOptions};
-use sweeper_map::CellState;
+use sweeper_map::{CellState, OccupancyGrid};
 use sweeper_testkit::oracle::collision::colliding_segments;
 use sweeper_testkit::oracle::coverage::{coverage, Start};
 use sweeper_testkit::oracle::Grid;
@@ -39,6 +39,40 @@ fn ipa_dir() -> Option<PathBuf> {
     sweeper_testkit::shared_data("maps/ipa")
 }
 
+/// The map as the oracles take it: plain geometry and a free mask, cropped
+/// to the free cells' bounding box plus a margin wider than the robot
+/// radius (nothing outside can be covered or come within the radius of a
+/// path through free cells; the brute-force oracles cost in proportion to
+/// the area).
+fn plain(grid: &OccupancyGrid, robot_radius_m: f64) -> (Grid, Vec<bool>) {
+    let o = grid.origin();
+    assert_eq!(o.yaw, 0.0, "the oracles take unrotated grids");
+    let (w, h) = (grid.width(), grid.height());
+    let res = grid.resolution_m();
+    let is_free = |i: usize| grid.cells()[i] == CellState::Free;
+    let (mut c0, mut r0, mut c1, mut r1) = (w, h, 0, 0);
+    for i in (0..w * h).filter(|&i| is_free(i)) {
+        c0 = c0.min(i % w);
+        c1 = c1.max(i % w);
+        r0 = r0.min(i / w);
+        r1 = r1.max(i / w);
+    }
+    let m = (robot_radius_m / res).ceil() as usize + 2;
+    let (c0, r0) = (c0.saturating_sub(m), r0.saturating_sub(m));
+    let (c1, r1) = ((c1 + m).min(w - 1), (r1 + m).min(h - 1));
+    let g = Grid {
+        width: c1 - c0 + 1,
+        height: r1 - r0 + 1,
+        resolution_m: res,
+        origin: (o.x + c0 as f64 * res, o.y + r0 as f64 * res),
+    };
+    let mut free = Vec::with_capacity(g.len());
+    for r in r0..=r1 {
+        free.extend((c0..=c1).map(|c| is_free(r * w + c)));
+    }
+    (g, free)
+}
+
 /// Plans on one map and returns what is wrong with the plan (empty: all
 /// checks pass).
 fn check_map(dir: &Path, name: &str) -> Vec<String> {
@@ -52,13 +86,7 @@ fn check_map(dir: &Path, name: &str) -> Vec<String> {
         m.cells, m.coverage, m.repeat_fraction, m.overlap_ratio, m.path_length_m, m.turns, m.compute_ms
     );
     let pts: Vec<(f64, f64)> = plan.poses.iter().map(|p| (p.x, p.y)).collect();
-    let g = Grid {
-        width: grid.width(),
-        height: grid.height(),
-        resolution_m: grid.resolution_m(),
-        origin: (grid.origin().x, grid.origin().y),
-    };
-    let free: Vec<bool> = grid.cells().iter().map(|&c| c == CellState::Free).collect();
+    let (g, free) = plain(&grid, cfg.robot_radius_m);
     let obstacle: Vec<bool> = free.iter().map(|&f| !f).collect();
     let cov = coverage(
         &g,
@@ -83,6 +111,13 @@ fn check_map(dir: &Path, name: &str) -> Vec<String> {
         bad.push(format!(
             "{name}: {} segments leave the configuration space",
             m.segments_in_collision
+        ));
+    }
+    let lib_cells = m.coverable_m2 / (g.resolution_m * g.resolution_m);
+    if (lib_cells - cov.coverable_cells() as f64).abs() > 0.001 * lib_cells {
+        bad.push(format!(
+            "{name}: library counts {lib_cells:.0} coverable cells, oracle {}",
+            cov.coverable_cells()
         ));
     }
     let o = cov.fraction();

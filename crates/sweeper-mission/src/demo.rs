@@ -9,11 +9,14 @@
 //! 3. plan a full-coverage cleaning path on the SLAM map, from where the
 //!    robot stopped;
 //! 4. plan the way back to the start with A* on the inflated SLAM map;
-//! 5. score everything against the simulator's truth ([`crate::eval`]).
+//! 5. with [`DemoConfig::clean`], execute the plan with the robot's own
+//!    software ([`crate::clean`]) and drive back to the start;
+//! 6. score everything against the simulator's truth ([`crate::eval`]).
 //!
 //! [`run`] does the work and returns every product; writing files is the
 //! caller's (the CLI's `sweeper demo`).
 
+use crate::clean::{execute, CleanConfig, CleanRun};
 use crate::eval::{
     colliding_samples, map_agreement, trajectory_error, MapAgreement, TrajectoryError,
 };
@@ -24,6 +27,7 @@ use sweeper_log::Recording;
 use sweeper_map::costmap::{Costmap, CostmapConfig};
 use sweeper_map::render::{colors, Picture};
 use sweeper_map::{OccupancyGrid, Pose2};
+use sweeper_nav::NavigatorConfig;
 use sweeper_plan::{Algorithm, GridPlanner, PlannerConfig};
 use sweeper_sim::record::{record, RecordConfig, Run};
 use sweeper_sim::route::{plan_around, AROUND_OFFSET_M};
@@ -48,6 +52,10 @@ pub struct DemoConfig {
     pub robot: RobotParams,
     /// The particle filter ([`SlamConfig::turtlebot_kinect`]).
     pub slam: SlamConfig,
+    /// Execute the coverage plan in the simulator (true).
+    pub clean: bool,
+    /// How it is executed.
+    pub clean_cfg: CleanConfig,
 }
 
 impl Default for DemoConfig {
@@ -59,6 +67,8 @@ impl Default for DemoConfig {
             disparity_steps: false,
             robot: RobotParams::KOBUKI,
             slam: SlamConfig::turtlebot_kinect(),
+            clean: true,
+            clean_cfg: CleanConfig::default(),
         }
     }
 }
@@ -70,6 +80,8 @@ pub enum Stage {
     Driving,
     /// SLAM on the recording (progress in scans).
     Mapping,
+    /// Executing the coverage plan (progress in plan pieces).
+    Cleaning,
 }
 
 impl Stage {
@@ -78,6 +90,7 @@ impl Stage {
         match self {
             Stage::Driving => "driving",
             Stage::Mapping => "mapping",
+            Stage::Cleaning => "cleaning",
         }
     }
 }
@@ -109,6 +122,8 @@ pub struct DemoRun {
     /// The A* way from the end of the plan back to the lap's start (cell
     /// centres, map frame).
     pub home: Vec<(f64, f64)>,
+    /// The cleaning run, when [`DemoConfig::clean`].
+    pub clean: Option<CleanRun>,
 }
 
 impl DemoRun {
@@ -151,6 +166,22 @@ impl DemoRun {
             coverage_ms: m.compute_ms,
             coverage_samples_colliding_in_true_world: self.colliding_samples,
             return_path_m: self.home_length_m(),
+            robot_radius_m: cfg.robot.body_radius_m,
+            tool_radius_m: cfg.robot.body_radius_m,
+            coverage_planned: m.coverage,
+            coverage_executed: self.clean.as_ref().map(|c| c.coverage_executed),
+            repeat_fraction: self.clean.as_ref().map(|c| c.repeat_fraction),
+            cleaning_driven_m: self.clean.as_ref().map(|c| c.driven_m),
+            cleaning_time_s: self.clean.as_ref().map(|c| c.cleaning_time_s),
+            collisions: self.clean.as_ref().map(|c| c.collisions),
+            bumps: self.clean.as_ref().map(|c| c.bumps),
+            localisation_rmse_m: self.clean.as_ref().map(|c| c.localisation_rmse_m),
+            localisation_max_error_m: self.clean.as_ref().map(|c| c.localisation_max_error_m),
+            cross_track_rmse_m: self.clean.as_ref().map(|c| c.cross_track_rmse_m),
+            status: self
+                .clean
+                .as_ref()
+                .map_or_else(|| "not cleaned".to_string(), |c| c.status.clone()),
         }
     }
 
@@ -232,6 +263,22 @@ pub struct DemoSummary {
     pub coverage_ms: f64,
     pub coverage_samples_colliding_in_true_world: usize,
     pub return_path_m: f64,
+    pub robot_radius_m: f64,
+    pub tool_radius_m: f64,
+    /// The plan's coverage of the SLAM map's coverable floor.
+    pub coverage_planned: f64,
+    /// The cleaning run's true trajectory over the true world's coverable
+    /// floor (None without a cleaning run; so are the keys below).
+    pub coverage_executed: Option<f64>,
+    pub repeat_fraction: Option<f64>,
+    pub cleaning_driven_m: Option<f64>,
+    pub cleaning_time_s: Option<f64>,
+    pub collisions: Option<usize>,
+    pub bumps: Option<usize>,
+    pub localisation_rmse_m: Option<f64>,
+    pub localisation_max_error_m: Option<f64>,
+    pub cross_track_rmse_m: Option<f64>,
+    pub status: String,
 }
 
 /// Runs the demo in `world`. `progress(stage, done, total)` is called with
@@ -266,7 +313,7 @@ pub fn run(
     let lap = record(
         world.clone(),
         route,
-        sim_cfg,
+        sim_cfg.clone(),
         &RecordConfig::default(),
         |f| progress(Stage::Driving, (f * 1000.0) as u64, 1000),
     )?;
@@ -332,6 +379,33 @@ pub fn run(
     let start_pose = lap.truth.first().map(|t| t.1).unwrap_or_default();
     let home = plan_home(&mut planner, &map, end, start_pose)?;
 
+    // 5. Clean: the robot's software executes the plan in the true world,
+    // from where the lap ended, and drives back to where mapping started.
+    let clean = if cfg.clean {
+        let last_true = lap.truth.last().map(|t| t.1).unwrap_or_default();
+        let home_estimate = estimate.first().map(|p| p.1).unwrap_or(start_pose);
+        let sim_cfg = SimConfig {
+            seed: cfg.seed.wrapping_add(1),
+            ..sim_cfg.clone()
+        };
+        progress(Stage::Cleaning, 0, 1);
+        let run = execute(
+            world,
+            &map,
+            &plan,
+            sim_cfg,
+            NavigatorConfig::default(),
+            last_true,
+            plan_start,
+            home_estimate,
+            &cfg.clean_cfg,
+            |d, t| progress(Stage::Cleaning, d, t),
+        )?;
+        Some(run)
+    } else {
+        None
+    };
+
     Ok(DemoRun {
         lap,
         slam_recording,
@@ -344,6 +418,7 @@ pub fn run(
         plan_start,
         colliding_samples: colliding,
         home,
+        clean,
     })
 }
 

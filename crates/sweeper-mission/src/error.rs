@@ -34,4 +34,8 @@ pub enum MissionError {
     NoFreeCell { what: &'static str, x: f64, y: f64 },
     #[error(transparent)]
     Render(#[from] RenderError),
+    #[error("the simulator: {0}")]
+    Sim(#[from] sweeper_sim::SimError),
+    #[error("the robot's navigator: {0}")]
+    Nav(#[from] sweeper_nav::NavError),
 }

@@ -5,6 +5,9 @@
 //! - [`demo`]: the demo pipeline — one mapping lap recorded in the
 //!   simulator, SLAM on it, a coverage plan on the SLAM map, the A* way back
 //!   to the start — and its summary.
+//! - [`clean`]: the cleaning run — the robot's navigator executes the
+//!   coverage plan in the simulator, lane by lane, and is scored on the
+//!   true floor it cleaned.
 //! - [`eval`]: evaluation against a true world, used by commands and tests:
 //!   map agreement cell by cell, trajectory RMSE, path samples that collide.
 //!
@@ -13,6 +16,7 @@
 
 #![forbid(unsafe_code)]
 
+pub mod clean;
 pub mod demo;
 pub mod error;
 pub mod eval;

@@ -195,6 +195,7 @@ fn draw(grid: &OccupancyGrid, plan: &CoveragePlan, png: &Path) -> Result<()> {
             SegmentKind::Lane | SegmentKind::Link | SegmentKind::Start => (colors::PATH, 1.5),
             SegmentKind::Transit => (colors::TRANSIT, 2.0),
             SegmentKind::SweepUp => ([150, 0, 200], 1.5),
+            SegmentKind::Edge => ([0, 150, 80], 1.5),
         };
         pic.polyline(&pts, color, width);
     }

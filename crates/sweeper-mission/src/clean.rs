@@ -34,8 +34,9 @@ pub struct CleanConfig {
     /// A piece whose start is farther than this from the estimated pose is
     /// reached by a planned transit first, m. Default 0.3.
     pub rejoin_m: f64,
-    /// Simulated time allowed per piece beyond its length at speed, s.
-    /// Default 60.
+    /// Simulated time allowed per piece beyond twice its length at speed
+    /// (for recoveries), s. Default 30 (a few of the navigator's recovery
+    /// rounds).
     pub piece_slack_s: f64,
 }
 
@@ -46,7 +47,7 @@ impl Default for CleanConfig {
             transit_speed_mps: 0.5,
             control_period_s: 0.05,
             rejoin_m: 0.3,
-            piece_slack_s: 60.0,
+            piece_slack_s: 30.0,
         }
     }
 }
@@ -90,6 +91,13 @@ struct Piece {
     cleaning: bool,
 }
 
+/// Most poses in one edge-pass or sweep-up piece, so a blockage costs
+/// only a short stretch.
+const MAX_PIECE_POSES: usize = 12;
+
+/// The plan cut lane by lane: a cleaning piece is the link into a lane and
+/// the lane (or a short stretch of the edge pass or a sweep-up); transits
+/// are pieces of their own.
 fn pieces(plan: &CoveragePlan) -> Vec<Piece> {
     let cleaning = |k: SegmentKind| {
         matches!(
@@ -99,9 +107,13 @@ fn pieces(plan: &CoveragePlan) -> Vec<Piece> {
     };
     let mut out: Vec<Piece> = Vec::new();
     for i in 1..plan.poses.len() {
-        let c = cleaning(plan.kinds[i]);
+        let (k, prev) = (plan.kinds[i], plan.kinds[i - 1]);
+        let c = cleaning(k);
+        let lane_ended = prev == SegmentKind::Lane && k != SegmentKind::Lane;
         match out.last_mut() {
-            Some(p) if p.cleaning == c => p.poses.push(plan.poses[i]),
+            Some(p) if p.cleaning == c && !lane_ended && p.poses.len() < MAX_PIECE_POSES => {
+                p.poses.push(plan.poses[i])
+            }
             _ => out.push(Piece {
                 poses: vec![plan.poses[i - 1], plan.poses[i]],
                 cleaning: c,

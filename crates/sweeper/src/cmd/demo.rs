@@ -139,14 +139,35 @@ pub fn run(a: DemoArgs) -> anyhow::Result<()> {
         run.home_length_m()
     );
 
+    if let Some(c) = &run.clean {
+        write_tum(&out("clean_truth.tum"), &c.truth)?;
+        write_tum(&out("clean_estimate.tum"), &c.estimate)?;
+        println!(
+            "cleaned    {:.1} % of the true floor in {:.0} s (simulated), {:.1} m driven, repeat {:.1} %; {} collisions, {} bumps; localisation RMSE {:.3} m (max {:.2} m), cross-track RMSE {:.3} m; {}",
+            100.0 * c.coverage_executed,
+            c.cleaning_time_s,
+            c.driven_m,
+            100.0 * c.repeat_fraction,
+            c.collisions,
+            c.bumps,
+            c.localisation_rmse_m,
+            c.localisation_max_error_m,
+            c.cross_track_rmse_m,
+            c.status
+        );
+    }
     run.slam_picture()?.save_png(&out("slam.png"))?;
     run.cover_picture()?.save_png(&out("cover.png"))?;
     let summary = run.summary(&a.world, &cfg, slam_cpu_s);
     let json = serde_json::to_string_pretty(&summary)?;
-    sweeper_map::atomic::write_bytes_atomic(&out("summary.json"), json.as_bytes())
-        .with_context(|| format!("{}", out("summary.json").display()))?;
+    // report.json is the name for it; summary.json stays for
+    // existing readers.
+    for name in ["report.json", "summary.json"] {
+        sweeper_map::atomic::write_bytes_atomic(&out(name), json.as_bytes())
+            .with_context(|| format!("{}", out(name).display()))?;
+    }
     println!(
-        "wrote      {}: run.clf truth.tum slam.tum map.yaml/.pgm slam.png cover.png cover.csv summary.json",
+        "wrote      {}: run.clf truth.tum slam.tum map.yaml/.pgm slam.png cover.png cover.csv clean_truth.tum clean_estimate.tum report.json summary.json",
         a.out.display()
     );
     Ok(())

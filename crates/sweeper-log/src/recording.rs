@@ -85,4 +85,24 @@ pub enum LogError {
     },
     #[error("{path}: the log holds no usable frames")]
     Empty { path: PathBuf },
+    /// A recording that is damaged, of an unknown kind, or lacks what was asked
+    /// for (the message says which, and lists what the file holds).
+    #[error("{path}: {message}")]
+    Invalid { path: PathBuf, message: String },
+}
+
+impl LogError {
+    pub(crate) fn invalid(path: &std::path::Path, message: impl std::fmt::Display) -> LogError {
+        LogError::Invalid {
+            path: path.to_path_buf(),
+            message: message.to_string(),
+        }
+    }
+
+    pub(crate) fn io(path: &std::path::Path, source: std::io::Error) -> LogError {
+        LogError::Io {
+            path: path.to_path_buf(),
+            source,
+        }
+    }
 }

@@ -32,6 +32,9 @@ enum Command {
     Sim(cmd::sim::SimCommand),
     /// Build a map from a recorded log with the particle filter
     Slam(cmd::slam::SlamArgs),
+    /// Inspect and convert recordings: CARMEN, ROS 1 bag, MCAP, rosbag2
+    #[command(subcommand)]
+    Log(cmd::log::LogCommand),
     /// Score results: SLAM poses against relations, paths for coverage
     #[command(subcommand)]
     Eval(EvalCommand),
@@ -64,6 +67,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Depth2Scan(a) => cmd::depth2scan::run(a),
         Command::Sim(c) => cmd::sim::run(c),
         Command::Slam(a) => cmd::slam::run(a),
+        Command::Log(c) => cmd::log::run(c),
         Command::Eval(EvalCommand::Relations(a)) => cmd::eval_relations::run(a),
         Command::Eval(EvalCommand::Coverage(a)) => cmd::eval_coverage::run(a),
         Command::Demo(a) => cmd::demo::run(a),

@@ -8,6 +8,7 @@ pub mod demo;
 pub mod depth2scan;
 pub mod eval_coverage;
 pub mod eval_relations;
+pub mod log;
 pub mod map;
 pub mod plan;
 pub mod sim;

@@ -122,7 +122,11 @@ fn check_coverage_with_the_oracle(dir: &Path, name: &str) {
         m.coverage,
         o.fraction()
     );
-    assert!(o.fraction() >= 0.995, "{name}: oracle coverage {:.4}", o.fraction());
+    assert!(
+        o.fraction() >= 0.995,
+        "{name}: oracle coverage {:.4}",
+        o.fraction()
+    );
 }
 
 #[test]

@@ -336,6 +336,48 @@ impl RosWriter {
         Ok(())
     }
 
+    /// A SLAM run, scrubbable in Foxglove: for every scan its `/scan`, and
+    /// `/tf` map → odom (the correction) and odom → base_link (odometry) at
+    /// its stamp; `/trajectory` (the corrected path so far) about once per
+    /// second of log time and at the end; the final `/map` at the last stamp.
+    /// `corrected` holds one map-frame base pose per scan frame of `rec`.
+    pub fn slam_run(
+        &mut self,
+        rec: &Recording,
+        corrected: &[(f64, Pose2)],
+        map: Option<&OccupancyGrid>,
+    ) -> Result<(), LogError> {
+        let frames = self.frames.clone();
+        let scans: Vec<&crate::Frame> = rec.scans().collect();
+        if let Some(f) = scans.first() {
+            self.tf_static(f.time_s, &[(&frames.base, &frames.laser, f.laser_offset)])?;
+        }
+        let mut last_path = f64::NEG_INFINITY;
+        let n = scans.len().min(corrected.len());
+        for (i, (f, (t, pose))) in scans.iter().zip(corrected).enumerate() {
+            let map_to_odom = pose.compose(&f.odom.inverse());
+            self.tf(
+                f.time_s,
+                &[
+                    (&frames.map, &frames.odom, map_to_odom),
+                    (&frames.odom, &frames.base, f.odom),
+                ],
+            )?;
+            if let Some(s) = &f.scan {
+                self.scan("/scan", f.time_s, &frames.laser, s)?;
+            }
+            if *t - last_path >= 1.0 || i + 1 == n {
+                last_path = *t;
+                let m = frames.map.clone();
+                self.path("/trajectory", *t, &m, &corrected[..=i])?;
+            }
+        }
+        if let (Some(grid), Some((t, _))) = (map, corrected.get(n.wrapping_sub(1))) {
+            self.map("/map", *t, grid)?;
+        }
+        Ok(())
+    }
+
     /// Finishes the file (index, summary) and gives it its name.
     pub fn finish(self) -> Result<(), LogError> {
         let path = self.path;

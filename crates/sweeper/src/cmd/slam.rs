@@ -13,8 +13,14 @@ use sweeper_slam::SlamConfig;
 
 #[derive(clap::Args)]
 pub struct SlamArgs {
-    /// Input log: CARMEN (.clf/.log, optionally gzip-compressed)
+    /// Input log: CARMEN (.clf/.log, optionally gzip-compressed), ROS 1
+    /// bag, MCAP or rosbag2 folder
     pub log: PathBuf,
+    #[command(flatten)]
+    pub topics: super::log::TopicArgs,
+    /// Also write the run as MCAP (ROS 2): /scan, /tf, /trajectory, /map
+    #[arg(long, value_name = "OUT.mcap")]
+    pub mcap: Option<PathBuf>,
     /// Number of particles (GMapping default 30)
     #[arg(long)]
     pub particles: Option<usize>,
@@ -65,7 +71,10 @@ pub fn run(args: SlamArgs) -> anyhow::Result<()> {
             bail!("{}: output directory does not exist", dir.display());
         }
     }
-    let rec = sweeper_log::carmen::read_carmen(&args.log)?;
+    let (rec, summary) = sweeper_log::read_log(&args.log, &args.topics.config())?;
+    if summary.format != Some(sweeper_log::Format::Carmen) {
+        eprintln!("note: {}: {summary}", args.log.display());
+    }
     for w in &rec.warnings {
         eprintln!("warning: {}: {w}", args.log.display());
     }
@@ -140,6 +149,17 @@ pub fn run(args: SlamArgs) -> anyhow::Result<()> {
     let clf = with_ext(&args.output, "clf");
     let corrected = corrected_recording(&rec, &out.trajectory);
     sweeper_log::carmen::write_carmen(&clf, &corrected, &Default::default())?;
+    if let Some(path) = &args.mcap {
+        let poses: Vec<_> = out
+            .trajectory
+            .poses
+            .iter()
+            .map(|p| (p.time_s, p.pose))
+            .collect();
+        let mut w = sweeper_log::write::RosWriter::create(path)?;
+        w.slam_run(&rec, &poses, Some(&map))?;
+        w.finish()?;
+    }
 
     let s = out.stats;
     let rss = peak_rss_mb().map_or(String::new(), |m| format!(", peak RSS {m:.0} MB"));

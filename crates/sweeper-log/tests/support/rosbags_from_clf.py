@@ -7,7 +7,7 @@ sensor_msgs/LaserScan on /scan (180 beams from -90 deg, 1 deg apart, 80 m
 maximum range: the CARMEN convention sweeper reads), a nav_msgs/Odometry on
 /odom and odom -> base_link on /tf at the same stamp; base_link -> laser
 (identity) once on /tf_static. Stamps are taken from the log's decimal text
-exactly.
+exactly. An optional fourth argument keeps only the first N scans.
 """
 import math
 import sys
@@ -110,6 +110,8 @@ def typestore(store):
 def main():
     clf, bag_path, mcap_dir = sys.argv[1:4]
     scans = read_clf(clf)
+    if len(sys.argv) > 4:
+        scans = scans[: int(sys.argv[4])]
     ts1 = typestore(Stores.ROS1_NOETIC)
     with Bag1Writer(bag_path) as w:
         conns = {}

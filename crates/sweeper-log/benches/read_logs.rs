@@ -1,1 +1,40 @@
-fn main() {}
+//! Reading the full Intel Research Lab log (13 631 scans, 26 915 odometry
+//! lines; ../shared/data/slam/intel.clf.gz) as a ROS 1 bag and as MCAP
+//! through the one log reader, in messages per second on one thread.
+//! Peer: the CARMEN text reader on the same log, in the same run.
+//! The bag and MCAP are written by `sweeper log convert`'s library call:
+//! /odom and /tf for every frame, /scan for every scan.
+
+use criterion::{criterion_group, criterion_main, Criterion, Throughput};
+use std::path::Path;
+use sweeper_log::{read_log, ReadConfig};
+
+fn bench(c: &mut Criterion) {
+    let clf = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../../shared/data/slam/intel.clf.gz");
+    if !clf.exists() {
+        eprintln!("skipped: {} is missing", clf.display());
+        return;
+    }
+    let dir = tempfile::tempdir().unwrap();
+    let cfg = ReadConfig::default();
+    let mut g = c.benchmark_group("read_log_intel_full");
+    g.sample_size(10);
+    for ext in ["clf.gz", "bag", "mcap"] {
+        let path = if ext == "clf.gz" {
+            clf.clone()
+        } else {
+            let p = dir.path().join(format!("intel.{ext}"));
+            sweeper_log::info::convert(&clf, &p, &cfg).unwrap();
+            p
+        };
+        let (_, s) = read_log(&path, &cfg).unwrap();
+        assert_eq!(s.scans, 13_631);
+        eprintln!("{ext}: {} messages, {} scans, {} odometry", s.messages, s.scans, s.odometry);
+        g.throughput(Throughput::Elements(s.messages as u64));
+        g.bench_function(ext, |b| b.iter(|| read_log(&path, &cfg).unwrap()));
+    }
+    g.finish();
+}
+
+criterion_group!(benches, bench);
+criterion_main!(benches);

@@ -665,3 +665,48 @@ pub fn distance_field(
     };
     GridPlanner::new(width, height, passable, config)?.distance_field(source)
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A 30 × 20 room with a wall from the bottom up to row 14 at column 15.
+    fn walled() -> GridPlanner {
+        let (w, h) = (30, 20);
+        let free: Vec<bool> = (0..w * h).map(|i| !(i % w == 15 && i / w < 15)).collect();
+        GridPlanner::new(w, h, &free, PlannerConfig::default()).unwrap()
+    }
+
+    #[test]
+    fn bounded_field_settles_in_cost_order_and_agrees_with_the_full_field() {
+        let mut p = walled();
+        let sources = [GridCell { col: 2, row: 3 }, GridCell { col: 27, row: 3 }];
+        let mut full = Vec::new();
+        p.distance_field_into(&sources, &mut full).unwrap();
+        // Stop at 8 cells: every cell settled costs ≤ 8 (+ one step past
+        // the bound), in non-decreasing order, equal to the full field; every
+        // cell cheaper than 8 was settled.
+        let mut last = 0.0;
+        let mut settled = Vec::new();
+        p.distance_field_until(&sources, |c, d| {
+            assert!(d >= last - 1e-12);
+            last = d;
+            if d > 8.0 {
+                return false;
+            }
+            settled.push((c, d));
+            true
+        })
+        .unwrap();
+        for &(c, d) in &settled {
+            assert!((full[c.row * 30 + c.col] - d).abs() < 1e-9);
+            assert_eq!(p.settled_cost(c), Some(d));
+        }
+        let cheap = full.iter().filter(|&&d| d <= 8.0).count();
+        assert_eq!(settled.len(), cheap);
+        assert_eq!(p.settled_cost(GridCell { col: 14, row: 18 }), None);
+        assert!(p
+            .distance_field_until(&[GridCell { col: 15, row: 0 }], |_, _| true)
+            .is_err());
+    }
+}

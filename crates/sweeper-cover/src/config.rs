@@ -56,6 +56,13 @@ pub struct CoverConfig {
     /// Up to this many cells the cell order is exact (Held–Karp dynamic
     /// programming); beyond, nearest neighbour + 2-opt + Or-opt. Default 11.
     pub exact_order_max_cells: usize,
+    /// Threads the planner may use: with 2 or more, independent stages run
+    /// side by side (the wall orientation beside the configuration space,
+    /// the two sweep directions, the transit planner's set-up beside the cell
+    /// distances); with 1 everything runs on the calling thread, for
+    /// one-core measurements. The plan is the same either way. Default 2
+    /// (there are never more than two independent stages).
+    pub threads: usize,
 }
 
 impl Default for CoverConfig {
@@ -72,6 +79,7 @@ impl Default for CoverConfig {
             islands: true,
             merge_monotone: true,
             exact_order_max_cells: 11,
+            threads: 2,
         }
     }
 }

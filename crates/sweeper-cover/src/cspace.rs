@@ -79,12 +79,9 @@ pub fn build_space(
     check_config(cfg)?;
     let (w, h) = (grid.width(), grid.height());
     let res = grid.resolution_m();
-    let prof = std::env::var_os("SWEEPER_COVER_PROFILE").is_some();
     let t0 = std::time::Instant::now();
     let lap = |what: &str| {
-        if prof {
-            eprintln!("    {what}: {:.1} ms", t0.elapsed().as_secs_f64() * 1e3)
-        }
+        tracing::debug!(target: "sweeper_cover::profile", "    {what}: {:.1} ms", t0.elapsed().as_secs_f64() * 1e3);
     };
     let free = free_mask(grid);
     let obstacles = Mask {

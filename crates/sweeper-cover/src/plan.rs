@@ -168,6 +168,28 @@ fn coarse_factor(robot_radius_cells: f64) -> usize {
     ((2.0 * robot_radius_cells).floor() as usize).clamp(1, 12)
 }
 
+/// Runs `a` and `b`: `b` on a second thread beside `a` when `parallel`,
+/// else one after the other on this thread ([`CoverConfig::threads`]). A
+/// panic in `b` comes back as `Err`, as from a joined thread.
+fn side_by_side<A: Send, B: Send>(
+    parallel: bool,
+    a: impl FnOnce() -> A + Send,
+    b: impl FnOnce() -> B + Send,
+) -> (A, std::thread::Result<B>) {
+    if !parallel {
+        let ra = a();
+        return (
+            ra,
+            std::panic::catch_unwind(std::panic::AssertUnwindSafe(b)),
+        );
+    }
+    std::thread::scope(|sc| {
+        let h = sc.spawn(b);
+        let ra = a();
+        (ra, h.join())
+    })
+}
+
 fn plan_on(
     grid: &OccupancyGrid,
     cfg: &CoverConfig,
@@ -175,30 +197,30 @@ fn plan_on(
 ) -> Result<CoveragePlan, CoverError> {
     let t0 = Instant::now();
     let start_g = start.map(|(x, y)| grid.world_to_grid_f(x, y));
-    let prof = std::env::var_os("SWEEPER_COVER_PROFILE").is_some();
     let lap = |what: &str| {
-        if prof {
-            eprintln!("{what}: {:.1} ms", t0.elapsed().as_secs_f64() * 1e3)
-        }
+        tracing::debug!(target: "sweeper_cover::profile", "{what}: {:.1} ms", t0.elapsed().as_secs_f64() * 1e3);
     };
     // Independent stages run on two threads: the wall orientation (from the
     // free cells) beside the configuration space, the two sweep directions
     // side by side, the transit planner's set-up beside the cell order.
-    let (space, orientation) = std::thread::scope(|sc| {
-        let o = sc.spawn(|| dominant_orientation(&crate::cspace::free_mask(grid)));
-        let space = build_space(grid, cfg, start_g);
-        let o = o.join().unwrap_or(0.0);
-        space.map(|s| (s, o))
-    })?;
+    let parallel = cfg.threads > 1;
+    let (space, orientation) = {
+        let (space, o) = side_by_side(
+            parallel,
+            || build_space(grid, cfg, start_g),
+            || dominant_orientation(&crate::cspace::free_mask(grid)),
+        );
+        space.map(|s| (s, o.unwrap_or(0.0)))
+    }?;
     lap("space + orientation");
     // Decompose and lay lanes for each sweep direction; finish the plan for
     // the one whose lanes and links promise the shorter path.
     let prepared = if cfg.try_perpendicular {
-        let (p0, p1) = std::thread::scope(|sc| {
-            let h = sc.spawn(|| prepare(&space, cfg, orientation + std::f64::consts::FRAC_PI_2));
-            let p0 = prepare(&space, cfg, orientation);
-            (p0, h.join())
-        });
+        let (p0, p1) = side_by_side(
+            parallel,
+            || prepare(&space, cfg, orientation),
+            || prepare(&space, cfg, orientation + std::f64::consts::FRAC_PI_2),
+        );
         match p1 {
             Ok(p1) if p1.estimate < p0.estimate => p1,
             _ => p0,
@@ -458,12 +480,9 @@ fn prepare(space: &Space, cfg: &CoverConfig, angle: f64) -> Prepared {
 }
 
 fn finish(space: &Space, cfg: &CoverConfig, prepared: Prepared) -> Candidate {
-    let prof = std::env::var_os("SWEEPER_COVER_PROFILE").is_some();
     let t0 = Instant::now();
     let lap = |what: &str| {
-        if prof {
-            eprintln!("  {what}: {:.1} ms", t0.elapsed().as_secs_f64() * 1e3)
-        }
+        tracing::debug!(target: "sweeper_cover::profile", "  {what}: {:.1} ms", t0.elapsed().as_secs_f64() * 1e3);
     };
     let Prepared {
         frame, d, lanes, ..
@@ -516,11 +535,12 @@ fn finish(space: &Space, cfg: &CoverConfig, prepared: Prepared) -> Candidate {
         12
     };
     // The fine-grid planner for the transits is set up meanwhile.
-    let (dist, planner) = std::thread::scope(|sc| {
-        let h = sc.spawn(|| Router::planner_for(&space.cspace));
-        let dist = fields.distances_bounded(&keys, &keys, Some(&key_group), near);
-        (dist, h.join().ok().flatten())
-    });
+    let (dist, planner) = side_by_side(
+        cfg.threads > 1,
+        || fields.distances_bounded(&keys, &keys, Some(&key_group), near),
+        || Router::planner_for(&space.cspace),
+    );
+    let planner = planner.ok().flatten();
     lap("fields");
     // Unreachable pairs (coarse-grid artefacts) get a large finite cost.
     let big = 1e9;

@@ -146,3 +146,47 @@ fn bad_input_is_a_one_line_error_with_exit_2() {
     assert_eq!(out.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&out.stderr).contains("line 3"));
 }
+
+#[test]
+fn one_thread_plans_the_same_path_and_profile_prints_stage_timings() {
+    let map =
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../maps/conference_room.yaml");
+    let run = |extra: &[&str]| {
+        let out = sweeper()
+            .arg("cover")
+            .arg(&map)
+            .args(["--robot-radius", "0.177", "--json"])
+            .args(extra)
+            .output()
+            .unwrap();
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        let j: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+        (j, String::from_utf8_lossy(&out.stderr).into_owned())
+    };
+    let (two, quiet) = run(&[]);
+    let (one, profile) = run(&["--threads", "1", "--profile"]);
+    assert_eq!(one["path_m"], two["path_m"]);
+    assert_eq!(one["coverage"], two["coverage"]);
+    // Without --profile stderr stays empty; with it, one line per stage.
+    assert!(quiet.is_empty(), "{quiet}");
+    for stage in ["space + orientation", "prepare", "order"] {
+        assert!(
+            profile
+                .lines()
+                .any(|l| l.contains(stage) && l.ends_with(" ms")),
+            "{profile}"
+        );
+    }
+    let out = sweeper()
+        .arg("cover")
+        .arg(&map)
+        .args(["--robot-radius", "0.177", "--threads", "0"])
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("--threads"));
+}

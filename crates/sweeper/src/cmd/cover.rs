@@ -66,6 +66,14 @@ pub struct CoverArgs {
     /// `eval coverage` and `sim record --route`)
     #[arg(long, value_name = "CSV")]
     pub csv: Option<PathBuf>,
+    /// Threads the planner may use (1: everything on one core, for one-core
+    /// measurements; the plan is the same)
+    #[arg(long, value_name = "N", default_value_t = 2)]
+    pub threads: usize,
+    /// Print the planner's stage timings (ms since each stage's start) on
+    /// stderr
+    #[arg(long)]
+    pub profile: bool,
 }
 
 #[derive(Serialize)]
@@ -122,8 +130,15 @@ pub fn run(args: CoverArgs) -> Result<()> {
             PatternArg::Spiral => Pattern::Spiral,
         },
         sweep_up: !args.no_sweep_up,
+        threads: args.threads,
         ..Default::default()
     };
+    if args.threads == 0 {
+        bail!("--threads must be at least 1");
+    }
+    if args.profile {
+        super::profile::to_stderr();
+    }
     let plan =
         plan_coverage(&grid, &cfg, start).with_context(|| format!("{}", args.map.display()))?;
     if let Some(csv) = &args.csv {

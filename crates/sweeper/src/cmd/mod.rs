@@ -13,6 +13,7 @@ pub mod eval_coverage;
 pub mod eval_relations;
 pub mod map;
 pub mod plan;
+pub mod profile;
 pub mod progress;
 pub mod sim;
 pub mod slam;

@@ -12,6 +12,8 @@
 //! independent stages on two threads). [`metrics`] scores any path (ours or
 //! another planner's).
 
+#![forbid(unsafe_code)]
+
 pub mod config;
 pub mod contour;
 pub mod cspace;

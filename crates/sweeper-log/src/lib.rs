@@ -5,6 +5,8 @@
 //! evaluation tools only ever see that type. Formats: CARMEN logs
 //! ([`carmen`]), plain or gzip-compressed; trajectories as TUM text ([`tum`]).
 
+#![forbid(unsafe_code)]
+
 pub mod carmen;
 mod recording;
 pub mod tum;

@@ -5,6 +5,11 @@
 //! model, depth images and the depth-image-to-scan conversion the thesis
 //! feeds its SLAM with (section 3.1.3), with the Kinect v1 preset.
 
+// The only unsafe code: calling the AVX2 builds of two plain-Rust loops
+// after checking the CPU has AVX2 (depth -> scan column minima, u16 depth
+// scaling); every such block carries a SAFETY comment.
+#![deny(unsafe_op_in_unsafe_fn)]
+
 pub mod depth;
 pub mod scan;
 

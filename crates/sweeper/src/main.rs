@@ -3,6 +3,10 @@
 //! Every command lives in its own module under `cmd/`; this file only parses
 //! and dispatches. Errors print as one line on stderr and exit with code 2.
 
+// One unsafe call remains (restoring SIGPIPE's default, below), so unsafe
+// code is denied everywhere else rather than forbidden.
+#![deny(unsafe_code, unsafe_op_in_unsafe_fn)]
+
 use clap::{Parser, Subcommand};
 use std::process::ExitCode;
 
@@ -75,6 +79,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
 /// it does other Unix tools, instead of making `println!` panic: Rust
 /// ignores SIGPIPE by default, so writes fail with EPIPE.
 #[cfg(unix)]
+#[allow(unsafe_code)]
 fn die_on_closed_pipe() {
     // SAFETY: restores the default disposition of one signal before any
     // thread is started; no handler code runs.

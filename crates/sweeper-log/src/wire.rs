@@ -252,9 +252,8 @@ impl WireWriter {
 
     fn align(&mut self, n: usize) {
         if self.flavor == Flavor::Cdr {
-            while (self.buf.len() - self.origin) % n != 0 {
-                self.buf.push(0);
-            }
+            let pad = (n - (self.buf.len() - self.origin) % n) % n;
+            self.buf.resize(self.buf.len() + pad, 0);
         }
     }
 

@@ -31,6 +31,8 @@ use sweeper_map::{CellState, OccupancyGrid, Pose2};
 use sweeper_sense::depth::{CameraIntrinsics, DepthImageMm};
 use sweeper_sense::LaserScan;
 
+// One sink per writer: the size difference of the variants costs nothing.
+#[allow(clippy::large_enum_variant)]
 enum Sink {
     Bag(BagWriter<AtomicFile>),
     Mcap(McapWriter<AtomicFile>),

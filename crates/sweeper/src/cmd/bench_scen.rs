@@ -2,7 +2,7 @@
 //! `version 1` format or the 2011 `version 1.0` one), checked against the
 //! file's optimal lengths and timed; optionally the same queries through the
 //! `pathfinding` crate's A* in the same run (builds with the `bench-peers`
-//! feature only: `cargo build --release --features bench-peers`).
+//! feature only: `cargo build --release -p sweeper --features bench-peers`).
 
 use super::clock::CpuClock;
 use super::plan::{algorithm, AlgoArg, HeuristicArg};
@@ -91,7 +91,7 @@ fn peer_grid(grid: &OccupancyGrid) -> Result<super::bench_peer::PfGrid> {
 fn peer_grid(_: &OccupancyGrid) -> Result<Never> {
     bail!(
         "--vs pathfinding: this sweeper was built without its benchmark peers; \
-         build it with `cargo build --release --features bench-peers`"
+         build it with `cargo build --release -p sweeper --features bench-peers`"
     )
 }
 

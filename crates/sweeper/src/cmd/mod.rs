@@ -14,6 +14,7 @@ pub mod eval_relations;
 pub mod log;
 pub mod map;
 pub mod plan;
+pub mod profile;
 pub mod progress;
 pub mod sim;
 pub mod slam;

@@ -85,7 +85,6 @@ fn max(e: &[f64]) -> f64 {
 }
 
 #[test]
-#[ignore = "not met yet: the Kinect lap's RMSE is 0.18 m (max 1.08 m after an in-place turn in a corner; the estimate runs about 0.1 m ahead along the track on average); the lidar's is 0.020 m"]
 fn kinect_tracks_a_lap_within_5_cm() {
     let lap = lap(SensorConfig::Kinect(Default::default()), Pose2::IDENTITY, 1);
     let (r, m) = (rmse(&lap.errors), max(&lap.errors));
@@ -115,7 +114,6 @@ fn lidar_tracks_a_lap_within_5_cm() {
 }
 
 #[test]
-#[ignore = "not met yet: after a quarter lap the Kinect's RMSE is 0.14 m (max 1.17 m); the lidar recovers to 0.015 m"]
 fn kinect_recovers_from_half_a_metre_and_20_degrees() {
     let offset = Pose2::new(0.35, -0.35, 20f64.to_radians());
     assert!((offset.x.hypot(offset.y) - 0.495).abs() < 0.01);

@@ -13,12 +13,16 @@
 //! skipped, as amcl skips max-range readings. Endpoints off the map or in
 //! unknown space score as `max_dist` away.
 //!
-//! A free cell's distance is taken to the nearest obstacle cell's square,
-//! not its centre (the centre distance less half a cell): beams end on the
-//! faces of obstacles, and measured to centres an endpoint on a face of a
-//! wall ahead looks half a cell short, which pulled a Kinect's estimate
-//! (it mostly sees the wall ahead) forwards. Conference-room laps: lidar
-//! RMSE 0.025 → 0.020 m, Kinect 0.190 → 0.182 m.
+//! Two departures from amcl, both about where beams end — on the faces of
+//! obstacles:
+//! - a free cell's distance is taken to the nearest obstacle cell's square,
+//!   not its centre (the centre distance less half a cell);
+//! - inside an obstacle the distance is to its free surface (amcl uses 0
+//!   for every occupied cell). With thick walls, as a saved map of a
+//!   simulated or floor-plan world has, amcl's field lets an endpoint sink
+//!   into the wall for free while one short of it costs, which pulls a
+//!   forward-looking sensor's estimate forwards: with perfect odometry and
+//!   depth the Kinect's lap estimate ran a median 0.09 m ahead.
 
 use crate::error::{non_negative, positive, NavError};
 use sweeper_map::distance::distance_transform;
@@ -140,19 +144,23 @@ impl LikelihoodField {
     pub fn new(map: &OccupancyGrid, cfg: LikelihoodFieldConfig) -> Result<Self, NavError> {
         cfg.check()?;
         let res = map.resolution_m();
-        let dist = distance_transform(map, |c| c == CellState::Occupied);
+        let to_occupied = distance_transform(map, |c| c == CellState::Occupied);
+        // Inside an obstacle: the distance to its free surface.
+        let to_free = distance_transform(map, |c| c == CellState::Free);
         let two_s2 = 2.0 * cfg.sigma_hit_m * cfg.sigma_hit_m;
         let g = |d_m: f64| (-(d_m * d_m) / two_s2).exp() as f32;
         let gauss_far = g(cfg.max_dist_m);
-        let gauss = dist
+        let gauss = map
+            .cells()
             .iter()
-            .zip(map.cells())
-            .map(|(&d, &s)| {
-                if s == CellState::Unknown {
-                    gauss_far
-                } else {
-                    g(((f64::from(d) - 0.5).max(0.0) * res).min(cfg.max_dist_m))
-                }
+            .enumerate()
+            .map(|(i, &s)| {
+                let d = match s {
+                    CellState::Unknown => return gauss_far,
+                    CellState::Free => to_occupied[i],
+                    CellState::Occupied => to_free[i],
+                };
+                g(((f64::from(d) - 0.5).max(0.0) * res).min(cfg.max_dist_m))
             })
             .collect();
         Ok(LikelihoodField {
@@ -364,15 +372,18 @@ mod tests {
         let at = |x: f64| field.log_score(&Pose2::new(x, 1.5, 0.0), &beams).exp();
         assert!(at(1.0) > at(1.1) && at(1.0) > at(0.9));
         assert!(at(1.1) > at(1.4));
-        // Perfect: 1 + 5·(0.95 + 0.05/6)³.
-        let best = 1.0 + 5.0 * (0.95f64 + 0.05 / 6.0).powi(3);
-        assert!((at(1.0) - best).abs() < 0.05, "{} vs {best}", at(1.0));
+        // The endpoints are the wall cell's centre, 0.025 m inside its free
+        // face: 1 + 5·(0.95·e^(−0.025²/(2·0.2²)) + 0.05/6)³.
+        let g_in = (-(0.025f64 * 0.025) / (2.0 * 0.2 * 0.2)).exp();
+        let pz_in = 0.95 * g_in + 0.05 / 6.0;
+        let best = 1.0 + 5.0 * pz_in.powi(3);
+        assert!((at(1.0) - best).abs() < 0.01, "{} vs {best}", at(1.0));
         // Off the map: every beam scores as max_dist away.
         let far = at(100.0);
         assert!(far < 1.01);
-        // The product: 5 · ln(0.95 + 0.05/6) on target, far sharper off it.
+        // The product: 5 · ln pz on target, far sharper off it.
         let lp = |x: f64| product.log_score(&Pose2::new(x, 1.5, 0.0), &beams);
-        assert!((lp(1.0) - 5.0 * (0.95f64 + 0.05 / 6.0).ln()).abs() < 0.05);
+        assert!((lp(1.0) - 5.0 * pz_in.ln()).abs() < 0.01);
         assert!(lp(1.0) - lp(1.1) > (at(1.0) / at(1.1)).ln());
     }
 
@@ -391,5 +402,36 @@ mod tests {
             ranges,
         };
         assert_eq!(field.beams(&scan).points.len(), 29);
+    }
+
+    #[test]
+    fn thick_walls_cost_as_much_inside_as_in_front() {
+        // A wall 10 cells thick (x 2.5..3.0): an endpoint 0.2 m inside it
+        // scores as one 0.2 m in front of it (amcl would score it perfect).
+        let mut g = OccupancyGrid::new(80, 20, 0.05, Pose2::IDENTITY, CellState::Free).unwrap();
+        for row in 0..20 {
+            for col in 50..60 {
+                g.set(GridCell { col, row }, CellState::Occupied);
+            }
+        }
+        let field = LikelihoodField::new(&g, LikelihoodFieldConfig::default()).unwrap();
+        let scan = LaserScan {
+            angle_min: 0.0,
+            angle_max: 0.0,
+            angle_increment: 0.1,
+            range_min: 0.1,
+            range_max: 6.0,
+            ranges: vec![1.5],
+        };
+        let beams = field.beams(&scan);
+        let at = |x: f64| field.log_score(&Pose2::new(x, 0.5, 0.0), &beams);
+        // Endpoints at x 2.5 (the face), 2.725 (0.225 m in), 2.275 (0.225 m short).
+        assert!(at(1.0) > at(1.225) + 0.1);
+        assert!(
+            (at(1.225) - at(0.775)).abs() < 1e-6,
+            "{} {}",
+            at(1.225),
+            at(0.775)
+        );
     }
 }

@@ -125,14 +125,14 @@ fn replans_around_an_unmapped_box() {
         out.status, out.sim_s, out.end
     );
     assert_eq!(out.status, NavStatus::Reached);
-    // Reached by the estimate within 5 cm; the true end is off by the
-    // Kinect localisation's error (0.1–0.2 m here).
-    assert!(out.end.distance(&goal) < 0.3, "{:?}", out.end);
+    // Reached by the estimate within 5 cm; the true end is off by that
+    // and the localisation's error (0.11 m here).
+    assert!(out.end.distance(&goal) < 0.2, "{:?}", out.end);
     assert_eq!(out.collisions, 0);
 }
 
 #[test]
-#[ignore = "not met yet: with nothing in the Kinect's range ahead the estimate drifts 0.35 m forward, the bump marks land past the box, and after 4 bumps the recoveries run out"]
+#[ignore = "not met yet: after the bump and back-off the plan goes round the three bump marks, but the robot stops at the edge of their inscribed zone (the arc to the carrot cuts into it: collision ahead) until the recoveries run out"]
 fn bumper_finds_a_low_obstacle_and_the_robot_goes_around() {
     // 0.1 m high: below the Kinect's scan plane (0.287 m), only the bumper finds it.
     let world = room_with_box(4.2, 2.7, 4.6, 3.3, 0.1);

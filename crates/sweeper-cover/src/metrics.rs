@@ -13,8 +13,9 @@
 //!   ipa_coverage_planning's evaluation counts them), `total_rotation_rad`
 //!   the sum of all heading changes.
 
-use crate::cspace::{Space, EPS_CELLS};
-use crate::transit::{line_of_sight, Pt};
+use crate::cspace::{segment_is_clear, Space, EPS_CELLS};
+use crate::mask::Mask;
+use crate::transit::Pt;
 use serde::Serialize;
 
 /// Heading change above which a vertex counts as a turn (ipa's evaluation).
@@ -33,8 +34,9 @@ pub struct CoverageMetrics {
     pub compute_ms: f64,
     pub coverable_m2: f64,
     pub covered_m2: f64,
-    /// Segments that leave the reachable configuration space (0 for a
-    /// collision-free path).
+    /// Segments that come within the robot radius of an obstacle cell's
+    /// centre anywhere along them (exact distance; 0 for a collision-free
+    /// path).
     pub segments_in_collision: usize,
 }
 
@@ -43,6 +45,9 @@ pub fn sweep_passes(path: &[Pt], radius: f64, width: usize, height: usize) -> Ve
     let mut passes = vec![0u16; width * height];
     let mut last = vec![u32::MAX; width * height];
     let r2 = radius * radius + EPS_CELLS;
+    // The radius with its tolerance, for the row range and the band: the
+    // radius itself may sit an ulp below a whole number of cells.
+    let re = r2.sqrt();
     let mut k: u32 = 0;
     let mut segs: Vec<(Pt, Pt)> = path
         .windows(2)
@@ -63,8 +68,8 @@ pub fn sweep_passes(path: &[Pt], radius: f64, width: usize, height: usize) -> Ve
             (1.0, 0.0)
         };
         let (nx, ny) = (-ty, tx);
-        let r0 = ((a.1.min(b.1) - radius - 0.5).ceil()).max(0.0) as i64;
-        let r1 = ((a.1.max(b.1) + radius - 0.5).floor()).min(height as f64 - 1.0) as i64;
+        let r0 = ((a.1.min(b.1) - re - 0.5).ceil()).max(0.0) as i64;
+        let r1 = ((a.1.max(b.1) + re - 0.5).floor()).min(height as f64 - 1.0) as i64;
         for row in r0..=r1 {
             let yc = row as f64 + 0.5;
             let mut lo = f64::INFINITY;
@@ -84,9 +89,7 @@ pub fn sweep_passes(path: &[Pt], radius: f64, width: usize, height: usize) -> Ve
                 let mut ilo = f64::NEG_INFINITY;
                 let mut ihi = f64::INFINITY;
                 let mut ok = true;
-                for (coef, c, mn, mx) in
-                    [(tx, cs, 0.0, len), (nx, cq, -radius - 1e-9, radius + 1e-9)]
-                {
+                for (coef, c, mn, mx) in [(tx, cs, 0.0, len), (nx, cq, -re, re)] {
                     if coef.abs() < 1e-12 {
                         if c < mn || c > mx {
                             ok = false;
@@ -184,11 +187,17 @@ pub fn evaluate(space: &Space, path: &[Pt], cells: usize, compute_ms: f64) -> Co
     let a = space.resolution_m * space.resolution_m;
     let len_m = len * space.resolution_m;
     let covered_m2 = covered as f64 * a;
+    let obstacles = Mask {
+        width: space.width,
+        height: space.height,
+        data: space.free.data.iter().map(|&f| !f).collect(),
+    };
+    let rr = space.robot_radius_cells;
     let collisions = path
         .windows(2)
-        .filter(|w| !line_of_sight(&space.cspace, w[0], w[1]))
+        .filter(|w| !segment_is_clear(&obstacles, w[0], w[1], rr))
         .count()
-        + usize::from(path.len() == 1 && !line_of_sight(&space.cspace, path[0], path[0]));
+        + usize::from(path.len() == 1 && !segment_is_clear(&obstacles, path[0], path[0], rr));
     CoverageMetrics {
         coverage: if coverable > 0 {
             cov as f64 / coverable as f64

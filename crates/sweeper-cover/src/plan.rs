@@ -13,7 +13,7 @@ use crate::mask::Mask;
 use crate::metrics::{evaluate, CoverageMetrics};
 use crate::order::OrderProblem;
 use crate::orientation::dominant_orientation;
-use crate::sweepup::{detours, sweep_up_targets};
+use crate::sweepup::{detours, sweep_up_targets, Detour};
 use crate::transit::{clip_segment, CoarseFields, Pt, Router};
 use serde::Serialize;
 use std::time::Instant;
@@ -675,19 +675,8 @@ fn finish(space: &Space, cfg: &CoverConfig, prepared: Prepared) -> Candidate {
         let visits = edge_visits(space, &path, &loops)
             .into_iter()
             .map(|v| {
-                let d = v.detour;
-                let mut ex: Vec<(Pt, SegmentKind)> = Vec::new();
-                ex.extend(d.out.iter().map(|&p| (p, SegmentKind::Transit)));
-                ex.extend(v.round.iter().map(|&p| (p, SegmentKind::Edge)));
-                ex.extend(
-                    d.out
-                        .iter()
-                        .rev()
-                        .skip(1)
-                        .map(|&p| (p, SegmentKind::Transit)),
-                );
-                ex.push((d.at, SegmentKind::Transit));
-                (d.seg, d.t, d.at, ex)
+                let round = v.round.iter().map(|&p| (p, SegmentKind::Edge));
+                out_and_back(&v.detour, SegmentKind::Transit, round.collect())
             })
             .collect();
         (path, kinds) = splice(path, kinds, visits);
@@ -696,33 +685,13 @@ fn finish(space: &Space, cfg: &CoverConfig, prepared: Prepared) -> Candidate {
     if cfg.sweep_up {
         let targets = sweep_up_targets(space, &path);
         let ds = detours(space, &path, &targets)
-            .into_iter()
-            .map(|d| {
-                let mut ex: Vec<(Pt, SegmentKind)> = Vec::new();
-                ex.extend(d.out.iter().map(|&p| (p, SegmentKind::SweepUp)));
-                ex.extend(
-                    d.out
-                        .iter()
-                        .rev()
-                        .skip(1)
-                        .map(|&p| (p, SegmentKind::SweepUp)),
-                );
-                ex.push((d.at, SegmentKind::SweepUp));
-                (d.seg, d.t, d.at, ex)
-            })
+            .iter()
+            .map(|d| out_and_back(d, SegmentKind::SweepUp, Vec::new()))
             .collect();
         (path, kinds) = splice(path, kinds, ds);
     }
     lap("sweep-up");
-    // Drop repeated points.
-    let mut p2 = Vec::with_capacity(path.len());
-    let mut k2 = Vec::with_capacity(path.len());
-    for (p, k) in path.into_iter().zip(kinds) {
-        if p2.last() != Some(&p) {
-            p2.push(p);
-            k2.push(k);
-        }
-    }
+    let (p2, k2) = drop_repeats(path, kinds);
     let _ = lane_positions;
     Candidate {
         path: p2,
@@ -813,25 +782,32 @@ fn join_portals(
         let Some(d) = detours(&joined, &path, &[portal.from]).into_iter().next() else {
             continue;
         };
-        let mut ex: Vec<(Pt, SegmentKind)> = Vec::new();
-        ex.extend(d.out.iter().map(|&p| (p, SegmentKind::Transit)));
-        ex.push((a, SegmentKind::Transit));
-        ex.push((b, SegmentKind::Transit));
-        ex.extend(inner);
-        ex.push((a, SegmentKind::Transit));
-        ex.extend(
-            d.out
-                .iter()
-                .rev()
-                .skip(1)
-                .map(|&p| (p, SegmentKind::Transit)),
-        );
-        ex.push((d.at, SegmentKind::Transit));
-        (path, kinds) = splice(path, kinds, vec![(d.seg, d.t, d.at, ex)]);
+        // Out to the portal's near side (where the detour ends), through,
+        // the component, back through.
+        let mut middle = vec![(a, SegmentKind::Transit), (b, SegmentKind::Transit)];
+        middle.extend(inner);
+        middle.push((a, SegmentKind::Transit));
+        let ex = out_and_back(&d, SegmentKind::Transit, middle);
+        (path, kinds) = splice(path, kinds, vec![ex]);
         for (j, &s) in joined.cspace.data.iter_mut().zip(&in_comp.data) {
             *j |= s;
         }
     }
+    Ok(drop_repeats(path, kinds))
+}
+
+/// The excursion of a detour: out along `d.out` (to its target), `middle`,
+/// back the same way to the departure point; the legs are of kind `leg`.
+fn out_and_back(d: &Detour, leg: SegmentKind, middle: Vec<(Pt, SegmentKind)>) -> Excursion {
+    let mut ex: Vec<(Pt, SegmentKind)> = d.out.iter().map(|&p| (p, leg)).collect();
+    ex.extend(middle);
+    ex.extend(d.out.iter().rev().skip(1).map(|&p| (p, leg)));
+    ex.push((d.at, leg));
+    (d.seg, d.t, d.at, ex)
+}
+
+/// The path without consecutive repeated points.
+fn drop_repeats(path: Vec<Pt>, kinds: Vec<SegmentKind>) -> (Vec<Pt>, Vec<SegmentKind>) {
     let mut p2 = Vec::with_capacity(path.len());
     let mut k2 = Vec::with_capacity(path.len());
     for (p, k) in path.into_iter().zip(kinds) {
@@ -840,7 +816,7 @@ fn join_portals(
             k2.push(k);
         }
     }
-    Ok((p2, k2))
+    (p2, k2)
 }
 
 /// An excursion from the path: leave segment `seg` at parameter `t` (point

@@ -337,7 +337,7 @@ pub fn run(
     let slam =
         sweeper_slam::driver::run_recording(&slam_recording, &cfg.slam, cfg.seed, |done, _, _| {
             progress(Stage::Mapping, done as u64, total)
-        });
+        })?;
     progress(Stage::Mapping, total, total);
     let map = slam.map.ok_or(MissionError::NoMap)?;
     let truth_at_scans: Vec<Pose2> = slam_recording

@@ -2,6 +2,7 @@
 
 use std::path::{Path, PathBuf};
 use std::process::Command;
+use sweeper_testkit::oracle::relations::{relation_errors, RelationErrors};
 
 fn data(file: &str) -> Option<PathBuf> {
     sweeper_testkit::shared_data(&format!("slam/{file}"))
@@ -127,14 +128,67 @@ fn slam_writes_every_output_and_eval_scores_it() {
             "{s}"
         );
         assert!(s.contains("0 interpolated"), "{s}");
-        let mean: f64 = s
-            .lines()
-            .find(|l| l.starts_with("translational"))
-            .and_then(|l| l.split_whitespace().nth(2))
-            .and_then(|v| v.parse().ok())
-            .unwrap();
-        assert!(mean < 0.2, "{s}");
+        let mean = |line: &str| -> f64 {
+            s.lines()
+                .find(|l| l.starts_with(line))
+                .and_then(|l| l.split_whitespace().nth(2))
+                .and_then(|v| v.parse().ok())
+                .unwrap_or_else(|| panic!("no {line} line in {s}"))
+        };
+        assert!(mean("translational") < 0.2, "{s}");
+        // The same score by sweeper-testkit's direct relation loop.
+        let o = relation_oracle(&dir.path().join("out.tum"), &rel);
+        assert!(!o.errors.is_empty() && o.missing > 0, "{o:?}");
+        assert!(
+            (mean("translational") - o.mean_trans_m()).abs() <= 0.6e-4,
+            "eval says {}, oracle {:.5} m over {} relations",
+            mean("translational"),
+            o.mean_trans_m(),
+            o.errors.len()
+        );
+        assert!(
+            (mean("rotational") - o.mean_rot_rad().to_degrees()).abs() <= 0.6e-3,
+            "eval says {}°, oracle {:.4}°",
+            mean("rotational"),
+            o.mean_rot_rad().to_degrees()
+        );
+        assert!(
+            s.contains(&format!("{} of ", o.errors.len())),
+            "eval scored a different number of relations than the oracle's {}: {s}",
+            o.errors.len()
+        );
     }
+}
+
+/// Scores a TUM trajectory (`t x y z qx qy qz qw`) on a Kümmerle relation
+/// file (`t1 t2 dx dy dz droll dpitch dyaw`) with the oracle, poses matched
+/// within 1 ms.
+fn relation_oracle(tum: &Path, relations: &Path) -> RelationErrors {
+    let nums = |l: &str| -> Vec<f64> {
+        l.split_whitespace()
+            .map(|v| v.parse::<f64>().unwrap())
+            .collect()
+    };
+    let traj: Vec<(f64, (f64, f64, f64))> = std::fs::read_to_string(tum)
+        .unwrap()
+        .lines()
+        .filter(|l| !l.trim().is_empty() && !l.starts_with('#'))
+        .map(|l| {
+            let v = nums(l);
+            let (qz, qw) = (v[6], v[7]);
+            (v[0], (v[1], v[2], 2.0 * qz.atan2(qw)))
+        })
+        .collect();
+    let rels: Vec<(f64, f64, (f64, f64, f64))> = std::fs::read_to_string(relations)
+        .unwrap()
+        .lines()
+        .filter(|l| !l.trim().is_empty() && !l.starts_with('#'))
+        .map(|l| {
+            let v = nums(l);
+            (v[0], v[1], (v[2], v[3], v[7]))
+        })
+        .collect();
+    relation_errors(&rels, &traj, 1e-3)
 }
 
 #[test]
@@ -213,4 +267,52 @@ fn bad_input_gives_one_line_errors_and_exit_2() {
     ]);
     assert_eq!(o.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&o.stderr).contains("bad.tum: line 1"));
+}
+
+/// Online equals offline: the first 250 Intel scans pushed message by
+/// message into `OnlineSlam` (odometry, then the scan) give, for the same
+/// seed, the trajectory `sweeper slam` writes, within 1 mm and 1 mrad at
+/// every scan (the back end closes loops in these scans, behind its lag).
+#[test]
+fn online_api_fed_message_by_message_gives_what_sweeper_slam_writes() {
+    let dir = tempfile::tempdir().unwrap();
+    let Some(log) = short_intel(dir.path(), 250) else {
+        return;
+    };
+    let prefix = dir.path().join("out");
+    let o = sweeper(&[
+        "slam",
+        log.to_str().unwrap(),
+        "--seed",
+        "2",
+        "-o",
+        prefix.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let written = sweeper_log::tum::read_tum(&dir.path().join("out.tum")).unwrap();
+
+    let rec = sweeper_log::carmen::read_carmen(&log).unwrap();
+    let mut slam = sweeper_slam::OnlineSlam::new(sweeper_slam::SlamConfig::default(), 2);
+    let mut returned = Vec::new();
+    for f in rec.frames.iter() {
+        let Some(scan) = &f.scan else { continue };
+        slam.set_laser_offset(f.laser_offset);
+        slam.push_odometry(f.time_s, f.odom).unwrap();
+        returned.push(slam.push_scan(f.time_s, scan).unwrap());
+    }
+    let r = slam.result();
+    let closures = r.loop_closure.map_or(0, |l| l.kept);
+    assert!(closures > 0, "no loop closed in the test stretch");
+    assert_eq!(r.trajectory.len(), written.len());
+    assert_eq!(returned.len(), written.len());
+    for (k, (p, (t, w))) in r.trajectory.poses.iter().zip(&written).enumerate() {
+        assert!(
+            (p.time_s - t).abs() < 1e-6,
+            "scan {k}: stamp {} vs {t}",
+            p.time_s
+        );
+        let d = p.pose.distance(w);
+        let dyaw = sweeper_map::normalize_angle(p.pose.yaw - w.yaw).abs();
+        assert!(d < 1e-3 && dyaw < 1e-3, "scan {k}: {d} m, {dyaw} rad apart");
+    }
 }

@@ -12,12 +12,12 @@
 //! a mark changed.
 
 use super::observe::ObstacleObservation;
-use super::ScanObservationConfig;
+use super::{ScanObservationConfig, BUMP, SCAN};
 use crate::error::{non_negative, NavError};
 use sweeper_map::costmap::{Costmap, CostmapConfig};
 use sweeper_map::distance::distance_transform;
+use sweeper_map::grid_algo::bresenham;
 use sweeper_map::{CellState, GridCell, OccupancyGrid};
-use sweeper_slam::tiled_map::bresenham;
 
 /// Global costmap parameters.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -41,9 +41,6 @@ impl Default for GlobalCostmapConfig {
         }
     }
 }
-
-const SCAN: u8 = 1;
-const BUMP: u8 = 2;
 
 /// The saved map with what has been seen since, inflated.
 #[derive(Debug, Clone)]

@@ -10,11 +10,11 @@
 //! are inflated as the global costmap is.
 
 use super::observe::ObstacleObservation;
-use super::ScanObservationConfig;
+use super::{ScanObservationConfig, BUMP, SCAN};
 use crate::error::{positive, NavError};
 use sweeper_map::costmap::{Costmap, CostmapConfig};
+use sweeper_map::grid_algo::bresenham;
 use sweeper_map::{CellState, OccupancyGrid, Pose2};
-use sweeper_slam::tiled_map::bresenham;
 
 /// Local costmap parameters.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -40,9 +40,6 @@ impl Default for LocalCostmapConfig {
         }
     }
 }
-
-const SCAN: u8 = 1;
-const BUMP: u8 = 2;
 
 /// The rolling window.
 #[derive(Debug, Clone)]

@@ -52,7 +52,8 @@ pub struct DemoConfig {
     pub robot: RobotParams,
     /// The particle filter ([`SlamConfig::turtlebot_kinect`]).
     pub slam: SlamConfig,
-    /// Execute the coverage plan in the simulator (true).
+    /// Execute the coverage plan in the simulator (false: experimental until
+    /// it meets issue 15's targets; `sweeper demo --clean`).
     pub clean: bool,
     /// How it is executed.
     pub clean_cfg: CleanConfig,
@@ -67,7 +68,7 @@ impl Default for DemoConfig {
             disparity_steps: false,
             robot: RobotParams::KOBUKI,
             slam: SlamConfig::turtlebot_kinect(),
-            clean: true,
+            clean: false,
             clean_cfg: CleanConfig::default(),
         }
     }

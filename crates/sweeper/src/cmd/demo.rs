@@ -41,6 +41,12 @@ pub struct DemoArgs {
     /// Kinect profile's own.
     #[arg(long = "param", value_name = "KEY=VALUE")]
     params: Vec<String>,
+    /// Also execute the coverage plan with the robot's own software
+    /// (localisation, controller, costmaps, bumper) and score the floor it
+    /// really cleaned. Experimental: it does not yet reach its targets
+    /// (issue 15), so it is off by default.
+    #[arg(long)]
+    clean: bool,
 }
 
 pub fn run(a: DemoArgs) -> anyhow::Result<()> {
@@ -55,6 +61,7 @@ pub fn run(a: DemoArgs) -> anyhow::Result<()> {
         slam_every: a.slam_every,
         margin_m: a.margin,
         disparity_steps: a.disparity_steps,
+        clean: a.clean,
         ..DemoConfig::default()
     };
     for p in &a.params {

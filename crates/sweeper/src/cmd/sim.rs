@@ -112,6 +112,18 @@ pub struct RecordArgs {
     /// Picture of the world, the route, the true and the odometry paths
     #[arg(long)]
     pub png: Option<PathBuf>,
+    /// Also write the run as a ROS 1 bag (TurtleBot topics: /scan, /odom,
+    /// /tf, /tf_static)
+    #[arg(long, value_name = "OUT.bag")]
+    pub bag: Option<PathBuf>,
+    /// Also write the run as MCAP (ROS 2), same topics
+    #[arg(long, value_name = "OUT.mcap")]
+    pub mcap: Option<PathBuf>,
+    /// With --bag/--mcap: also the Kinect's depth images (16UC1) on
+    /// /camera/depth/image_raw and /camera/depth/camera_info, one per scan,
+    /// rendered at the true pose
+    #[arg(long)]
+    pub depth_images: bool,
 }
 
 pub fn run(cmd: SimCommand) -> anyhow::Result<()> {
@@ -249,6 +261,13 @@ fn run_record(a: RecordArgs) -> anyhow::Result<()> {
         seed: a.seed,
         ..SimConfig::default()
     };
+    let kinect_cfg = match &sim_cfg.sensor {
+        SensorConfig::Kinect(k) => Some(k.clone()),
+        _ => None,
+    };
+    if a.depth_images && (kinect_cfg.is_none() || (a.bag.is_none() && a.mcap.is_none())) {
+        bail!("--depth-images needs --sensor kinect and --bag or --mcap");
+    }
     let mut rcfg = RecordConfig::default();
     rcfg.follower.speed_mps = a.speed;
     let bar = super::progress::bar(1000, "driving", "‰");
@@ -305,6 +324,14 @@ fn run_record(a: RecordArgs) -> anyhow::Result<()> {
         },
     };
     write_carmen(&a.output, &rec, &opts)?;
+    for out in [&a.bag, &a.mcap].into_iter().flatten() {
+        let depth = if a.depth_images {
+            kinect_cfg.clone().map(|k| (k, noise.depth, a.seed))
+        } else {
+            None
+        };
+        write_ros_run(out, &world, &rec, &run.truth, depth)?;
+    }
     if let Some(t) = &a.truth {
         write_tum(t, &run.truth)?;
     }
@@ -342,5 +369,53 @@ fn run_record(a: RecordArgs) -> anyhow::Result<()> {
         gm.str_,
         gm.stt
     );
+    Ok(())
+}
+
+/// The recorded run as a ROS recording (bag or MCAP by extension), with the
+/// Kinect's depth images rendered at the true pose of each scan when asked.
+fn write_ros_run(
+    out: &Path,
+    world: &World,
+    rec: &sweeper_log::Recording,
+    truth: &[(f64, sweeper_map::Pose2)],
+    depth: Option<(KinectConfig, sweeper_sim::noise::DepthNoise, u64)>,
+) -> anyhow::Result<()> {
+    let mut w = sweeper_log::write::RosWriter::create(out)?;
+    w.recording(rec)?;
+    if let Some((mut k, noise, seed)) = depth {
+        k.render = KinectRender::Full;
+        let frames = w.frames.clone();
+        let t0 = rec.frames.first().map_or(0.0, |f| f.time_s);
+        w.tf_static(t0, &[(&frames.base, &frames.camera, k.offset)])?;
+        let camera = k.camera;
+        let mut kinect = sweeper_sim::kinect::Kinect::new(k, seed)?;
+        for (i, f) in rec.frames.iter().enumerate() {
+            let (Some(_), Some((_, pose))) = (&f.scan, truth.get(i)) else {
+                continue;
+            };
+            kinect.render(world, pose, &noise, i as u64);
+            let mm = match kinect.image() {
+                sweeper_sim::kinect::KinectImage::Millimetres(mm) => mm.clone(),
+                sweeper_sim::kinect::KinectImage::Metres(m) => {
+                    let data = m
+                        .data()
+                        .iter()
+                        .map(|&d| {
+                            if d.is_finite() && d > 0.0 {
+                                (d * 1000.0).round().min(65535.0) as u16
+                            } else {
+                                0
+                            }
+                        })
+                        .collect();
+                    sweeper_sense::depth::DepthImageMm::new(m.width(), m.height(), data)?
+                }
+            };
+            w.camera_info("/camera/depth/camera_info", f.time_s, &camera)?;
+            w.depth_image("/camera/depth/image_raw", f.time_s, &mm)?;
+        }
+    }
+    w.finish()?;
     Ok(())
 }

@@ -1,10 +1,27 @@
 //! The robot's configuration space and the coverable floor.
 //!
-//! Configuration space = free cells whose exact Euclidean distance to the
-//! nearest obstacle exceeds the robot radius, after a morphological closing of
-//! the obstacles, restricted to the 8-connected component of the start (or the
-//! largest component). Coverable floor = that space dilated by the tool radius,
-//! restricted to free cells: exactly what a tool disc can reach.
+//! One definition, used by planning, `eval coverage` and the mission's
+//! scoring alike (issue 15, item 6), on the map as given:
+//!
+//! - a robot centre (a free cell's centre) is *collision-free* when it is
+//!   farther than the robot radius from every obstacle cell's centre (exact
+//!   Euclidean distance transform; unknown counts as obstacle);
+//! - the *reachable* centres are those the robot can drive to from the start
+//!   (or from the largest region) without collision: 4-neighbour steps
+//!   between collision-free centres, and diagonal steps where the two
+//!   regions touch only at a corner ([`Portal`]s) and the straight step
+//!   stays farther than the robot radius from every obstacle centre;
+//! - the *configuration space* a plan moves in is the start's 4-connected
+//!   part of that; the parts behind portals are planned on their own and
+//!   joined through the portal;
+//! - the *coverable floor* is the free cells whose centre lies within the
+//!   tool radius of some configuration-space centre.
+//!
+//! No closing or smoothing enters the definition. The planner may decompose a
+//! smoothed space ([`Space::smoothed`]: the configuration space after a
+//! morphological closing of the obstacles, which only removes cells), but
+//! the floor that smoothing hides still counts as missed until some pass
+//! (the edge pass, the sweep-up) cleans it.
 
 use crate::config::CoverConfig;
 use crate::error::CoverError;
@@ -30,17 +47,39 @@ pub struct Space {
     pub width: usize,
     pub height: usize,
     pub resolution_m: f64,
-    /// Free cells of the input map (before closing).
+    /// Free cells of the input map.
     pub free: Mask,
-    /// The reachable configuration space (one 8-connected component).
+    /// The start's configuration space (one 4-connected component), on the
+    /// map as given: every path must stay in it (or cross a portal).
     pub cspace: Mask,
-    /// Free cells within the tool radius of `cspace`.
+    /// Every reachable collision-free centre: `cspace` and the components
+    /// behind portals.
+    pub reachable: Mask,
+    /// The diagonal steps that join the components of `reachable`, in the
+    /// order a breadth-first search from `cspace` finds them: each portal's
+    /// `from` lies in `cspace` or behind an earlier portal.
+    pub portals: Vec<Portal>,
+    /// The part of `cspace` that stays collision-free after the obstacles'
+    /// morphological closing ([`CoverConfig::closing_kernel_cells`]): what the
+    /// decomposition sweeps. Equal to `cspace` without closing.
+    pub smoothed: Mask,
+    /// Free cells within the tool radius of `reachable`.
     pub coverable: Mask,
     /// Start cell (col, row) inside `cspace`.
     pub start: (usize, usize),
     /// Robot and tool radius in cells.
     pub robot_radius_cells: f64,
     pub tool_radius_cells: f64,
+}
+
+/// A diagonal step between collision-free centres of two 4-connected
+/// regions that touch only corner to corner (their shared 4-neighbours are
+/// not collision-free), whose straight segment keeps farther than the robot
+/// radius from every obstacle centre: the robot can drive through.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Portal {
+    pub from: (usize, usize),
+    pub to: (usize, usize),
 }
 
 /// Checks radii (and overlap) of a configuration.
@@ -92,21 +131,9 @@ pub fn build_space(
         height: h,
         data: free.data.iter().map(|&f| !f).collect(),
     };
-    let closed = close(&obstacles, cfg.closing_kernel_cells);
-    lap("closing");
-    let d2 = squared_distance_transform(w, h, &closed.data);
-    lap("edt");
     let rc = cfg.robot_radius_m / res;
-    let limit = (rc + EPS_CELLS) * (rc + EPS_CELLS);
-    let all = Mask {
-        width: w,
-        height: h,
-        data: d2
-            .iter()
-            .zip(&closed.data)
-            .map(|(&d, &o)| !o && d as f64 > limit)
-            .collect(),
-    };
+    let all = collision_free(&obstacles, rc);
+    lap("edt");
     let (labels, sizes) = components(&all);
     lap("components");
     if sizes.len() <= 1 {
@@ -146,15 +173,41 @@ pub fn build_space(
         height: h,
         data: labels.iter().map(|&l| l == keep).collect(),
     };
+    let (reached, portals) = portals_from(&obstacles, &all, &labels, sizes.len(), keep, rc);
+    let reachable = Mask {
+        width: w,
+        height: h,
+        data: labels.iter().map(|&l| reached[l as usize]).collect(),
+    };
+    lap("portals");
     let tc = cfg.tool_radius_m / res;
-    let coverable = dilate_disc(&cspace, tc, Some(&free));
+    let coverable = dilate_disc(&reachable, tc, Some(&free));
     lap("coverable");
+    let smoothed = if cfg.closing_kernel_cells > 1 {
+        let closed = collision_free(&close(&obstacles, cfg.closing_kernel_cells), rc);
+        Mask {
+            width: w,
+            height: h,
+            data: closed
+                .data
+                .iter()
+                .zip(&cspace.data)
+                .map(|(&a, &b)| a && b)
+                .collect(),
+        }
+    } else {
+        cspace.clone()
+    };
+    lap("smoothed");
     Ok(Space {
         width: w,
         height: h,
         resolution_m: res,
         free,
         cspace,
+        reachable,
+        portals,
+        smoothed,
         coverable,
         start: start_cell,
         robot_radius_cells: rc,
@@ -162,10 +215,123 @@ pub fn build_space(
     })
 }
 
+/// The components (labels of `all`) reachable from `start_label` through
+/// portals, and the portals of a breadth-first search over them.
+fn portals_from(
+    obstacles: &Mask,
+    all: &Mask,
+    labels: &[u32],
+    n_labels: usize,
+    start_label: u32,
+    radius_cells: f64,
+) -> (Vec<bool>, Vec<Portal>) {
+    let (w, h) = (all.width, all.height);
+    let mut links: Vec<Vec<Portal>> = vec![Vec::new(); n_labels];
+    for r in 0..h.saturating_sub(1) {
+        for c in 0..w {
+            let a = r * w + c;
+            if !all.data[a] {
+                continue;
+            }
+            for dc in [-1i64, 1] {
+                let c2 = c as i64 + dc;
+                if c2 < 0 || c2 >= w as i64 {
+                    continue;
+                }
+                let c2 = c2 as usize;
+                let b = (r + 1) * w + c2;
+                if !all.data[b] || labels[a] == labels[b] {
+                    continue;
+                }
+                let (pa, pb) = (
+                    (c as f64 + 0.5, r as f64 + 0.5),
+                    (c2 as f64 + 0.5, r as f64 + 1.5),
+                );
+                if segment_is_clear(obstacles, pa, pb, radius_cells) {
+                    let (la, lb) = (labels[a] as usize, labels[b] as usize);
+                    links[la].push(Portal {
+                        from: (c, r),
+                        to: (c2, r + 1),
+                    });
+                    links[lb].push(Portal {
+                        from: (c2, r + 1),
+                        to: (c, r),
+                    });
+                }
+            }
+        }
+    }
+    let mut reached = vec![false; n_labels];
+    reached[start_label as usize] = true;
+    let mut portals = Vec::new();
+    let mut queue = std::collections::VecDeque::from([start_label as usize]);
+    while let Some(l) = queue.pop_front() {
+        for p in &links[l] {
+            let t = labels[p.to.1 * w + p.to.0] as usize;
+            if !reached[t] {
+                reached[t] = true;
+                portals.push(*p);
+                queue.push_back(t);
+            }
+        }
+    }
+    (reached, portals)
+}
+
+/// True when every point of the segment `a`–`b` (continuous cell
+/// coordinates) is farther than `radius_cells` from the centre of every set
+/// cell of `obstacles` (exact point-to-segment distance).
+pub fn segment_is_clear(obstacles: &Mask, a: (f64, f64), b: (f64, f64), radius_cells: f64) -> bool {
+    let limit = (radius_cells + EPS_CELLS) * (radius_cells + EPS_CELLS);
+    let m = radius_cells.ceil() + 1.0;
+    let c0 = (a.0.min(b.0) - m).floor().max(0.0) as usize;
+    let r0 = (a.1.min(b.1) - m).floor().max(0.0) as usize;
+    let c1 = ((a.0.max(b.0) + m).ceil().max(0.0) as usize).min(obstacles.width);
+    let r1 = ((a.1.max(b.1) + m).ceil().max(0.0) as usize).min(obstacles.height);
+    let (dx, dy) = (b.0 - a.0, b.1 - a.1);
+    let l2 = dx * dx + dy * dy;
+    for r in r0..r1 {
+        for c in c0..c1 {
+            if !obstacles.data[r * obstacles.width + c] {
+                continue;
+            }
+            let (px, py) = (c as f64 + 0.5, r as f64 + 0.5);
+            let t = if l2 > 0.0 {
+                (((px - a.0) * dx + (py - a.1) * dy) / l2).clamp(0.0, 1.0)
+            } else {
+                0.0
+            };
+            let (ex, ey) = (a.0 + t * dx - px, a.1 + t * dy - py);
+            if ex * ex + ey * ey <= limit {
+                return false;
+            }
+        }
+    }
+    true
+}
+
+/// Cells whose centre is farther than `radius_cells` from the centre of
+/// every set cell of `obstacles` (and not an obstacle themselves).
+pub fn collision_free(obstacles: &Mask, radius_cells: f64) -> Mask {
+    let (w, h) = (obstacles.width, obstacles.height);
+    let d2 = squared_distance_transform(w, h, &obstacles.data);
+    let limit = (radius_cells + EPS_CELLS) * (radius_cells + EPS_CELLS);
+    Mask {
+        width: w,
+        height: h,
+        data: d2
+            .iter()
+            .zip(&obstacles.data)
+            .map(|(&d, &o)| !o && d as f64 > limit)
+            .collect(),
+    }
+}
+
 /// Cells whose centre lies within `radius` cells of a cell of `m`, optionally
 /// restricted to `within` (`sweeper_map::grid_algo::dilate`).
 pub fn dilate_disc(m: &Mask, radius: f64, within: Option<&Mask>) -> Mask {
-    let disc = DiscStencil::centres(radius);
+    // The stencil floors the radius: 0.3 / 0.05 = 5.999.. must reach 6.
+    let disc = DiscStencil::centres(radius + EPS_CELLS);
     let mut out = Mask {
         width: m.width,
         height: m.height,

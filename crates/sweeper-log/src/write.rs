@@ -393,3 +393,27 @@ impl RosWriter {
         }
     }
 }
+
+/// Now, as a ROS node stamps what it publishes (`ros::Time::now()`).
+pub fn now_s() -> f64 {
+    std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .map_or(0.0, |d| d.as_secs_f64())
+}
+
+/// A planner's output as an MCAP or bag file: the map on `/map` and the path
+/// on `topic` (`/plan`, `/coverage_plan`) in the map frame, both stamped `t_s`.
+pub fn write_plan(
+    path: &Path,
+    grid: &OccupancyGrid,
+    topic: &str,
+    poses: &[Pose2],
+    t_s: f64,
+) -> Result<(), LogError> {
+    let mut w = RosWriter::create(path)?;
+    w.map("/map", t_s, grid)?;
+    let frame = w.frames.map.clone();
+    let stamped: Vec<(f64, Pose2)> = poses.iter().map(|p| (t_s, *p)).collect();
+    w.path(topic, t_s, &frame, &stamped)?;
+    w.finish()
+}

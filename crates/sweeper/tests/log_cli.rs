@@ -304,3 +304,65 @@ fn damaged_or_mismatched_recordings_are_one_line_errors() {
     );
     assert!(!d.join("y.clf").exists());
 }
+
+#[test]
+fn plan_and_cover_write_map_and_path_that_ros_readers_decode() {
+    if !python_tools() {
+        return;
+    }
+    let dir = tempfile::tempdir().unwrap();
+    let map = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../../../shared/data/maps/ros/turtlebot3_world/map.yaml");
+    let m = map.to_str().unwrap();
+    let plan = dir.path().join("p.mcap");
+    let cover = dir.path().join("c.bag");
+    run_ok(&[
+        "plan",
+        m,
+        "--from=-2,-0.5",
+        "--to",
+        "1.5,0.5",
+        "--mcap",
+        plan.to_str().unwrap(),
+    ]);
+    run_ok(&[
+        "cover",
+        m,
+        "--robot-radius",
+        "0.18",
+        "--mcap",
+        cover.to_str().unwrap(),
+    ]);
+    let script = r#"
+import sys
+from pathlib import Path
+from rosbags.highlevel import AnyReader
+got = {}
+for f in sys.argv[1:]:
+    with AnyReader([Path(f)]) as r:
+        for conn, ts, raw in r.messages():
+            m = r.deserialize(raw, conn.msgtype)
+            got[conn.topic] = len(m.poses) if hasattr(m, "poses") else m.info.width * m.info.height
+print(sorted(got.items()))
+"#;
+    let o = Command::new("python3")
+        .args([
+            "-c",
+            script,
+            plan.to_str().unwrap(),
+            cover.to_str().unwrap(),
+        ])
+        .output()
+        .unwrap();
+    let said = String::from_utf8_lossy(&o.stdout);
+    assert!(
+        o.status.success(),
+        "{said}{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    assert!(said.contains("('/map', 147456)"), "{said}");
+    assert!(
+        said.contains("'/plan'") && said.contains("'/coverage_plan'"),
+        "{said}"
+    );
+}

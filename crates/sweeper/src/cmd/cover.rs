@@ -66,6 +66,10 @@ pub struct CoverArgs {
     /// `eval coverage` and `sim record --route`)
     #[arg(long, value_name = "CSV")]
     pub csv: Option<PathBuf>,
+    /// Write the map (/map) and the path (/coverage_plan, nav_msgs/Path) as MCAP (ROS 2)
+    /// or, named .bag, as a ROS 1 bag
+    #[arg(long, value_name = "OUT.mcap")]
+    pub mcap: Option<PathBuf>,
 }
 
 #[derive(Serialize)]
@@ -128,6 +132,10 @@ pub fn run(args: CoverArgs) -> Result<()> {
         plan_coverage(&grid, &cfg, start).with_context(|| format!("{}", args.map.display()))?;
     if let Some(csv) = &args.csv {
         super::common::write_pose_csv(csv, &plan.poses)?;
+    }
+    if let Some(out) = &args.mcap {
+        let now = sweeper_log::write::now_s();
+        sweeper_log::write::write_plan(out, &grid, "/coverage_plan", &plan.poses, now)?;
     }
     if let Some(png) = &args.output {
         draw(&grid, &plan, png).with_context(|| format!("{}", png.display()))?;

@@ -125,6 +125,10 @@ pub struct PlanArgs {
     /// `eval coverage` and `sim record --route`)
     #[arg(long, value_name = "CSV")]
     pub csv: Option<PathBuf>,
+    /// Write the map (/map) and the path (/plan, nav_msgs/Path) as MCAP (ROS 2)
+    /// or, named .bag, as a ROS 1 bag
+    #[arg(long, value_name = "OUT.mcap")]
+    pub mcap: Option<PathBuf>,
 }
 
 fn parse_px(s: &str) -> Result<(f64, f64), String> {
@@ -289,6 +293,10 @@ pub fn run(args: PlanArgs) -> Result<()> {
 
     if let Some(csv) = &args.csv {
         super::common::write_pose_csv(csv, &wp.poses)?;
+    }
+    if let Some(out) = &args.mcap {
+        let now = sweeper_log::write::now_s();
+        sweeper_log::write::write_plan(out, &grid, "/plan", &wp.poses, now)?;
     }
     if let Some(png) = &args.output {
         draw(&grid, &wp.poses, start, goal, png)?;

@@ -117,7 +117,10 @@ fn read_u32(buf: &[u8], at: usize) -> Result<u32, BagError> {
 }
 
 /// Parses `name=value` fields.
-fn parse_fields(at: usize, mut h: &[u8]) -> Result<Vec<(&[u8], &[u8])>, BagError> {
+/// `name=value` pairs of a record header.
+type Fields<'a> = Vec<(&'a [u8], &'a [u8])>;
+
+fn parse_fields(at: usize, mut h: &[u8]) -> Result<Fields<'_>, BagError> {
     let mut out = Vec::new();
     while !h.is_empty() {
         let n = read_u32(h, 0).map_err(|_| BagError::Record {
@@ -301,6 +304,9 @@ fn decompress(kind: &str, data: &[u8], size: usize, out: &mut Vec<u8>) -> Result
         .map_err(|e| format!("{kind} data is corrupt: {e}"))
 }
 
+/// A written chunk: position, first and last time, (connection, count).
+type ChunkInfo = (u64, Stamp, Stamp, Vec<(u32, u32)>);
+
 /// Writes a bag, message by message (messages in time order per topic).
 pub struct BagWriter<W: Write + Seek> {
     out: W,
@@ -313,7 +319,7 @@ pub struct BagWriter<W: Write + Seek> {
     /// Per connection in the current chunk: (time, offset in chunk).
     chunk_index: BTreeMap<u32, Vec<(Stamp, u32)>>,
     conns_in_chunk: std::collections::HashSet<u32>,
-    chunk_infos: Vec<(u64, Stamp, Stamp, Vec<(u32, u32)>)>,
+    chunk_infos: Vec<ChunkInfo>,
 }
 
 fn put_field(h: &mut Vec<u8>, name: &str, value: &[u8]) {
@@ -526,7 +532,9 @@ mod tests {
         w.finish().unwrap().into_inner()
     }
 
-    fn collect(bytes: &[u8]) -> Result<(Vec<Connection>, Vec<(u32, Stamp, Vec<u8>)>), BagError> {
+    type Messages = Vec<(u32, Stamp, Vec<u8>)>;
+
+    fn collect(bytes: &[u8]) -> Result<(Vec<Connection>, Messages), BagError> {
         let mut conns = Vec::new();
         let mut msgs = Vec::new();
         read_bag(
@@ -546,7 +554,7 @@ mod tests {
     #[test]
     fn written_bags_read_back() {
         let b = sample();
-        assert_eq!(b.len() > 4096, true);
+        assert!(b.len() > 4096);
         let (conns, msgs) = collect(&b).unwrap();
         assert_eq!(conns.len(), 2);
         assert_eq!(conns[0].topic, "/scan");

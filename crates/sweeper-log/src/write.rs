@@ -32,8 +32,8 @@ use sweeper_sense::depth::{CameraIntrinsics, DepthImageMm};
 use sweeper_sense::LaserScan;
 
 enum Sink {
-    Bag(BagWriter<AtomicFile>),
-    Mcap(McapWriter<AtomicFile>),
+    Bag(Box<BagWriter<AtomicFile>>),
+    Mcap(Box<McapWriter<AtomicFile>>),
 }
 
 /// Frame names of the output (REP 105).
@@ -84,12 +84,12 @@ impl RosWriter {
         let format = Format::from_output_path(path);
         let file = || AtomicFile::create(path).map_err(|e| LogError::io(path, e));
         let sink = match format {
-            Some(Format::Bag) => {
-                Sink::Bag(BagWriter::new(file()?).map_err(|e| LogError::io(path, e))?)
-            }
-            Some(Format::Mcap) => {
-                Sink::Mcap(McapWriter::new(file()?).map_err(|e| LogError::invalid(path, e))?)
-            }
+            Some(Format::Bag) => Sink::Bag(Box::new(
+                BagWriter::new(file()?).map_err(|e| LogError::io(path, e))?,
+            )),
+            Some(Format::Mcap) => Sink::Mcap(Box::new(
+                McapWriter::new(file()?).map_err(|e| LogError::invalid(path, e))?,
+            )),
             _ => {
                 return Err(LogError::invalid(
                     path,
@@ -382,12 +382,12 @@ impl RosWriter {
     pub fn finish(self) -> Result<(), LogError> {
         let path = self.path;
         match self.sink {
-            Sink::Bag(b) => b
+            Sink::Bag(b) => (*b)
                 .finish()
                 .and_then(AtomicFile::commit)
                 .map_err(|e| LogError::io(&path, e)),
             Sink::Mcap(m) => {
-                let f = m.finish().map_err(|e| LogError::invalid(&path, e))?;
+                let f = (*m).finish().map_err(|e| LogError::invalid(&path, e))?;
                 f.commit().map_err(|e| LogError::io(&path, e))
             }
         }

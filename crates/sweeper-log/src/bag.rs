@@ -117,10 +117,10 @@ fn read_u32(buf: &[u8], at: usize) -> Result<u32, BagError> {
 }
 
 /// Parses `name=value` fields.
-/// A header field: (name, value).
-type Field<'a> = (&'a [u8], &'a [u8]);
+/// `name=value` pairs of a record header.
+type Fields<'a> = Vec<(&'a [u8], &'a [u8])>;
 
-fn parse_fields(at: usize, mut h: &[u8]) -> Result<Vec<Field<'_>>, BagError> {
+fn parse_fields(at: usize, mut h: &[u8]) -> Result<Fields<'_>, BagError> {
     let mut out = Vec::new();
     while !h.is_empty() {
         let n = read_u32(h, 0).map_err(|_| BagError::Record {
@@ -304,6 +304,9 @@ fn decompress(kind: &str, data: &[u8], size: usize, out: &mut Vec<u8>) -> Result
         .map_err(|e| format!("{kind} data is corrupt: {e}"))
 }
 
+/// A written chunk: position, first and last time, (connection, count).
+type ChunkInfo = (u64, Stamp, Stamp, Vec<(u32, u32)>);
+
 /// Writes a bag, message by message (messages in time order per topic).
 pub struct BagWriter<W: Write + Seek> {
     out: W,
@@ -318,9 +321,6 @@ pub struct BagWriter<W: Write + Seek> {
     conns_in_chunk: std::collections::HashSet<u32>,
     chunk_infos: Vec<ChunkInfo>,
 }
-
-/// A written chunk: (position, first and last stamp, (connection, count)).
-type ChunkInfo = (u64, Stamp, Stamp, Vec<(u32, u32)>);
 
 fn put_field(h: &mut Vec<u8>, name: &str, value: &[u8]) {
     h.extend_from_slice(&((name.len() + 1 + value.len()) as u32).to_le_bytes());

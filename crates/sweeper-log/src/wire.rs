@@ -252,8 +252,9 @@ impl WireWriter {
 
     fn align(&mut self, n: usize) {
         if self.flavor == Flavor::Cdr {
-            let pad = (n - (self.buf.len() - self.origin) % n) % n;
-            self.buf.resize(self.buf.len() + pad, 0);
+            while !(self.buf.len() - self.origin).is_multiple_of(n) {
+                self.buf.push(0);
+            }
         }
     }
 

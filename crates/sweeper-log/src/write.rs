@@ -34,8 +34,8 @@ use sweeper_sense::LaserScan;
 // One sink per writer: the size difference of the variants costs nothing.
 #[allow(clippy::large_enum_variant)]
 enum Sink {
-    Bag(BagWriter<AtomicFile>),
-    Mcap(McapWriter<AtomicFile>),
+    Bag(Box<BagWriter<AtomicFile>>),
+    Mcap(Box<McapWriter<AtomicFile>>),
 }
 
 /// Frame names of the output (REP 105).
@@ -86,12 +86,12 @@ impl RosWriter {
         let format = Format::from_output_path(path);
         let file = || AtomicFile::create(path).map_err(|e| LogError::io(path, e));
         let sink = match format {
-            Some(Format::Bag) => {
-                Sink::Bag(BagWriter::new(file()?).map_err(|e| LogError::io(path, e))?)
-            }
-            Some(Format::Mcap) => {
-                Sink::Mcap(McapWriter::new(file()?).map_err(|e| LogError::invalid(path, e))?)
-            }
+            Some(Format::Bag) => Sink::Bag(Box::new(
+                BagWriter::new(file()?).map_err(|e| LogError::io(path, e))?,
+            )),
+            Some(Format::Mcap) => Sink::Mcap(Box::new(
+                McapWriter::new(file()?).map_err(|e| LogError::invalid(path, e))?,
+            )),
             _ => {
                 return Err(LogError::invalid(
                     path,
@@ -384,14 +384,38 @@ impl RosWriter {
     pub fn finish(self) -> Result<(), LogError> {
         let path = self.path;
         match self.sink {
-            Sink::Bag(b) => b
+            Sink::Bag(b) => (*b)
                 .finish()
                 .and_then(AtomicFile::commit)
                 .map_err(|e| LogError::io(&path, e)),
             Sink::Mcap(m) => {
-                let f = m.finish().map_err(|e| LogError::invalid(&path, e))?;
+                let f = (*m).finish().map_err(|e| LogError::invalid(&path, e))?;
                 f.commit().map_err(|e| LogError::io(&path, e))
             }
         }
     }
+}
+
+/// Now, as a ROS node stamps what it publishes (`ros::Time::now()`).
+pub fn now_s() -> f64 {
+    std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .map_or(0.0, |d| d.as_secs_f64())
+}
+
+/// A planner's output as an MCAP or bag file: the map on `/map` and the path
+/// on `topic` (`/plan`, `/coverage_plan`) in the map frame, both stamped `t_s`.
+pub fn write_plan(
+    path: &Path,
+    grid: &OccupancyGrid,
+    topic: &str,
+    poses: &[Pose2],
+    t_s: f64,
+) -> Result<(), LogError> {
+    let mut w = RosWriter::create(path)?;
+    w.map("/map", t_s, grid)?;
+    let frame = w.frames.map.clone();
+    let stamped: Vec<(f64, Pose2)> = poses.iter().map(|p| (t_s, *p)).collect();
+    w.path(topic, t_s, &frame, &stamped)?;
+    w.finish()
 }

@@ -161,8 +161,10 @@ impl OnlineSlam {
     /// Feeds one odometry pose of the robot at `stamp_s`. Stamps must not
     /// go back in time.
     pub fn push_odometry(&mut self, stamp_s: f64, pose: Pose2) -> Result<(), SlamError> {
-        if !stamp_s.is_finite()
-            || !(pose.x.is_finite() && pose.y.is_finite() && pose.yaw.is_finite())
+        if !(stamp_s.is_finite()
+            && pose.x.is_finite()
+            && pose.y.is_finite()
+            && pose.yaw.is_finite())
         {
             return Err(SlamError::Input(format!(
                 "odometry at {stamp_s}: not a finite stamp and pose"

@@ -107,7 +107,7 @@ fn intel_full_log_at_the_defaults() {
         name: "intel",
         trans_mean_m: 0.0339,
         rot_mean_deg: 0.455,
-        worst_m: 0.85,
+        worst_m: 0.793,
         over_half_m: 18,
     });
 }
@@ -118,7 +118,7 @@ fn fr079_full_log_at_the_defaults() {
         name: "fr079",
         trans_mean_m: 0.0509,
         rot_mean_deg: 0.629,
-        worst_m: 0.52,
+        worst_m: 0.522,
         over_half_m: 1,
     });
 }

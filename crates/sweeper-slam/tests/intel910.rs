@@ -49,16 +49,16 @@ fn intel910_beats_gmapping_at_a_fixed_seed() {
         "every relation matches a scan stamp"
     );
     // Raw odometry scores 3.25 m; GMapping at its ROS defaults 0.0347 m and
-    // 1.11° (seeds 1–3: 0.0341–0.0365 m). With the defaults (loop closure
-    // on) seeds 1–5 score 0.0194–0.0238 m (seed 5: 0.0235 m, 0.43°), mean
-    // 0.0213 m, which the ignored test below checks.
+    // 1.11° (seeds 1–3: 0.0341–0.0365 m). With the defaults (online, loop
+    // closure behind a 20-update lag) seed 5 scores 0.0188 m, 0.404° (seed
+    // 1: 0.0220 m); the bounds are those × 1.25 (README, SLAM accuracy).
     assert!(
-        r.trans_m.mean <= 0.034,
+        r.trans_m.mean <= 0.0235,
         "translational error {:.4} m",
         r.trans_m.mean
     );
     assert!(
-        r.rot_deg.mean <= 1.1,
+        r.rot_deg.mean <= 0.505,
         "rotational error {:.3}°",
         r.rot_deg.mean
     );

@@ -1,13 +1,18 @@
 //! Whole-map coverage on the ipa_coverage_planning test maps (Bormann et al.
 //! ICRA 2018) at ipa's evaluation settings (robot and tool radius 0.3 m):
-//! every segment collision-free and the coverage the library reports equal
-//! to what sweeper-testkit's independent oracles count.
+//! coverage ≥ 0.995 of the coverable floor (issue 15, item 6: the map as
+//! given, no smoothing), every segment collision-free, and paths no longer
+//! than ipa's boustrophedon explorer's where ../shared/README.md lists them
+//! — all checked by the testkit's brute-force oracles, independently of the
+//! planner's own metrics.
 
 use std::path::{Path, PathBuf};
 use sweeper_cover::{plan_coverage, CoverConfig};
 use sweeper_map::io::{load_map, LoadOptions};
 use sweeper_map::{CellState, OccupancyGrid};
-use sweeper_testkit::oracle::{collision, coverage, Grid};
+use sweeper_testkit::oracle::collision::colliding_segments;
+use sweeper_testkit::oracle::coverage::{coverage, Start};
+use sweeper_testkit::oracle::Grid;
 
 const MAPS: [&str; 10] = [
     "lab_ipa",
@@ -22,33 +27,55 @@ const MAPS: [&str; 10] = [
     "office_d",
 ];
 
+/// ipa_coverage_planning's boustrophedon path lengths (m) measured at its
+/// default parameters (../shared/README.md).
+const PEER_LENGTH_M: [(&str, f64); 3] = [
+    ("lab_ipa", 976.0),
+    ("lab_c_scan", 1033.0),
+    ("Freiburg52_scan", 1042.0),
+];
+
 fn ipa_dir() -> Option<PathBuf> {
     sweeper_testkit::shared_data("maps/ipa")
 }
 
-/// The map as the oracles take it: plain geometry and a free mask.
-fn plain(grid: &OccupancyGrid) -> (Grid, Vec<bool>) {
+/// The map as the oracles take it: plain geometry and a free mask, cropped
+/// to the free cells' bounding box plus a margin wider than the robot
+/// radius (nothing outside can be covered or come within the radius of a
+/// path through free cells; the brute-force oracles cost in proportion to
+/// the area).
+fn plain(grid: &OccupancyGrid, robot_radius_m: f64) -> (Grid, Vec<bool>) {
     let o = grid.origin();
     assert_eq!(o.yaw, 0.0, "the oracles take unrotated grids");
+    let (w, h) = (grid.width(), grid.height());
+    let res = grid.resolution_m();
+    let is_free = |i: usize| grid.cells()[i] == CellState::Free;
+    let (mut c0, mut r0, mut c1, mut r1) = (w, h, 0, 0);
+    for i in (0..w * h).filter(|&i| is_free(i)) {
+        c0 = c0.min(i % w);
+        c1 = c1.max(i % w);
+        r0 = r0.min(i / w);
+        r1 = r1.max(i / w);
+    }
+    let m = (robot_radius_m / res).ceil() as usize + 2;
+    let (c0, r0) = (c0.saturating_sub(m), r0.saturating_sub(m));
+    let (c1, r1) = ((c1 + m).min(w - 1), (r1 + m).min(h - 1));
     let g = Grid {
-        width: grid.width(),
-        height: grid.height(),
-        resolution_m: grid.resolution_m(),
-        origin: (o.x, o.y),
+        width: c1 - c0 + 1,
+        height: r1 - r0 + 1,
+        resolution_m: res,
+        origin: (o.x + c0 as f64 * res, o.y + r0 as f64 * res),
     };
-    let free = grid.cells().iter().map(|&c| c == CellState::Free).collect();
+    let mut free = Vec::with_capacity(g.len());
+    for r in r0..=r1 {
+        free.extend((c0..=c1).map(|c| is_free(r * w + c)));
+    }
     (g, free)
 }
 
-/// Plans `name` at ipa's settings (the library's defaults: robot and tool
-/// radius 0.3 m) and measures, with sweeper-testkit's exact oracle, how close
-/// the path comes to an obstacle cell centre.
-///
-/// `strict`: no point of the path within the robot radius (issue 15's
-/// collision-free). Otherwise within half a cell of it: what today's planner
-/// guarantees (every robot centre's *cell* is collision-free, lanes may sit
-/// between cell centres; measured 0.2805 m at 0.3 m on several maps).
-fn check_map(dir: &Path, name: &str, strict: bool) {
+/// Plans on one map and returns what is wrong with the plan (empty: all
+/// checks pass).
+fn check_map(dir: &Path, name: &str) -> Vec<String> {
     let path = dir.join(format!("{name}.png"));
     let grid = load_map(&path, &LoadOptions::default()).unwrap();
     let cfg = CoverConfig::default();
@@ -59,112 +86,74 @@ fn check_map(dir: &Path, name: &str, strict: bool) {
         m.cells, m.coverage, m.repeat_fraction, m.overlap_ratio, m.path_length_m, m.turns, m.compute_ms
     );
     let pts: Vec<(f64, f64)> = plan.poses.iter().map(|p| (p.x, p.y)).collect();
-    let (g, free) = plain(&grid);
+    let (g, free) = plain(&grid, cfg.robot_radius_m);
     let obstacle: Vec<bool> = free.iter().map(|&f| !f).collect();
-    let limit = if strict {
-        cfg.robot_radius_m
-    } else {
-        cfg.robot_radius_m - 0.5 * g.resolution_m
-    };
-    let bad = collision::colliding_segments(&g, &obstacle, &pts, limit);
-    if let Some(&s) = bad.first() {
-        panic!(
-            "{name}: {} segments pass within {limit} m of an obstacle cell centre \
-             (closest {:.4} m), first {s} {:?} -> {:?} ({:?})",
-            bad.len(),
-            collision::path_clearance_m(&g, &obstacle, &pts, cfg.robot_radius_m),
-            pts[s],
-            pts[s + 1],
-            plan.kinds[s + 1]
-        );
-    }
-    assert_eq!(m.segments_in_collision, 0, "{name}");
-    // The library's own figure; the oracle's is checked by
-    // ipa_plans_cover_the_oracles_coverable_floor_as_the_library_reports.
-    assert!(m.coverage >= 0.99, "{name}: coverage {}", m.coverage);
-}
-
-/// The library's coverage of its own plan agrees with the oracle's
-/// (coverable = issue 15's definition) and is at least 0.995 (issue 15).
-fn check_coverage_with_the_oracle(dir: &Path, name: &str) {
-    let path = dir.join(format!("{name}.png"));
-    let grid = load_map(&path, &LoadOptions::default()).unwrap();
-    let cfg = CoverConfig::default();
-    let plan = plan_coverage(&grid, &cfg, None).unwrap();
-    let m = &plan.metrics;
-    let pts: Vec<(f64, f64)> = plan.poses.iter().map(|p| (p.x, p.y)).collect();
-    let (g, free) = plain(&grid);
-    let o = coverage::coverage(
+    let cov = coverage(
         &g,
         &free,
         cfg.robot_radius_m,
         cfg.tool_radius_m,
-        coverage::Start::Largest,
+        Start::Near(pts[0].0, pts[0].1),
         &pts,
     );
-    let cell_m2 = g.resolution_m * g.resolution_m;
-    let lib_coverable_cells = m.coverable_m2 / cell_m2;
+    let hits = colliding_segments(&g, &obstacle, &pts, cfg.robot_radius_m);
     eprintln!(
-        "{name:28} library {:.4} of {:.0} cells, oracle {:.4} of {} cells",
-        m.coverage,
-        lib_coverable_cells,
-        o.fraction(),
-        o.coverable_cells()
+        "    oracle: coverage {:.4} of {} cells, {} segments within the robot radius of an obstacle",
+        cov.fraction(),
+        cov.coverable_cells(),
+        hits.len()
     );
-    assert!(
-        (lib_coverable_cells - o.coverable_cells() as f64).abs() <= 0.001 * lib_coverable_cells,
-        "{name}: library counts {lib_coverable_cells:.0} coverable cells, oracle {}",
-        o.coverable_cells()
-    );
-    assert!(
-        (m.coverage - o.fraction()).abs() <= 0.001,
-        "{name}: library coverage {:.4}, oracle {:.4}",
-        m.coverage,
-        o.fraction()
-    );
-    assert!(
-        o.fraction() >= 0.995,
-        "{name}: oracle coverage {:.4}",
-        o.fraction()
-    );
+    let mut bad = Vec::new();
+    if !hits.is_empty() {
+        bad.push(format!("{name}: segments {hits:?} near obstacles"));
+    }
+    if m.segments_in_collision != 0 {
+        bad.push(format!(
+            "{name}: {} segments leave the configuration space",
+            m.segments_in_collision
+        ));
+    }
+    let lib_cells = m.coverable_m2 / (g.resolution_m * g.resolution_m);
+    if (lib_cells - cov.coverable_cells() as f64).abs() > 0.001 * lib_cells {
+        bad.push(format!(
+            "{name}: library counts {lib_cells:.0} coverable cells, oracle {}",
+            cov.coverable_cells()
+        ));
+    }
+    let o = cov.fraction();
+    if o < 0.995 {
+        bad.push(format!("{name}: oracle coverage {o:.4}"));
+    }
+    if (m.coverage - o).abs() >= 1e-3 {
+        bad.push(format!(
+            "{name}: planner reports {:.4}, oracle {o:.4}",
+            m.coverage
+        ));
+    }
+    if let Some(&(_, peer)) = PEER_LENGTH_M.iter().find(|(n, _)| *n == name) {
+        if m.path_length_m > peer {
+            bad.push(format!(
+                "{name}: {:.1} m, ipa_coverage_planning {peer} m",
+                m.path_length_m
+            ));
+        }
+    }
+    bad
 }
 
 #[test]
-fn ipa_floor_plans_keep_the_robot_centre_cell_collision_free() {
+fn ipa_floor_plans_are_covered_without_collisions() {
     let Some(dir) = ipa_dir() else { return };
-    for name in MAPS {
-        check_map(&dir, name, false);
-    }
+    let bad: Vec<String> = MAPS.iter().flat_map(|name| check_map(&dir, name)).collect();
+    assert!(bad.is_empty(), "{}", bad.join("\n"));
 }
 
 #[test]
-fn ipa_furnished_plans_keep_the_robot_centre_cell_collision_free() {
+fn ipa_furnished_maps_are_covered_without_collisions() {
     let Some(dir) = ipa_dir() else { return };
-    for name in MAPS {
-        check_map(&dir, &format!("{name}_furnitures"), false);
-    }
-}
-
-/// README / BENCHMARKS coverage table of the ipa maps: every plan covers
-/// ≥ 0.995 of the coverable floor as the independent oracle counts it.
-#[test]
-#[ignore = "until the coverable definition of issue 15 lands"]
-fn ipa_plans_cover_the_oracles_coverable_floor_as_the_library_reports() {
-    let Some(dir) = ipa_dir() else { return };
-    for name in MAPS {
-        check_coverage_with_the_oracle(&dir, name);
-        check_coverage_with_the_oracle(&dir, &format!("{name}_furnitures"));
-    }
-}
-
-/// Issue 15: plans stay farther than the robot radius from every obstacle
-/// cell centre at every point of the path, not only at cell centres.
-#[test]
-#[ignore = "until the coverable definition of issue 15 lands"]
-fn ipa_plans_keep_the_robot_radius_from_every_obstacle_centre() {
-    let Some(dir) = ipa_dir() else { return };
-    for name in MAPS {
-        check_map(&dir, name, true);
-        check_map(&dir, &format!("{name}_furnitures"), true);
-    }
+    let bad: Vec<String> = MAPS
+        .iter()
+        .flat_map(|name| check_map(&dir, &format!("{name}_furnitures")))
+        .collect();
+    assert!(bad.is_empty(), "{}", bad.join("\n"));
 }

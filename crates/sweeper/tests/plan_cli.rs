@@ -100,12 +100,40 @@ fn thesis_experiment_is_planned_and_drawn() {
     assert!(len_m >= 100.0 * 2f64.sqrt() * 0.05 - 1e-9, "{len_m}");
     let bytes = std::fs::read(&png).unwrap();
     assert_eq!(&bytes[1..4], b"PNG");
+    // The path CSV: header, then one x,y,yaw line per pose of the path,
+    // the same poses as the JSON's path_m.
     let text = std::fs::read_to_string(&csv).unwrap();
-    assert!(text.starts_with("x_m,y_m,yaw_rad,col_px,row_px\n"));
+    assert!(text.starts_with("x,y,yaw\n"));
     assert_eq!(
         text.lines().count() - 1,
         v["path_px"].as_array().unwrap().len()
     );
+    for (line, p) in text.lines().skip(1).zip(v["path_m"].as_array().unwrap()) {
+        let f: Vec<f64> = line.split(',').map(|x| x.parse().unwrap()).collect();
+        assert_eq!(f.len(), 3, "{line}");
+        assert!((f[0] - p[0].as_f64().unwrap()).abs() < 1e-6, "{line}");
+        assert!((f[1] - p[1].as_f64().unwrap()).abs() < 1e-6, "{line}");
+    }
+    // `eval coverage` reads what `plan --csv` wrote: the same path, so the
+    // same length (the JSON's length_m, to the CSV's micrometres).
+    let ev = sweeper(&[
+        "eval",
+        "coverage",
+        map.to_str().unwrap(),
+        csv.to_str().unwrap(),
+        "--robot-radius",
+        "0.15",
+        "--json",
+    ]);
+    assert!(ev.status.success(), "{}", stderr(&ev));
+    let e: serde_json::Value = serde_json::from_slice(&ev.stdout).unwrap();
+    let planned = v["length_m"].as_f64().unwrap();
+    let read_back = e["path_length_m"].as_f64().unwrap();
+    assert!(
+        (read_back - planned).abs() < 1e-4,
+        "{read_back} vs {planned}"
+    );
+    assert!(e["coverage"].as_f64().unwrap() > 0.0);
     // World coordinates: pixel (100, 50) is x = 5.025 m.
     assert!((v["path_m"][0][0].as_f64().unwrap() - 5.025).abs() < 1e-9);
 
@@ -199,28 +227,97 @@ fn bad_requests_fail_with_one_line() {
 }
 
 #[test]
-fn bench_scen_checks_lengths_and_compares_with_pathfinding() {
-    let Some(d) = movingai() else { return };
-    let scen = d.join("scen/arena.map.scen");
+fn bench_scen_reads_the_2011_format_and_compares_at_two_decimals() {
+    // A 6 × 5 map with a wall; lengths from the cost model of the benchmark
+    // (straight 1, diagonal √2, no corner cutting), printed to two decimals
+    // as the 2011 release prints them.
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::write(
+        dir.path().join("tiny.map"),
+        "type octile\nheight 5\nwidth 6\nmap\n......\n..@...\n..@...\n..@...\n......\n",
+    )
+    .unwrap();
+    let scen = dir.path().join("tiny.map.scen");
+    let write = |lines: &[(usize, usize, usize, usize, f64)]| {
+        let mut t = String::from("version 1.0\n");
+        for (i, &(sx, sy, gx, gy, l)) in lines.iter().enumerate() {
+            t += &format!("{i} maps/tiny.map 6 5 {sx} {sy} {gx} {gy} {l:.2}\n");
+        }
+        std::fs::write(&scen, t).unwrap();
+    };
+    // (1,2) -> (3,2) goes round the wall's end through (2,0): no diagonal
+    // may cut the wall's corner, so 6 straight steps.
+    let good = [
+        (0, 0, 5, 0, 5.0),
+        (0, 0, 0, 4, 4.0),
+        (0, 0, 1, 1, std::f64::consts::SQRT_2),
+        (1, 2, 3, 2, 6.0),
+    ];
+    write(&good);
     let o = sweeper(&[
         "bench",
         "scen",
         scen.to_str().unwrap(),
         "--algo",
-        "astar,dijkstra,jps",
-        "--vs",
-        "pathfinding",
+        "astar,jps",
         "--json",
     ]);
     assert!(o.status.success(), "{}", stderr(&o));
     let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(v["queries"].as_u64(), Some(4));
+    for r in v["results"].as_array().unwrap() {
+        assert_eq!(r["mismatches"].as_u64(), Some(0), "{r}");
+    }
+    // One hundredth off is still a match at two decimals; two are not.
+    let mut off = good;
+    off[3].4 += 0.01;
+    write(&off);
+    let o = sweeper(&["bench", "scen", scen.to_str().unwrap(), "--json"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    off[3].4 += 0.01;
+    write(&off);
+    let o = sweeper(&["bench", "scen", scen.to_str().unwrap(), "--json"]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(stderr(&o).contains("mismatch"), "{}", stderr(&o));
+}
+
+#[test]
+fn bench_scen_checks_lengths_and_compares_with_pathfinding() {
+    let Some(d) = movingai() else { return };
+    let scen = d.join("scen/arena.map.scen");
+    let mut args = vec![
+        "bench",
+        "scen",
+        scen.to_str().unwrap(),
+        "--algo",
+        "astar,dijkstra,jps",
+        "--json",
+    ];
+    let peer = ["--vs", "pathfinding"];
+    // The peer is in the binary only with the `bench-peers` feature
+    // (`cargo test --release -p sweeper --features bench-peers`); without
+    // it, asking for it is one clear error.
+    if cfg!(feature = "bench-peers") {
+        args.extend(peer);
+    } else {
+        let o = sweeper(&[args.as_slice(), &peer].concat());
+        assert_fails(&o, &["--vs pathfinding", "--features bench-peers"]);
+    }
+    let o = sweeper(&args);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
     assert_eq!(v["queries"].as_u64(), Some(160));
     let rows = v["results"].as_array().unwrap();
-    assert_eq!(rows.len(), 4);
+    assert_eq!(
+        rows.len(),
+        if cfg!(feature = "bench-peers") { 4 } else { 3 }
+    );
     for r in rows {
         assert_eq!(r["mismatches"].as_u64(), Some(0), "{r}");
         assert!(r["expanded"].as_u64().unwrap() > 0);
-        assert!(r.get("speedup_vs_peer").is_some());
+        if cfg!(feature = "bench-peers") {
+            assert!(r.get("speedup_vs_peer").is_some());
+        }
     }
 
     // A malformed scenario file and one whose map size disagrees.

@@ -117,6 +117,7 @@ fn read_u32(buf: &[u8], at: usize) -> Result<u32, BagError> {
 }
 
 /// Parses `name=value` fields.
+#[allow(clippy::type_complexity)]
 fn parse_fields(at: usize, mut h: &[u8]) -> Result<Vec<(&[u8], &[u8])>, BagError> {
     let mut out = Vec::new();
     while !h.is_empty() {
@@ -302,6 +303,7 @@ fn decompress(kind: &str, data: &[u8], size: usize, out: &mut Vec<u8>) -> Result
 }
 
 /// Writes a bag, message by message (messages in time order per topic).
+#[allow(clippy::type_complexity)]
 pub struct BagWriter<W: Write + Seek> {
     out: W,
     pos: u64,
@@ -526,6 +528,7 @@ mod tests {
         w.finish().unwrap().into_inner()
     }
 
+    #[allow(clippy::type_complexity)]
     fn collect(bytes: &[u8]) -> Result<(Vec<Connection>, Vec<(u32, Stamp, Vec<u8>)>), BagError> {
         let mut conns = Vec::new();
         let mut msgs = Vec::new();
@@ -546,7 +549,7 @@ mod tests {
     #[test]
     fn written_bags_read_back() {
         let b = sample();
-        assert_eq!(b.len() > 4096, true);
+        assert!(b.len() > 4096);
         let (conns, msgs) = collect(&b).unwrap();
         assert_eq!(conns.len(), 2);
         assert_eq!(conns[0].topic, "/scan");

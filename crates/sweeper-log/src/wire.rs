@@ -252,7 +252,7 @@ impl WireWriter {
 
     fn align(&mut self, n: usize) {
         if self.flavor == Flavor::Cdr {
-            while (self.buf.len() - self.origin) % n != 0 {
+            while !(self.buf.len() - self.origin).is_multiple_of(n) {
                 self.buf.push(0);
             }
         }

@@ -31,6 +31,7 @@ use sweeper_map::{CellState, OccupancyGrid, Pose2};
 use sweeper_sense::depth::{CameraIntrinsics, DepthImageMm};
 use sweeper_sense::LaserScan;
 
+#[allow(clippy::large_enum_variant)]
 enum Sink {
     Bag(BagWriter<AtomicFile>),
     Mcap(McapWriter<AtomicFile>),

@@ -12,8 +12,8 @@
 pub mod atomic;
 pub mod costmap;
 pub mod distance;
-pub mod grid_algo;
 pub mod grid;
+pub mod grid_algo;
 pub mod io;
 pub mod movingai;
 pub mod pose;

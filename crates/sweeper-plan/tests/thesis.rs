@@ -40,14 +40,16 @@ fn conference_room_100_50_to_200_150() {
     // For the Kobuki on the inflated costmap: clear of walls, not shorter.
     let cm = Costmap::from_grid(&grid, &CostmapConfig::default()).unwrap();
     let mut rp = GridPlanner::from_costmap(&cm, PlannerConfig::default()).unwrap();
-    if rp.is_passable(a) && rp.is_passable(b) {
-        let robot = rp.plan(a, b, Algorithm::AStar(Heuristic::Octile)).unwrap();
-        assert!(robot.length_cells >= astar.length_cells - 1e-9);
-        for c in &robot.cells {
-            assert!(
-                cm.get(*c).unwrap() < 253,
-                "robot path enters inscribed cell {c:?}"
-            );
-        }
+    assert!(
+        rp.is_passable(a) && rp.is_passable(b),
+        "both ends clear of walls"
+    );
+    let robot = rp.plan(a, b, Algorithm::AStar(Heuristic::Octile)).unwrap();
+    assert!(robot.length_cells >= astar.length_cells - 1e-9);
+    for c in &robot.cells {
+        assert!(
+            cm.get(*c).unwrap() < 253,
+            "robot path enters inscribed cell {c:?}"
+        );
     }
 }

@@ -160,10 +160,11 @@ fn cover_and_eval_coverage_report_the_oracles_coverage() {
 
 #[test]
 fn bad_input_is_a_one_line_error_with_exit_2() {
-    let Some(map) = ipa("lab_c_scan.png") else {
-        return;
-    };
+    // A floor plan made here (argument handling needs no ../shared data):
+    // 10 m × 10 m of wall with a 4.5 m square room in its lower right.
     let dir = tempfile::tempdir().unwrap();
+    let map = dir.path().join("room.png");
+    write_floor_plan(&map, 200, (100..190, 100..190));
     let cases: Vec<(Vec<String>, &str)> = vec![
         (
             vec!["--robot-radius".into(), "5".into()],
@@ -224,4 +225,20 @@ fn bad_input_is_a_one_line_error_with_exit_2() {
         .unwrap();
     assert_eq!(out.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&out.stderr).contains("line 3"));
+}
+
+/// A `size` × `size` 8-bit grey floor plan (0.05 m a pixel by default):
+/// white (free) in the pixel rectangle `room` (columns, rows; row 0 at the
+/// top), black (wall) elsewhere.
+fn write_floor_plan(path: &Path, size: u32, room: (std::ops::Range<u32>, std::ops::Range<u32>)) {
+    let mut px = vec![0u8; (size * size) as usize];
+    for r in room.1.clone() {
+        for c in room.0.clone() {
+            px[(r * size + c) as usize] = 255;
+        }
+    }
+    let mut enc = png::Encoder::new(std::fs::File::create(path).unwrap(), size, size);
+    enc.set_color(png::ColorType::Grayscale);
+    enc.set_depth(png::BitDepth::Eight);
+    enc.write_header().unwrap().write_image_data(&px).unwrap();
 }

@@ -2,10 +2,10 @@
 //! Kinect frames in ../shared/data/depth/ (Sturm et al., IROS 2012, CC BY 4.0)
 //! and on broken input.
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 use sweeper_sense::depth::{
-    depth_to_scan, file, read_depth_file, CameraIntrinsics, DepthToScanConfig, ScanRows,
+    depth_to_scan, file, read_depth_file, CameraIntrinsics, DepthImage, DepthToScanConfig, ScanRows,
 };
 
 const TUM: [&str; 8] = [
@@ -246,12 +246,16 @@ fn picture_is_written_and_summary_printed() {
 
 #[test]
 fn bad_input_is_one_line_exit_2_and_no_output() {
-    let Some(frame) = tum_frame() else { return };
-    let f = frame.to_str().unwrap();
+    // Every input is made here: argument handling needs no ../shared data.
     let dir = tempfile::tempdir().unwrap();
+    let frame = dir.path().join("wall.png");
+    let wall = DepthImage::filled(640, 480, 2.0);
+    std::fs::write(&frame, file::encode_png16(&wall, 1000.0).unwrap()).unwrap();
+    let f = frame.to_str().unwrap();
+    let rgb = dir.path().join("colour.png");
+    write_rgb8_png(&rgb, 640, 480);
     let out_png = dir.path().join("never.png");
     let o = out_png.to_str().unwrap();
-    let rgb = frame.with_file_name("tum_fr2_1_rgb.png");
     let small_cam = dir.path().join("qvga.yaml");
     let qvga = tum_camera().resized(320, 240).unwrap();
     std::fs::write(&small_cam, qvga.to_camera_info_yaml("qvga")).unwrap();
@@ -344,5 +348,16 @@ fn bad_input_is_one_line_exit_2_and_no_output() {
         assert_user_error(&out, needle);
         assert!(!out_png.exists(), "{args:?} left an output file");
     }
-    assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 4);
+    // The six inputs made above, nothing else.
+    assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 6);
+}
+
+/// An 8-bit colour PNG (what a camera's RGB stream gives), mid grey.
+fn write_rgb8_png(path: &Path, width: u32, height: u32) {
+    let mut enc = png::Encoder::new(std::fs::File::create(path).unwrap(), width, height);
+    enc.set_color(png::ColorType::Rgb);
+    enc.set_depth(png::BitDepth::Eight);
+    let mut w = enc.write_header().unwrap();
+    w.write_image_data(&vec![128u8; (3 * width * height) as usize])
+        .unwrap();
 }

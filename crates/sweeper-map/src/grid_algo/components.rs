@@ -192,6 +192,9 @@ mod tests {
         assert_eq!(four.count(), 2);
         assert_eq!(eight.count(), 1);
         assert_eq!(eight.largest(), Some(1));
-        assert_eq!(label_components(2, 2, &cells, true, Connectivity::Four).largest(), Some(1));
+        assert_eq!(
+            label_components(2, 2, &cells, true, Connectivity::Four).largest(),
+            Some(1)
+        );
     }
 }

@@ -86,8 +86,8 @@ mod tests {
         // Brute force: the ring is exactly the cells with an outside 8-neighbour.
         for y in 0..8 {
             for x in 0..8 {
-                let edge = blocks(x, y)
-                    && (-1..=1).any(|dy| (-1..=1).any(|dx| !blocks(x + dx, y + dy)));
+                let edge =
+                    blocks(x, y) && (-1..=1).any(|dy| (-1..=1).any(|dx| !blocks(x + dx, y + dy)));
                 assert_eq!(edge, distinct.contains(&(x, y)), "({x}, {y})");
             }
         }

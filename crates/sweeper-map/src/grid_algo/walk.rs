@@ -27,7 +27,13 @@ pub fn walk_cells(a: Pt, b: Pt, mut visit: impl FnMut(i64, i64, f64, f64) -> boo
     let sy: i64 = if dy > 0.0 { 1 } else { -1 };
     // Parameter step per crossed column / row, and the parameter of the
     // first crossing of each kind.
-    let step = |d: f64| if d != 0.0 { 1.0 / d.abs() } else { f64::INFINITY };
+    let step = |d: f64| {
+        if d != 0.0 {
+            1.0 / d.abs()
+        } else {
+            f64::INFINITY
+        }
+    };
     let first = |d: f64, p: f64, i: i64, t: f64| {
         if d > 0.0 {
             (i as f64 + 1.0 - p) * t

@@ -26,7 +26,7 @@ pub fn sweep_up_targets(space: &Space, path: &[Pt]) -> Vec<(usize, usize)> {
     let mut todo: Vec<bool> = (0..w * h)
         .map(|i| space.coverable.data[i] && passes[i] == 0)
         .collect();
-    let ri = rt.floor() as i64;
+    let ri = (rt + EPS_CELLS).floor() as i64;
     let r2 = rt * rt + EPS_CELLS;
     let mut disc = Vec::new();
     for dy in -ri..=ri {
@@ -92,7 +92,7 @@ fn moves8() -> [(i64, i64); 8] {
 
 /// Calls `f(cell, segment, t)` for every cell a segment of the path crosses
 /// properly (the crossing's midpoint then lies well inside the cell).
-fn path_cells(path: &[Pt], mut f: impl FnMut(i64, i64, usize, f64)) {
+pub(crate) fn path_cells(path: &[Pt], mut f: impl FnMut(i64, i64, usize, f64)) {
     if path.len() == 1 {
         f(path[0].0.floor() as i64, path[0].1.floor() as i64, 0, 0.0);
     }

@@ -56,15 +56,7 @@ fn rooms() -> Vec<(&'static str, OccupancyGrid)> {
     ]
 }
 
-// Today the library drops the ring at exactly the tool radius:
-// sweeper_map::grid_algo::DiscStencil::centres takes floor(0.3 / 0.05) =
-// floor(5.999…) = 5 as its reach, so the cells 6 cells from the
-// configuration space (the first free row along every wall) are not
-// coverable (rectangle: 268 cells; plan coverage 1.000 vs the oracle's
-// 0.9948). Widening the reach alone makes plan::tests fail (the planner
-// does not reach that ring), so both wait for issue 15.
 #[test]
-#[ignore = "until the coverable definition of issue 15 lands"]
 fn coverable_floor_equals_the_oracles_cell_for_cell() {
     for (name, grid) in rooms() {
         let cfg = CoverConfig::default();
@@ -97,7 +89,6 @@ fn coverable_floor_equals_the_oracles_cell_for_cell() {
 }
 
 #[test]
-#[ignore = "until the coverable definition of issue 15 lands"]
 fn plan_coverage_reports_the_oracles_coverage_of_its_path() {
     for (name, grid) in rooms() {
         let cfg = CoverConfig::default();

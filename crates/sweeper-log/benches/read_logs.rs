@@ -29,7 +29,10 @@ fn bench(c: &mut Criterion) {
         };
         let (_, s) = read_log(&path, &cfg).unwrap();
         assert_eq!(s.scans, 13_631);
-        eprintln!("{ext}: {} messages, {} scans, {} odometry", s.messages, s.scans, s.odometry);
+        eprintln!(
+            "{ext}: {} messages, {} scans, {} odometry",
+            s.messages, s.scans, s.odometry
+        );
         g.throughput(Throughput::Elements(s.messages as u64));
         g.bench_function(ext, |b| b.iter(|| read_log(&path, &cfg).unwrap()));
     }

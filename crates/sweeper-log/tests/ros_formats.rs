@@ -13,14 +13,10 @@ use sweeper_map::Pose2;
 use sweeper_sense::depth::{DepthImageMm, KinectResolution, KinectV1};
 
 fn intel910() -> PathBuf {
-    let p =
-        Path::new(env!("CARGO_MANIFEST_DIR")).join("../../../shared/data/slam/intel910_odom.clf");
-    assert!(
-        p.exists(),
-        "{} is missing (tests need ../shared)",
-        p.display()
-    );
-    p
+    // These tests have no data-free fallback: outside CI a missing file
+    // fails them too (after the SKIP line).
+    sweeper_testkit::shared_data("slam/intel910_odom.clf")
+        .expect("this test needs ../shared/data/slam/intel910_odom.clf")
 }
 
 fn assert_same_scans_and_odometry(a: &Recording, b: &Recording) {

@@ -43,14 +43,10 @@ fn support(name: &str) -> PathBuf {
 }
 
 fn intel910() -> PathBuf {
-    let p =
-        Path::new(env!("CARGO_MANIFEST_DIR")).join("../../../shared/data/slam/intel910_odom.clf");
-    assert!(
-        p.exists(),
-        "{} is missing (tests need ../shared)",
-        p.display()
-    );
-    p
+    // These tests have no data-free fallback: outside CI a missing file
+    // fails them too (after the SKIP line).
+    sweeper_testkit::shared_data("slam/intel910_odom.clf")
+        .expect("this test needs ../shared/data/slam/intel910_odom.clf")
 }
 
 /// The third-party Python readers and writers; under CI they must be there

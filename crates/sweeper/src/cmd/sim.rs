@@ -22,7 +22,7 @@ pub enum SimCommand {
     /// Write a built-in world as a ROS map_server map (YAML + PGM)
     World(WorldArgs),
     /// Drive a route in a world and record odometry + scans as a CARMEN log
-    Record(RecordArgs),
+    Record(Box<RecordArgs>),
 }
 
 #[derive(Args)]
@@ -136,7 +136,7 @@ pub fn run(cmd: SimCommand) -> anyhow::Result<()> {
             Ok(())
         }
         SimCommand::World(a) => run_world(a),
-        SimCommand::Record(a) => run_record(a),
+        SimCommand::Record(a) => run_record(*a),
     }
 }
 

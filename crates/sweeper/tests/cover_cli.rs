@@ -136,7 +136,6 @@ fn cover_writes_picture_csv_and_json_and_its_path_clears_the_walls() {
 /// (sweeper-testkit: brute-force disc stamping, issue 15's coverable floor)
 /// finds for the same path and map.
 #[test]
-#[ignore = "until the coverable definition of issue 15 lands"]
 fn cover_and_eval_coverage_report_the_oracles_coverage() {
     let Some(map) = ipa("Freiburg52_scan.png") else {
         return;

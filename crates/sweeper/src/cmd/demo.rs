@@ -141,8 +141,13 @@ pub fn run(a: DemoArgs) -> anyhow::Result<()> {
         m.compute_ms,
         run.colliding_samples
     );
+    let from = if run.clean.is_some() {
+        "the end of the cleaning run"
+    } else {
+        "the end of the coverage plan"
+    };
     println!(
-        "returning  {:.1} m from the end of the cleaning run to the start (A*, costmap-aware)",
+        "returning  {:.1} m from {from} to the start (A*, costmap-aware)",
         run.home_length_m()
     );
 
@@ -173,8 +178,13 @@ pub fn run(a: DemoArgs) -> anyhow::Result<()> {
         sweeper_map::atomic::write_bytes_atomic(&out(name), json.as_bytes())
             .with_context(|| format!("{}", out(name).display()))?;
     }
+    let clean_files = if run.clean.is_some() {
+        " clean_truth.tum clean_estimate.tum"
+    } else {
+        ""
+    };
     println!(
-        "wrote      {}: run.clf truth.tum slam.tum map.yaml/.pgm slam.png cover.png cover.csv clean_truth.tum clean_estimate.tum report.json summary.json",
+        "wrote      {}: run.clf truth.tum slam.tum map.yaml/.pgm slam.png cover.png cover.csv{clean_files} report.json summary.json",
         a.out.display()
     );
     Ok(())

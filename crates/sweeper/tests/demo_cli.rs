@@ -113,3 +113,26 @@ fn demo_seeds_1_to_5_map_the_room_within_95_percent() {
         }
     }
 }
+
+/// `demo --clean` executes the coverage plan with the robot's own software
+/// in the simulator. Its coverage targets are not met yet (issue 15), but
+/// what it already promises is checked: the run ends with a stated status,
+/// writes the cleaning trajectories, and the true robot never comes within
+/// its radius of a true obstacle cell centre.
+#[test]
+fn demo_clean_never_collides_and_ends_with_a_status() {
+    let dir = tempfile::tempdir().unwrap();
+    let (out, s) = run_demo(dir.path(), &["--clean"]);
+    for f in ["clean_truth.tum", "clean_estimate.tum", "report.json"] {
+        assert!(out.join(f).is_file(), "{f} missing");
+    }
+    assert_eq!(s["collisions"].as_u64(), Some(0), "{s}");
+    let status = s["status"].as_str().unwrap_or_default();
+    assert!(
+        !status.is_empty() && status != "not cleaned",
+        "status {status:?}"
+    );
+    let covered = num(&s, "coverage_executed");
+    assert!((0.0..=1.0).contains(&covered), "{s}");
+    assert!(num(&s, "cleaning_time_s") > 0.0, "{s}");
+}

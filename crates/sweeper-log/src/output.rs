@@ -13,23 +13,7 @@ pub struct AtomicFile {
 
 impl AtomicFile {
     pub fn create(path: &Path) -> io::Result<AtomicFile> {
-        let dir = match path.parent() {
-            Some(p) if !p.as_os_str().is_empty() => p,
-            _ => Path::new("."),
-        };
-        let mut builder = tempfile::Builder::new();
-        builder.prefix(".sweeper-").suffix(".tmp");
-        #[cfg(unix)]
-        {
-            use std::os::unix::fs::PermissionsExt;
-            builder.permissions(std::fs::Permissions::from_mode(0o666));
-        }
-        let tmp = builder.tempfile_in(dir).map_err(|e| {
-            io::Error::new(
-                e.kind(),
-                format!("cannot create a file in {}", dir.display()),
-            )
-        })?;
+        let tmp = sweeper_map::atomic::temp_file_beside(path)?;
         Ok(AtomicFile {
             tmp: BufWriter::with_capacity(1 << 20, tmp),
             path: path.to_path_buf(),

@@ -13,6 +13,21 @@ pub fn write_atomic<F>(path: &Path, fill: F) -> io::Result<()>
 where
     F: FnOnce(&mut dyn Write) -> io::Result<()>,
 {
+    let mut tmp = temp_file_beside(path)?;
+    {
+        let mut w = io::BufWriter::new(tmp.as_file_mut());
+        fill(&mut w)?;
+        w.flush()?;
+    }
+    tmp.as_file().sync_all()?;
+    tmp.persist(path).map_err(|e| e.error)?;
+    Ok(())
+}
+
+/// A temporary file in `path`'s folder, to be renamed over `path` once it
+/// is complete (the one place that decides its name, its permissions and
+/// its error message; streaming writers that seek use it directly).
+pub fn temp_file_beside(path: &Path) -> io::Result<tempfile::NamedTempFile> {
     let dir = match path.parent() {
         Some(p) if !p.as_os_str().is_empty() => p,
         _ => Path::new("."),
@@ -27,7 +42,7 @@ where
         builder.permissions(std::fs::Permissions::from_mode(0o666));
     }
     // Name the folder, not the temporary file, when it cannot be created.
-    let mut tmp = builder.tempfile_in(dir).map_err(|e| {
+    builder.tempfile_in(dir).map_err(|e| {
         io::Error::new(
             e.kind(),
             format!(
@@ -36,15 +51,7 @@ where
                 io::Error::from(e.kind())
             ),
         )
-    })?;
-    {
-        let mut w = io::BufWriter::new(tmp.as_file_mut());
-        fill(&mut w)?;
-        w.flush()?;
-    }
-    tmp.as_file().sync_all()?;
-    tmp.persist(path).map_err(|e| e.error)?;
-    Ok(())
+    })
 }
 
 /// Writes `bytes` to `path` atomically.

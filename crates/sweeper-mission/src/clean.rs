@@ -18,7 +18,7 @@ use crate::MissionError;
 use sweeper_cover::cspace::build_space;
 use sweeper_cover::{evaluate, CoverConfig, CoveragePlan, SegmentKind};
 use sweeper_map::{OccupancyGrid, Pose2};
-use sweeper_nav::{NavStatus, Navigator, NavigatorConfig};
+use sweeper_nav::{NavStatus, Navigator, NavigatorConfig, StopReason};
 use sweeper_sim::{Command, SimConfig, Simulator, World};
 
 /// How the plan is executed.
@@ -38,6 +38,15 @@ pub struct CleanConfig {
     /// (for recoveries), s. Default 30 (a few of the navigator's recovery
     /// rounds).
     pub piece_slack_s: f64,
+    /// When a cleaning piece is blocked, the robot rejoins it this far past
+    /// where it stopped, m, and tries again (the skipped stretch is
+    /// revisited at the end). Default 0.5: a little more than the robot's
+    /// diameter, the least that gets the body past a chair leg or a box
+    /// corner.
+    pub skip_m: f64,
+    /// Most rejoins per piece. Default 8 (a 7 m lane behind one obstacle
+    /// needs one; more means something blocks most of it).
+    pub max_rejoins: usize,
 }
 
 impl Default for CleanConfig {
@@ -48,6 +57,8 @@ impl Default for CleanConfig {
             control_period_s: 0.05,
             rejoin_m: 0.3,
             piece_slack_s: 30.0,
+            skip_m: 0.5,
+            max_rejoins: 8,
         }
     }
 }
@@ -72,15 +83,43 @@ pub struct CleanRun {
     pub localisation_rmse_m: f64,
     pub localisation_max_error_m: f64,
     pub cross_track_rmse_m: f64,
-    /// Cleaning pieces done, left partly done after the revisit, and
-    /// revisited successfully.
+    /// Cleaning pieces done in one go, stretches left undone after the
+    /// revisit, stretches revisited successfully, and skipped stretches
+    /// the robot's own costmap shows to be unreachable (under or behind
+    /// what the map did not have).
     pub pieces_done: usize,
     pub pieces_skipped: usize,
     pub pieces_revisited: usize,
+    pub pieces_unreachable: usize,
     /// Whether the robot got back to where mapping started.
     pub returned_home: bool,
+    /// One record per piece tried (revisits included), in order: how each
+    /// ended and why.
+    pub log: Vec<PieceRecord>,
     /// "complete", or what was left and why.
     pub status: String,
+}
+
+/// How one piece of the plan went.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PieceRecord {
+    /// Index of the piece in the plan's cut.
+    pub index: usize,
+    /// A cleaning piece (lane, link, edge pass, sweep-up) or a transit.
+    pub cleaning: bool,
+    /// A second try at the end of the run.
+    pub revisit: bool,
+    /// The piece's planned length, m.
+    pub length_m: f64,
+    /// How the navigator's goal ended (the transit to the piece's start,
+    /// when that failed).
+    pub status: NavStatus,
+    /// The transit to the piece's start failed.
+    pub failed_to_reach_start: bool,
+    /// Simulated time when it ended, s.
+    pub end_time_s: f64,
+    /// True minus estimated position when it ended, m.
+    pub localisation_error_m: f64,
 }
 
 /// A stretch of the plan: its poses (the first is where it starts) and
@@ -120,6 +159,35 @@ fn pieces(plan: &CoveragePlan) -> Vec<Piece> {
             }),
         }
     }
+    out
+}
+
+/// The stretch of `poses` between arc lengths `from_m` and `to_m` (the
+/// ends interpolated).
+fn stretch(poses: &[Pose2], from_m: f64, to_m: f64) -> Vec<Pose2> {
+    let at = |i: usize, t: f64| {
+        let (a, b) = (poses[i], poses[i + 1]);
+        Pose2::new(a.x + t * (b.x - a.x), a.y + t * (b.y - a.y), b.yaw)
+    };
+    let mut out = Vec::new();
+    let mut s = 0.0;
+    for i in 0..poses.len().saturating_sub(1) {
+        let len = poses[i].distance(&poses[i + 1]);
+        let (s0, s1) = (s, s + len);
+        s = s1;
+        if s1 < from_m || len <= 0.0 {
+            continue;
+        }
+        if out.is_empty() {
+            out.push(at(i, ((from_m - s0) / len).clamp(0.0, 1.0)));
+        }
+        if s1 >= to_m {
+            out.push(at(i, ((to_m - s0) / len).clamp(0.0, 1.0)));
+            break;
+        }
+        out.push(poses[i + 1]);
+    }
+    out.dedup_by(|a, b| a.distance(b) < 1e-6);
     out
 }
 
@@ -187,20 +255,24 @@ impl Loop<'_> {
         (e.x - p.x).hypot(e.y - p.y)
     }
 
-    /// Plans and drives to `goal`; true when reached.
-    fn go_to(&mut self, goal: Pose2) -> Result<bool, MissionError> {
+    /// Plans and drives to `goal`; how the goal ended.
+    fn go_to(&mut self, goal: Pose2) -> Result<NavStatus, MissionError> {
         let speed = self.cfg.transit_speed_mps;
         if self.nav.navigate_to(goal, speed).is_err() {
-            return Ok(false);
+            return Ok(self.nav.status());
         }
         let limit = 3.0 * self.distance_to(&goal) / speed + self.cfg.piece_slack_s;
-        Ok(matches!(self.run(limit)?, NavStatus::Reached))
+        self.run(limit)
     }
 
-    /// Follows a piece as given (after reaching its start); true when done.
-    fn follow(&mut self, piece: &Piece) -> Result<bool, MissionError> {
-        if self.distance_to(&piece.poses[0]) > self.cfg.rejoin_m && !self.go_to(piece.poses[0])? {
-            return Ok(false);
+    /// Follows a piece as given (after reaching its start): how it ended,
+    /// and whether it was the transit to its start that failed.
+    fn follow(&mut self, piece: &Piece) -> Result<(NavStatus, bool), MissionError> {
+        if self.distance_to(&piece.poses[0]) > self.cfg.rejoin_m {
+            let s = self.go_to(piece.poses[0])?;
+            if s != NavStatus::Reached {
+                return Ok((s, true));
+            }
         }
         let speed = if piece.cleaning {
             self.cfg.lane_speed_mps
@@ -208,10 +280,26 @@ impl Loop<'_> {
             self.cfg.transit_speed_mps
         };
         if self.nav.follow_path(&piece.poses, speed).is_err() {
-            return Ok(false);
+            return Ok((self.nav.status(), false));
         }
         let limit = 2.0 * length_m(&piece.poses) / speed + self.cfg.piece_slack_s;
-        Ok(matches!(self.run(limit)?, NavStatus::Reached))
+        Ok((self.run(limit)?, false))
+    }
+
+    /// The record of a piece that just ended.
+    fn record(&self, index: usize, piece: &Piece, revisit: bool, r: (NavStatus, bool)) -> PieceRecord {
+        let (t, truth) = self.truth.last().copied().unwrap_or_default();
+        let e = self.nav.pose();
+        PieceRecord {
+            index,
+            cleaning: piece.cleaning,
+            revisit,
+            length_m: length_m(&piece.poses),
+            status: r.0,
+            failed_to_reach_start: r.1,
+            end_time_s: t,
+            localisation_error_m: (truth.x - e.x).hypot(truth.y - e.y),
+        }
     }
 }
 
@@ -276,36 +364,69 @@ pub fn execute(
     };
     let all = pieces(plan);
     let total = all.len() as u64 + 1;
-    let mut skipped = Vec::new();
+    let mut skipped: Vec<(usize, Piece)> = Vec::new();
     let mut done = 0usize;
+    let mut log = Vec::new();
     for (i, piece) in all.iter().enumerate() {
         progress(i as u64, total);
-        let ok = if piece.cleaning {
-            lp.follow(piece)?
-        } else {
+        if !piece.cleaning {
             // Transits are driven with the navigator's planner, which knows
             // what the robot has seen since mapping.
             let goal = *piece.poses.last().unwrap_or(&piece.poses[0]);
-            lp.go_to(goal)?
-        };
-        if ok {
-            done += usize::from(piece.cleaning);
-        } else if piece.cleaning {
-            skipped.push(piece.clone());
+            let r = (lp.go_to(goal)?, false);
+            log.push(lp.record(i, piece, false, r));
+            continue;
+        }
+        // A blocked piece is cleaned up to the blockage, rejoined past it,
+        // and the stretch in between is left for the revisit.
+        let mut rest = piece.clone();
+        for attempt in 0..=cfg.max_rejoins {
+            let r = lp.follow(&rest)?;
+            log.push(lp.record(i, &rest, false, r));
+            if r.0 == NavStatus::Reached {
+                done += usize::from(attempt == 0);
+                break;
+            }
+            let len = length_m(&rest.poses);
+            let stopped = match r.0 {
+                NavStatus::PartlyDone { done_m, .. } if !r.1 => done_m.min(len),
+                _ => 0.0,
+            };
+            let rejoin = stopped + cfg.skip_m;
+            let last = attempt == cfg.max_rejoins || rejoin + 0.5 * cfg.skip_m >= len;
+            let skip_to = if last { len } else { rejoin };
+            let gap = stretch(&rest.poses, stopped, skip_to);
+            if gap.len() >= 2 {
+                skipped.push((
+                    i,
+                    Piece {
+                        poses: gap,
+                        cleaning: true,
+                    },
+                ));
+            }
+            if last {
+                break;
+            }
+            rest.poses = stretch(&rest.poses, rejoin, len);
         }
     }
-    // Revisit what was blocked, where it can be reached now.
-    let mut revisited = 0;
-    let mut left = 0;
-    for piece in &skipped {
-        if lp.follow(piece)? {
-            revisited += 1;
-        } else {
-            left += 1;
+    // Revisit what was skipped, where it can be reached now.
+    let (mut revisited, mut left, mut unreachable) = (0, 0, 0);
+    for (i, piece) in &skipped {
+        let r = lp.follow(piece)?;
+        log.push(lp.record(*i, piece, true, r));
+        match r.0 {
+            NavStatus::Reached => revisited += 1,
+            // The planner, on what the robot has seen, finds no way there.
+            NavStatus::Unreachable {
+                reason: StopReason::NoPath | StopReason::GoalBlocked,
+            } if r.1 => unreachable += 1,
+            _ => left += 1,
         }
     }
     let cleaning_time_s = lp.sim.time_s() - t0;
-    let returned_home = lp.go_to(home)?;
+    let returned_home = lp.go_to(home)? == NavStatus::Reached;
     progress(total, total);
 
     // Scores against the truth.
@@ -338,7 +459,9 @@ pub fn execute(
     } else {
         let mut why = Vec::new();
         if left > 0 {
-            why.push(format!("{left} cleaning pieces blocked after the revisit"));
+            why.push(format!(
+                "{left} skipped stretches still blocked at the revisit"
+            ));
         }
         if !returned_home {
             why.push("did not get back to the start".to_string());
@@ -358,7 +481,9 @@ pub fn execute(
         pieces_done: done,
         pieces_skipped: left,
         pieces_revisited: revisited,
+        pieces_unreachable: unreachable,
         returned_home,
+        log,
         status,
         truth: lp.truth,
         estimate: lp.estimate,

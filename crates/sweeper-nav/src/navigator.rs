@@ -75,9 +75,27 @@ pub struct NavigatorConfig {
     pub max_recoveries: usize,
     /// A recovery action that has not finished after this long is ended, s.
     pub recovery_timeout_s: f64,
-    /// Search this far around a blocked start or goal cell for a free one,
-    /// m (the robot radius: an estimate that far off still plans).
+    /// Search this far around a blocked goal cell for a free one, m.
     pub snap_radius_m: f64,
+    /// Search this far around a blocked start cell for a free one, m. The
+    /// estimate can sit in the inflated zone of a wall by the localisation
+    /// error plus the lane's own clearance (lanes run at the robot radius
+    /// from walls); a planner that then refused to start would strand the
+    /// robot for good, so the start snaps farther than the goal. Default
+    /// 0.5 (twice amcl's initial spread of 0.25 m... the filter's spread
+    /// on a SLAM map reaches 0.3 m).
+    pub start_snap_radius_m: f64,
+    /// The pose the controller drives on follows the localisation filter's
+    /// corrections at up to these rates, m/s and rad/s, instead of jumping
+    /// with each update. amcl moves its map → odom correction at each
+    /// filter update (every 0.25 m); on a SLAM map those steps reach
+    /// 0.1–0.3 m, and a path follower that sees its pose jump back behind
+    /// the carrot turns round, loses the lane and circles. Spreading a step
+    /// over a second keeps every command continuous; the estimate still
+    /// converges (0.5 m in under 4 s). Defaults 0.15 m/s (half the lane
+    /// speed) and 0.3 rad/s; `f64::INFINITY` follows the filter exactly.
+    pub correction_rate_mps: f64,
+    pub correction_rate_radps: f64,
 }
 
 impl Default for NavigatorConfig {
@@ -101,6 +119,9 @@ impl Default for NavigatorConfig {
             max_recoveries: 6,
             recovery_timeout_s: 10.0,
             snap_radius_m: 0.2,
+            start_snap_radius_m: 0.5,
+            correction_rate_mps: 0.15,
+            correction_rate_radps: 0.3,
         }
     }
 }
@@ -118,7 +139,10 @@ impl NavigatorConfig {
         non_negative("spin_rad", self.spin_rad)?;
         non_negative("wait_s", self.wait_s)?;
         positive("recovery_timeout_s", self.recovery_timeout_s)?;
-        non_negative("snap_radius_m", self.snap_radius_m)
+        non_negative("snap_radius_m", self.snap_radius_m)?;
+        non_negative("start_snap_radius_m", self.start_snap_radius_m)?;
+        positive("correction_rate_mps", self.correction_rate_mps)?;
+        positive("correction_rate_radps", self.correction_rate_radps)
     }
 }
 
@@ -307,8 +331,8 @@ impl Navigator {
 
     /// Stops driving; an active goal ends as cancelled.
     pub fn cancel(&mut self) {
-        self.controller.clear_path();
         self.cancel_keep_path();
+        self.controller.clear_path();
     }
 
     fn cancel_keep_path(&mut self) {
@@ -342,15 +366,17 @@ impl Navigator {
         scan: Option<&LaserScan>,
         bumper: bool,
     ) -> VelocityCommand {
+        let dt = (t_s - self.t_s).clamp(0.0, 1.0);
+        let carried = self.pose.compose(&self.odom.between(odometry));
         self.t_s = t_s;
-        self.odom = *odometry;
         // A bad reading (non-finite odometry) leaves the estimate where it was.
         if self
             .amcl
             .update(odometry, scan, &self.cfg.sensor_offset)
             .is_ok()
         {
-            self.pose = self.amcl.pose(odometry);
+            self.odom = *odometry;
+            self.pose = self.follow_correction(carried, self.amcl.pose(odometry), dt);
         }
         let pose = self.pose;
         let obs = scan.map(|s| {
@@ -391,6 +417,22 @@ impl Navigator {
             Mode::Driving => self.drive(),
             Mode::Recovering { .. } => self.recover(),
         }
+    }
+
+    /// `carried` (the last pose moved by the odometry since) moved towards
+    /// the filter's `target` by at most the correction rates over `dt`.
+    fn follow_correction(&self, carried: Pose2, target: Pose2, dt: f64) -> Pose2 {
+        let (dx, dy) = (target.x - carried.x, target.y - carried.y);
+        let d = dx.hypot(dy);
+        let max_d = self.cfg.correction_rate_mps * dt;
+        let k = if d > max_d { max_d / d } else { 1.0 };
+        let dyaw = normalize_angle(target.yaw - carried.yaw);
+        let max_a = self.cfg.correction_rate_radps * dt;
+        Pose2::new(
+            carried.x + k * dx,
+            carried.y + k * dy,
+            normalize_angle(carried.yaw + dyaw.clamp(-max_a, max_a)),
+        )
     }
 
     fn on_bump(&mut self) -> VelocityCommand {
@@ -483,8 +525,8 @@ impl Navigator {
         let cm = self.global.costmap();
         let mut planner = GridPlanner::from_costmap(cm, self.cfg.planner)?;
         let grid = self.global.grid();
-        let snap = self.cfg.snap_radius_m / grid.resolution_m();
-        let cell_of = |x: f64, y: f64, what: &'static str| {
+        let cell_of = |x: f64, y: f64, what: &'static str, snap_m: f64| {
+            let snap = snap_m / grid.resolution_m();
             let (gx, gy) = grid.world_to_grid_f(x, y);
             if !(gx.is_finite() && gy.is_finite()) {
                 return Err(PlanError::Blocked {
@@ -501,8 +543,13 @@ impl Navigator {
                     row: gy.max(0.0) as usize,
                 })
         };
-        let start = cell_of(self.pose.x, self.pose.y, "start")?;
-        let target = cell_of(goal.x, goal.y, "goal")?;
+        let start = cell_of(
+            self.pose.x,
+            self.pose.y,
+            "start",
+            self.cfg.start_snap_radius_m,
+        )?;
+        let target = cell_of(goal.x, goal.y, "goal", self.cfg.snap_radius_m)?;
         let plan = planner.plan(start, target, self.cfg.algorithm)?;
         let mut poses = world_path(grid, &plan.cells).poses;
         // Drive to the goal itself, not only to its cell's centre.

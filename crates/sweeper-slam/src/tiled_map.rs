@@ -11,6 +11,7 @@
 
 use std::sync::Arc;
 
+use sweeper_map::grid_algo::{bresenham, bresenham_until};
 use sweeper_map::{CellState, OccupancyGrid, Pose2};
 
 /// log2 of the tile side in cells.
@@ -417,56 +418,9 @@ pub struct Beam {
     pub hit: bool,
 }
 
-/// Visits the cells of the digital line from `a` to `b`, both included.
-pub fn bresenham(a: (i32, i32), b: (i32, i32), mut visit: impl FnMut(i32, i32)) {
-    bresenham_until(a, b, |x, y| {
-        visit(x, y);
-        true
-    });
-}
-
-/// [`bresenham`] that stops after the first cell for which `visit` returns false.
-pub fn bresenham_until(a: (i32, i32), b: (i32, i32), mut visit: impl FnMut(i32, i32) -> bool) {
-    let (mut x, mut y) = a;
-    let dx = (b.0 - a.0).abs();
-    let dy = -(b.1 - a.1).abs();
-    let sx = if a.0 < b.0 { 1 } else { -1 };
-    let sy = if a.1 < b.1 { 1 } else { -1 };
-    let mut err = dx + dy;
-    loop {
-        if !visit(x, y) {
-            break;
-        }
-        if x == b.0 && y == b.1 {
-            break;
-        }
-        let e2 = 2 * err;
-        if e2 >= dy {
-            err += dy;
-            x += sx;
-        }
-        if e2 <= dx {
-            err += dx;
-            y += sy;
-        }
-    }
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn bresenham_covers_both_ends_without_gaps() {
-        let mut v = Vec::new();
-        bresenham((0, 0), (5, -3), |x, y| v.push((x, y)));
-        assert_eq!(v.first(), Some(&(0, 0)));
-        assert_eq!(v.last(), Some(&(5, -3)));
-        for w in v.windows(2) {
-            assert!((w[0].0 - w[1].0).abs() <= 1 && (w[0].1 - w[1].1).abs() <= 1);
-        }
-        assert_eq!(v.len(), 6);
-    }
 
     #[test]
     fn ray_casting_marks_free_path_and_occupied_end() {

@@ -4,6 +4,11 @@
 //! ray marks cells (occupancy mapping); for "does a segment stay in free
 //! space" use the supercover walk in [`super::walk`], which also visits
 //! cells a line only grazes.
+//!
+//! The rule, exactly: after `k` steps along the major axis the minor
+//! coordinate is offset from `a` by `k·minor/major` rounded to the nearest
+//! integer, and an exact half rounds away from `a` (towards `b`). Every user
+//! of a digital line (SLAM ray integration, costmap clearing) walks this one.
 
 /// Visits the cells of the digital line from `a` to `b`, both included.
 pub fn bresenham(a: (i32, i32), b: (i32, i32), mut visit: impl FnMut(i32, i32)) {
@@ -31,7 +36,7 @@ pub fn bresenham_until(
         if !visit(x, y) {
             return false;
         }
-        if err > 0 {
+        if err >= 0 {
             if adx >= ady {
                 y += sy;
             } else {
@@ -79,6 +84,45 @@ mod tests {
                 assert!((y as f64 - iy).abs() <= 0.5 + 1e-9, "{a:?}->{b:?} {k}");
             }
         }
+    }
+
+    #[test]
+    fn ties_round_towards_the_end() {
+        // Exhaustive over small octant-spanning lines: the minor offset at
+        // step k is round-half-up(k·minor/major), in integer arithmetic.
+        for bx in -7..=7 {
+            for by in -7..=7 {
+                let (a, b) = ((1, -2), (1 + bx, -2 + by));
+                let mut cells = Vec::new();
+                bresenham(a, b, |x, y| cells.push((x, y)));
+                let x_major = bx.abs() >= by.abs();
+                let (major, minor) = if x_major {
+                    (bx.abs(), by.abs())
+                } else {
+                    (by.abs(), bx.abs())
+                };
+                for (k, &(x, y)) in cells.iter().enumerate() {
+                    let k = k as i32;
+                    // floor((2·k·minor + major) / (2·major)) for major > 0.
+                    let want = if major == 0 {
+                        0
+                    } else {
+                        (2 * k * minor + major).div_euclid(2 * major)
+                    };
+                    let (got_major, got_minor) = if x_major {
+                        ((x - a.0).abs(), (y - a.1).abs())
+                    } else {
+                        ((y - a.1).abs(), (x - a.0).abs())
+                    };
+                    assert_eq!(got_major, k, "{a:?}->{b:?}");
+                    assert_eq!(got_minor, want, "{a:?}->{b:?} step {k}");
+                }
+            }
+        }
+        // The tie case by hand: (0,0)->(2,1) passes (1, 0.5); it takes y = 1.
+        let mut cells = Vec::new();
+        bresenham((0, 0), (2, 1), |x, y| cells.push((x, y)));
+        assert_eq!(cells, vec![(0, 0), (1, 1), (2, 1)]);
     }
 
     #[test]

@@ -26,7 +26,7 @@
 use crate::config::CoverConfig;
 use crate::error::CoverError;
 use crate::mask::{close, components, Mask};
-use sweeper_map::distance::squared_distance_transform;
+use sweeper_map::distance::squared_distance_transform_within;
 use sweeper_map::grid_algo::{dilate, DiscStencil};
 use sweeper_map::{CellState, OccupancyGrid};
 
@@ -311,7 +311,13 @@ pub fn segment_is_clear(obstacles: &Mask, a: (f64, f64), b: (f64, f64), radius_c
 /// every set cell of `obstacles` (and not an obstacle themselves).
 pub fn collision_free(obstacles: &Mask, radius_cells: f64) -> Mask {
     let (w, h) = (obstacles.width, obstacles.height);
-    let d2 = squared_distance_transform(w, h, &obstacles.data);
+    // Only "farther than the radius" matters: the transform bounded just
+    // beyond it is exact where the answer is decided.
+    let bound = (radius_cells + EPS_CELLS)
+        .ceil()
+        .clamp(0.0, u32::MAX as f64 - 1.0) as u32
+        + 1;
+    let d2 = squared_distance_transform_within(w, h, &obstacles.data, bound);
     let limit = (radius_cells + EPS_CELLS) * (radius_cells + EPS_CELLS);
     Mask {
         width: w,
@@ -327,8 +333,7 @@ pub fn collision_free(obstacles: &Mask, radius_cells: f64) -> Mask {
 /// Cells whose centre lies within `radius` cells of a cell of `m`, optionally
 /// restricted to `within` (`sweeper_map::grid_algo::dilate`).
 pub fn dilate_disc(m: &Mask, radius: f64, within: Option<&Mask>) -> Mask {
-    // The stencil floors the radius: 0.3 / 0.05 = 5.999.. must reach 6.
-    let disc = DiscStencil::centres(radius + EPS_CELLS);
+    let disc = DiscStencil::centres(radius);
     let mut out = Mask {
         width: m.width,
         height: m.height,

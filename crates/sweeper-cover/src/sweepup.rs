@@ -2,10 +2,12 @@
 //! (ragged walls, cell ends, narrow places) with short out-and-back detours
 //! from the nearest point of the path.
 
-use crate::cspace::{Space, EPS_CELLS};
+use crate::cspace::Space;
 use crate::metrics::sweep_passes;
-use crate::transit::{shorten, walk_cells, Pt};
+use crate::transit::{shorten, walk_cells, Pt, Router};
 use std::collections::VecDeque;
+use sweeper_map::grid_algo::DiscStencil;
+use sweeper_map::GridCell;
 
 /// A detour to insert: leave the path on segment `seg` at parameter `t`,
 /// follow `out` (ending at the target), come back the same way.
@@ -26,16 +28,9 @@ pub fn sweep_up_targets(space: &Space, path: &[Pt]) -> Vec<(usize, usize)> {
     let mut todo: Vec<bool> = (0..w * h)
         .map(|i| space.coverable.data[i] && passes[i] == 0)
         .collect();
-    let ri = (rt + EPS_CELLS).floor() as i64;
-    let r2 = rt * rt + EPS_CELLS;
-    let mut disc = Vec::new();
-    for dy in -ri..=ri {
-        for dx in -ri..=ri {
-            if (dx * dx + dy * dy) as f64 <= r2 {
-                disc.push((dx, dy));
-            }
-        }
-    }
+    // The tool disc, its centre first.
+    let mut disc = vec![(0i64, 0i64)];
+    disc.extend_from_slice(DiscStencil::centres(rt).offsets());
     disc.sort_by_key(|&(dx, dy)| dx * dx + dy * dy);
     let mut targets = Vec::new();
     for i in 0..w * h {
@@ -219,56 +214,96 @@ pub fn detours(space: &Space, path: &[Pt], targets: &[(usize, usize)]) -> Vec<De
 }
 
 /// Detours from the path to each target through the configuration space:
-/// one multi-source breadth-first search from every cell the path touches.
+/// one multi-source distance field from every cell the path crosses
+/// (`sweeper-plan`'s bounded Dijkstra, 8-connected without corner cutting,
+/// stopped once every target is settled), each target's chain found by
+/// descending the field to the path.
 pub fn detours_flood(space: &Space, path: &[Pt], targets: &[(usize, usize)]) -> Vec<Detour> {
     if targets.is_empty() || path.is_empty() {
         return Vec::new();
     }
     let (w, h) = (space.width, space.height);
     let m = &space.cspace;
-    const NONE: u32 = u32::MAX;
-    let mut parent = vec![NONE; w * h];
+    let Some(mut planner) = Router::planner_for(m) else {
+        return Vec::new();
+    };
     // For source cells: where on the path they are (segment, t).
-    let mut src_pos: Vec<(u32, f64)> = vec![(0, 0.0); w * h];
-    let mut queue = VecDeque::new();
+    let mut src_pos: Vec<Option<(u32, f64)>> = vec![None; w * h];
+    let mut sources = Vec::new();
     path_cells(path, |c, r, seg, t| {
         if m.get(c, r) {
             let i = r as usize * w + c as usize;
-            if parent[i] == NONE {
-                parent[i] = i as u32;
-                src_pos[i] = (seg as u32, t);
-                queue.push_back(i as u32);
+            if src_pos[i].is_none() {
+                src_pos[i] = Some((seg as u32, t));
+                sources.push(GridCell {
+                    col: c as usize,
+                    row: r as usize,
+                });
             }
         }
     });
-    while let Some(i) = queue.pop_front() {
-        let i = i as usize;
-        let (x, y) = ((i % w) as i64, (i / w) as i64);
-        for (dx, dy) in moves8() {
-            let (nx, ny) = (x + dx, y + dy);
-            if !m.get(nx, ny) || (dx != 0 && dy != 0 && !(m.get(x + dx, y) && m.get(x, y + dy))) {
-                continue;
-            }
-            let j = ny as usize * w + nx as usize;
-            if parent[j] == NONE {
-                parent[j] = i as u32;
-                queue.push_back(j as u32);
-            }
+    let mut wanted = vec![false; w * h];
+    let mut left = 0usize;
+    for &(tc, tr) in targets {
+        let i = tr * w + tc;
+        if m.data[i] && !wanted[i] {
+            wanted[i] = true;
+            left += 1;
         }
     }
+    if sources.is_empty() || left == 0 {
+        return Vec::new();
+    }
+    let settled = planner.distance_field_until(&sources, |c, _| {
+        if wanted[c.row * w + c.col] {
+            left -= 1;
+        }
+        left > 0
+    });
+    if settled.is_err() {
+        return Vec::new();
+    }
+    let cost = |x: i64, y: i64| -> Option<f64> {
+        if !m.get(x, y) {
+            return None;
+        }
+        planner.settled_cost(GridCell {
+            col: x as usize,
+            row: y as usize,
+        })
+    };
     let mut out = Vec::new();
     for &(tc, tr) in targets {
-        let mut i = tr * w + tc;
-        if parent[i] == NONE {
+        let (mut x, mut y) = (tc as i64, tr as i64);
+        let Some(mut here) = cost(x, y) else {
             continue;
+        };
+        // Down the field: each step to the neighbour settled cheapest (a
+        // settled cell's predecessor is cheaper, so this ends on a source).
+        let mut chain = vec![tr * w + tc];
+        while src_pos[y as usize * w + x as usize].is_none() {
+            let mut best: Option<((i64, i64), f64)> = None;
+            for (dx, dy) in moves8() {
+                let (nx, ny) = (x + dx, y + dy);
+                if dx != 0 && dy != 0 && !(m.get(x + dx, y) && m.get(x, y + dy)) {
+                    continue;
+                }
+                if let Some(d) = cost(nx, ny) {
+                    if d < here && best.is_none_or(|(_, b)| d < b) {
+                        best = Some(((nx, ny), d));
+                    }
+                }
+            }
+            let Some(((nx, ny), d)) = best else {
+                break;
+            };
+            (x, y, here) = (nx, ny, d);
+            chain.push(y as usize * w + x as usize);
         }
-        let mut chain = vec![i];
-        while parent[i] as usize != i {
-            i = parent[i] as usize;
-            chain.push(i);
-        }
+        let Some((seg, t)) = src_pos[y as usize * w + x as usize] else {
+            continue;
+        };
         chain.reverse(); // source … target
-        let (seg, t) = src_pos[chain[0]];
         out.push(detour_along(m, path, seg as usize, t, &chain));
     }
     out

@@ -66,6 +66,37 @@ pub fn squared_distance_transform(width: usize, height: usize, mask: &[bool]) ->
     out
 }
 
+/// [`squared_distance_transform`] exact up to `bound_cells`: every cell
+/// whose nearest obstacle is at most `bound_cells` away gets its exact
+/// squared distance; farther cells get [`NO_OBSTACLE`] or a value above
+/// `bound_cells²`. For "is this cell farther than r from every obstacle"
+/// with a small r (a robot radius), where a windowed row pass is several
+/// times faster than the full transform.
+///
+/// # Panics
+/// If `mask.len() != width * height`.
+pub fn squared_distance_transform_within(
+    width: usize,
+    height: usize,
+    mask: &[bool],
+    bound_cells: u32,
+) -> Vec<u64> {
+    assert_eq!(
+        mask.len(),
+        width * height,
+        "mask size must be width × height"
+    );
+    let mut out = vec![0u64; mask.len()];
+    transform(
+        width,
+        height,
+        |i| mask[i],
+        bound_cells,
+        |r, d2: &[u64]| out[r * width..(r + 1) * width].copy_from_slice(d2),
+    );
+    out
+}
+
 /// The transform core. `obstacle(i)` tells obstacle cells; column distances
 /// beyond `bound_cells` count as "far" (exact results are kept for every
 /// squared distance ≤ `bound_cells²`; farther cells may read [`NO_OBSTACLE`]).
@@ -327,6 +358,29 @@ impl Envelope {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_bounded_transform_is_exact_within_its_bound() {
+        use rand::{Rng, SeedableRng};
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(5);
+        for _ in 0..40 {
+            let (w, h) = (rng.random_range(1..70), rng.random_range(1..70));
+            let p = rng.random_range(0.0..0.05);
+            let mask: Vec<bool> = (0..w * h).map(|_| rng.random_bool(p)).collect();
+            let full = squared_distance_transform(w, h, &mask);
+            for bound in [0u32, 1, 6, 13, 31, 40] {
+                let b = squared_distance_transform_within(w, h, &mask, bound);
+                let b2 = u64::from(bound) * u64::from(bound);
+                for (i, (&f, &g)) in full.iter().zip(&b).enumerate() {
+                    if f <= b2 {
+                        assert_eq!(f, g, "cell {i}, bound {bound}");
+                    } else {
+                        assert!(g > b2, "cell {i}, bound {bound}: {g} for {f}");
+                    }
+                }
+            }
+        }
+    }
     use crate::pose::Pose2;
 
     /// Brute force: nearest obstacle by trying them all.

@@ -9,6 +9,11 @@
 //! stamped from the boundary cell where a monotone staircase toward it
 //! leaves the set, so the result is the same as stamping from every cell.
 
+/// Tolerance on squared radii (cells²) of [`DiscStencil::centres`]: far
+/// below any distinct squared distance between cell centres (integers),
+/// far above floating-point error on radii given in metres.
+pub const RADIUS_TOLERANCE: f64 = 1e-6;
+
 /// The cell offsets (dx, dy) ≠ (0, 0) a disc covers.
 #[derive(Debug, Clone, PartialEq)]
 pub struct DiscStencil {
@@ -16,12 +21,15 @@ pub struct DiscStencil {
 }
 
 impl DiscStencil {
-    /// Offsets whose centre is within `radius_cells` of the origin's centre
-    /// (dx² + dy² ≤ r², with a 1e-6 tolerance so exact radii count).
+    /// Offsets whose centre is within `radius_cells` of the origin's centre:
+    /// dx² + dy² ≤ r² + [`RADIUS_TOLERANCE`], so a radius that is an exact
+    /// number of cells in metres (0.3 m / 0.05 m = 5.999… in floating point)
+    /// reaches that many cells. The same tolerance bounds the reach, so the
+    /// stencil is exactly the integer points of the tolerant disc.
     pub fn centres(radius_cells: f64) -> Self {
-        let ri = radius_cells.max(0.0).floor() as i64;
-        let r2 = radius_cells * radius_cells + 1e-6;
-        Self::collect(ri, |dx, dy| ((dx * dx + dy * dy) as f64) <= r2)
+        let r2 = radius_cells.max(0.0).powi(2) + RADIUS_TOLERANCE;
+        let reach = r2.sqrt().floor() as i64;
+        Self::collect(reach, |dx, dy| ((dx * dx + dy * dy) as f64) <= r2)
     }
 
     /// Offsets whose cell square comes strictly closer than `radius_cells`
@@ -120,5 +128,25 @@ mod tests {
         // distance 0.5, not closer.
         assert!(DiscStencil::overlapping(0.5).offsets().is_empty());
         assert!(DiscStencil::centres(0.0).offsets().is_empty());
+    }
+
+    #[test]
+    fn radii_in_metres_reach_their_exact_cell_count() {
+        // 0.3 / 0.05 = 5.999…: the disc reaches (6, 0) and (0, −6).
+        for (r_m, res, cells) in [(0.3, 0.05, 6i64), (0.15, 0.05, 3), (0.7, 0.1, 7)] {
+            let r: f64 = r_m / res;
+            let d = DiscStencil::centres(r);
+            assert!(d.offsets().contains(&(cells, 0)), "{r_m}/{res}");
+            assert!(d.offsets().contains(&(0, -cells)), "{r_m}/{res}");
+            assert!(!d.offsets().contains(&(cells + 1, 0)), "{r_m}/{res}");
+            // Brute force: every offset within the radius, nothing else.
+            let want = (-10i64..=10)
+                .flat_map(|y| (-10i64..=10).map(move |x| (x, y)))
+                .filter(|&(x, y)| {
+                    (x, y) != (0, 0) && ((x * x + y * y) as f64) <= cells as f64 * cells as f64
+                })
+                .count();
+            assert_eq!(d.offsets().len(), want, "{r_m}/{res}");
+        }
     }
 }

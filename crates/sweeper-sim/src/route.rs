@@ -1,8 +1,9 @@
 //! Routes for the robot to drive: scripted waypoints (joined by shortest
 //! paths through the space the robot body fits in, planned by
-//! `sweeper-plan`'s [`GridPlanner`]) and "around the room once", a closed
+//! `sweeper-plan`'s [`GridPlanner`]), "around the room once", a closed
 //! loop along the walls at a fixed offset, planned for any world (see
-//! [`plan_around`]). Raster work (disc clearance, components, contour
+//! [`plan_around`]), and "around the floor", that loop in every room the
+//! robot can reach, joined through doors and corridors ([`plan_around_floor`]). Raster work (disc clearance, components, contour
 //! tracing) is `sweeper_map::grid_algo`'s.
 //!
 //! Waypoint files hold one `x y` pair per line (metres, map frame); blank
@@ -12,8 +13,11 @@
 use crate::kobuki::RobotParams;
 use crate::world::World;
 use std::path::Path;
-use sweeper_map::grid_algo::{dilate, label_components, trace_outer, Connectivity, DiscStencil};
-use sweeper_map::Pose2;
+use sweeper_map::distance::squared_distance_transform;
+use sweeper_map::grid_algo::{
+    dilate, label_components, trace_outer, Components, Connectivity, DiscStencil,
+};
+use sweeper_map::{GridCell, Pose2};
 use sweeper_plan::{Algorithm, GridPlanner, PlannerConfig};
 
 /// Why a route could not be made.
@@ -259,15 +263,24 @@ const AROUND_MIN_CELLS: usize = 9;
 /// encloses: the largest clearance that still goes around the room. Where no island pinches
 /// the loop (the conference room) that is `offset_m` itself.
 pub fn plan_around(world: &World, offset_m: f64) -> Result<Route, RouteError> {
+    let (comps, best) = around_regions(world, offset_m)?;
+    let inside: Vec<bool> = comps.labels.iter().map(|&l| l == best).collect();
+    trace_loop(world, &inside, offset_m)
+}
+
+/// The space the "around" loops run in: the components of the cells
+/// `offset_m` from the walls and the chosen clearance from islands (see
+/// [`plan_around`]), and the label of the largest.
+fn around_regions(world: &World, offset_m: f64) -> Result<(Components, u32), RouteError> {
     let (w, h) = (world.width(), world.height());
     let res = world.resolution_m();
     let no_loop = RouteError::NoLoop { offset_m };
     let walls = wall_cells(world, offset_m / res);
     let near_wall = dilate(w, h, &walls, &DiscStencil::overlapping(offset_m / res));
     // Clearances from islands to try, largest first.
-    let min_clear_m = (RobotParams::KOBUKI.body_radius_m + PLAN_MARGIN_M).min(offset_m);
+    let min_clear_m = min_clearance_m(offset_m);
     let steps = ((offset_m - min_clear_m) / res).floor().max(0.0) as usize;
-    let mut candidates: Vec<(Vec<bool>, u32, usize)> = Vec::new();
+    let mut candidates: Vec<(Option<(Components, u32)>, usize)> = Vec::new();
     for k in 0..=steps {
         let clear_m = if k == steps {
             min_clear_m
@@ -286,22 +299,236 @@ pub fn plan_around(world: &World, offset_m: f64) -> Result<Route, RouteError> {
             .largest()
             .filter(|&l| comps.sizes[l as usize] >= AROUND_MIN_CELLS)
         else {
-            candidates.push((Vec::new(), 0, 0));
+            candidates.push((None, 0));
             continue;
         };
         let inside: Vec<bool> = comps.labels.iter().map(|&l| l == best).collect();
         let enclosed = enclosed_cells(w, h, &inside);
-        candidates.push((inside, best, enclosed));
-        if k == steps {
-            break;
+        candidates.push((Some((comps, best)), enclosed));
+    }
+    let most = candidates.iter().map(|c| c.1).max().unwrap_or(0);
+    candidates
+        .into_iter()
+        .find(|c| c.1 > 0 && c.1 as f64 >= AROUND_ENCLOSED_SHARE * most as f64)
+        .and_then(|c| c.0)
+        .ok_or(no_loop)
+}
+
+/// The least clearance a route keeps from anything: the Kobuki's body
+/// radius plus [`PLAN_MARGIN_M`] (never more than the offset asked for).
+fn min_clearance_m(offset_m: f64) -> f64 {
+    (RobotParams::KOBUKI.body_radius_m + PLAN_MARGIN_M).min(offset_m)
+}
+
+/// Weight of the clearance cost on the ways between rooms (see
+/// [`plan_around_floor`]): a cell at the least clearance costs this many
+/// times more than one at the offset, so a way takes the middle of a door
+/// or a corridor, where the clearance is largest (the distance field's
+/// ridge), and not the shortest line along a jamb.
+const PASSAGE_COST_WEIGHT: f64 = 20.0;
+
+/// Once around every room the robot can reach, in one closed route.
+///
+/// In each room the route is the loop of [`plan_around`] at `offset_m` from
+/// the walls. Rooms behind a door or a corridor narrower than twice the
+/// offset are separate regions at the offset; the route leaves a room's
+/// loop where it comes nearest to the next room's loop, goes through the
+/// passage, drives that room's loop (and, in turn, the rooms behind it),
+/// and comes back the same way. The ways between loops are shortest paths
+/// through the space at the least clearance ([`PLAN_MARGIN_M`] beyond the
+/// body radius) over a cost that rises as the clearance drops below the
+/// offset: the offset is kept wherever there is room for it and lowered only
+/// where a passage is narrower, down to the body radius plus the margin in
+/// the middle of a passage that leaves no more. Rooms are joined nearest
+/// first (Prim's order from the largest room); a room with no space at the
+/// offset, or reachable only through a passage narrower than twice the
+/// least clearance, is not visited.
+pub fn plan_around_floor(world: &World, offset_m: f64) -> Result<Route, RouteError> {
+    let (w, h) = (world.width(), world.height());
+    let res = world.resolution_m();
+    let no_loop = || RouteError::NoLoop { offset_m };
+    let (comps, best) = around_regions(world, offset_m)?;
+    // The loop of every region large enough, the largest first.
+    let mut order: Vec<u32> = (1..comps.sizes.len() as u32)
+        .filter(|&l| comps.sizes[l as usize] >= AROUND_MIN_CELLS)
+        .collect();
+    order.sort_by_key(|&l| (l != best, l));
+    let mut loops: Vec<Vec<(usize, usize)>> = Vec::new();
+    for &l in &order {
+        let Some(start) = comps.labels.iter().position(|&x| x == l) else {
+            continue;
+        };
+        let at = |c: i64, r: i64| {
+            c >= 0
+                && r >= 0
+                && (c as usize) < w
+                && (r as usize) < h
+                && comps.labels[r as usize * w + c as usize] == l
+        };
+        let cells = trace_outer(at, ((start % w) as i64, (start / w) as i64));
+        if cells.len() >= 8 {
+            loops.push(
+                cells
+                    .iter()
+                    .map(|&(c, r)| (c as usize, r as usize))
+                    .collect(),
+            );
         }
     }
-    let most = candidates.iter().map(|c| c.2).max().unwrap_or(0);
-    let (inside, _, _) = candidates
-        .into_iter()
-        .find(|c| c.2 > 0 && c.2 as f64 >= AROUND_ENCLOSED_SHARE * most as f64)
-        .ok_or(no_loop)?;
-    trace_loop(world, &inside, offset_m)
+    if loops.is_empty() {
+        return Err(no_loop());
+    }
+    // Loop index and position of each loop cell (first pass wins).
+    let mut owner: Vec<Option<(usize, usize)>> = vec![None; w * h];
+    for (k, lp) in loops.iter().enumerate() {
+        for (i, &(c, r)) in lp.iter().enumerate() {
+            owner[r * w + c].get_or_insert((k, i));
+        }
+    }
+    let mut planner = passage_planner(world, offset_m).ok_or_else(no_loop)?;
+    // Prim: join the nearest loop not yet on the route, until none is
+    // reachable.
+    let mut on_route = vec![false; loops.len()];
+    on_route[0] = true;
+    let mut joins: Vec<Vec<Join>> = vec![Vec::new(); loops.len()];
+    let cell = |(col, row): (usize, usize)| GridCell { col, row };
+    loop {
+        let sources: Vec<GridCell> = (0..loops.len())
+            .filter(|&k| on_route[k])
+            .flat_map(|k| loops[k].iter().map(|&p| cell(p)))
+            .filter(|&c| planner.is_passable(c))
+            .collect();
+        let mut found = None;
+        let searched =
+            planner.distance_field_until(&sources, |c, _| match owner[c.row * w + c.col] {
+                Some((k, _)) if !on_route[k] => {
+                    found = Some(c);
+                    false
+                }
+                _ => true,
+            });
+        let Some(to) = found.filter(|_| searched.is_ok()) else {
+            break;
+        };
+        // The nearest route cell to it, then the way itself.
+        let mut from = None;
+        let _ = planner.distance_field_until(&[to], |c, _| match owner[c.row * w + c.col] {
+            Some((k, _)) if on_route[k] => {
+                from = Some(c);
+                false
+            }
+            _ => true,
+        });
+        let Some(from) = from else { break };
+        let Ok(way) = planner.plan(from, to, Algorithm::default()) else {
+            break;
+        };
+        let (Some((kf, pf)), Some((kt, pt))) =
+            (owner[from.row * w + from.col], owner[to.row * w + to.col])
+        else {
+            break;
+        };
+        on_route[kt] = true;
+        joins[kf].push(Join {
+            at: pf,
+            way: way.cells,
+            child: kt,
+            entry: pt,
+        });
+    }
+    // The tour: each loop from its entry once around, with the rooms joined
+    // to it visited on the way. Ends of ways are kept when thinning.
+    let mut tour: Vec<((usize, usize), bool)> = Vec::new();
+    emit_loop(0, 0, &loops, &joins, &mut tour);
+    tour.dedup_by(|a, b| a.0 == b.0);
+    let step = ((0.25 / res).round() as usize).max(1);
+    let mut points: Vec<(f64, f64)> = Vec::new();
+    let mut since = step;
+    for (i, &((c, r), key)) in tour.iter().enumerate() {
+        if key || since >= step || i + 1 == tour.len() {
+            points.push(world.cell_center(c, r));
+            since = 0;
+        }
+        since += 1;
+    }
+    if points.len() < 4 {
+        return Err(no_loop());
+    }
+    Ok(Route {
+        points,
+        closed: true,
+    })
+}
+
+/// A room's loop joined to another's: leave loop at position `at`, follow
+/// `way` (its first cell on this loop, its last on the child's), drive
+/// loop `child` from position `entry`, come back.
+#[derive(Debug, Clone)]
+struct Join {
+    at: usize,
+    way: Vec<GridCell>,
+    child: usize,
+    entry: usize,
+}
+
+/// Appends loop `k` from position `entry` once around to `tour` (closed:
+/// the entry cell again at the end), with the way out to every room joined
+/// at a position, that room's tour, and the way back.
+fn emit_loop(
+    k: usize,
+    entry: usize,
+    loops: &[Vec<(usize, usize)>],
+    joins: &[Vec<Join>],
+    tour: &mut Vec<((usize, usize), bool)>,
+) {
+    let n = loops[k].len();
+    for s in 0..=n {
+        let i = (entry + s) % n;
+        tour.push((loops[k][i], s == 0 || s == n));
+        if s == n {
+            break;
+        }
+        for j in joins[k].iter().filter(|j| j.at == i) {
+            let cells: Vec<(usize, usize)> = j.way.iter().map(|c| (c.col, c.row)).collect();
+            let last = cells.len().saturating_sub(1);
+            for (j, &p) in cells.iter().enumerate() {
+                tour.push((p, j == 0 || j == last));
+            }
+            emit_loop(j.child, j.entry, loops, joins, tour);
+            for (j, &p) in cells.iter().enumerate().rev() {
+                tour.push((p, j == 0 || j == last));
+            }
+        }
+    }
+}
+
+/// The planner for the ways between rooms: cells where a disc of the least
+/// clearance fits, each costing more the closer it is to an obstacle below
+/// the offset ([`PASSAGE_COST_WEIGHT`]).
+fn passage_planner(world: &World, offset_m: f64) -> Option<GridPlanner> {
+    let (w, h) = (world.width(), world.height());
+    let res = world.resolution_m();
+    let min_clear_m = min_clearance_m(offset_m);
+    let pass = clearance_mask(world, min_clear_m);
+    let d2 = squared_distance_transform(w, h, world.blocked());
+    let span = (offset_m - min_clear_m).max(res);
+    let costs: Vec<u8> = pass
+        .iter()
+        .zip(&d2)
+        .map(|(&ok, &d)| {
+            if !ok {
+                return 254;
+            }
+            let d_m = (d as f64).sqrt() * res;
+            let t = ((offset_m - d_m) / span).clamp(0.0, 1.0);
+            (t * 252.0).round() as u8
+        })
+        .collect();
+    let config = PlannerConfig {
+        cost_weight: PASSAGE_COST_WEIGHT,
+        ..PlannerConfig::default()
+    };
+    GridPlanner::from_costs(w, h, &costs, config).ok()
 }
 
 /// Obstacle cells of the walls: the 8-connected obstacles that touch the

@@ -1,9 +1,10 @@
 //! `--route around` in rooms whose pillars pinch the space at the loop's
-//! offset: the loop must still go around the room, not around one pocket.
+//! offset (the loop must still go around the room, not around one pocket),
+//! and through doors narrower than twice the offset into the rooms behind.
 
 use sweeper_map::{CellState, OccupancyGrid, Pose2};
 use sweeper_sim::record::{record, RecordConfig};
-use sweeper_sim::route::{plan_around, AROUND_OFFSET_M};
+use sweeper_sim::route::{plan_around, plan_around_floor, AROUND_OFFSET_M};
 use sweeper_sim::{NoiseConfig, SensorConfig, SimConfig, World};
 
 const RES: f64 = 0.05;
@@ -116,4 +117,124 @@ fn pillars_far_from_the_walls_keep_the_full_offset() {
         );
     }
     assert!(route.length_m() > 0.8 * 6.0 * (5.0 - AROUND_OFFSET_M / (3f64.sqrt() / 2.0)));
+}
+
+/// Two 4 m × 3 m rooms side by side, the wall between them 0.1 m thick
+/// with a door `door_m` wide in its middle. Returns the world and the door's
+/// centre.
+fn two_rooms(door_m: f64) -> (World, (f64, f64)) {
+    let (room, wall) = (80usize, 2usize); // cells: 4 m and 0.1 m
+    let (w, h) = (2 * room + 3 * wall, 60 + 2 * wall);
+    let door = (door_m / RES).round() as usize;
+    let (door_r0, door_r1) = (h / 2 - door / 2, h / 2 - door / 2 + door);
+    let mut g = OccupancyGrid::new(w, h, RES, Pose2::IDENTITY, CellState::Occupied).unwrap();
+    for row in wall..h - wall {
+        for col in wall..w - wall {
+            let in_wall = (wall + room..2 * wall + room).contains(&col);
+            if !in_wall || (door_r0..door_r1).contains(&row) {
+                g.cells_mut()[row * w + col] = CellState::Free;
+            }
+        }
+    }
+    let door_x = (wall + room + 1) as f64 * RES;
+    (
+        World::from_grid(&g, None).unwrap(),
+        (door_x, h as f64 * RES / 2.0),
+    )
+}
+
+#[test]
+fn around_the_floor_goes_through_a_narrow_door_into_the_next_room() {
+    // A 0.8 m door: narrower than twice the 0.6 m offset, so no space at the
+    // offset joins the rooms; the room loop alone never enters the second.
+    let (world, door) = two_rooms(0.8);
+    let one_room = plan_around(&world, AROUND_OFFSET_M).unwrap();
+    assert!(
+        one_room.points.iter().all(|p| p.0 < door.0)
+            || one_room.points.iter().all(|p| p.0 > door.0)
+    );
+    let route = plan_around_floor(&world, AROUND_OFFSET_M).unwrap();
+    assert!(route.closed);
+    assert_eq!(route.points.first(), route.points.last());
+    // The offset is kept where there is room: only near the door does the
+    // route come closer to a wall, and never closer than the body radius
+    // plus the margin.
+    for &(x, y) in &route.points {
+        assert!(
+            world.disc_is_free(x, y, 0.2),
+            "({x:.2}, {y:.2}) hits the door jamb"
+        );
+        if !world.disc_is_free(x, y, AROUND_OFFSET_M - 0.05) {
+            let to_door = (x - door.0).hypot(y - door.1);
+            assert!(
+                to_door < 1.0,
+                "({x:.2}, {y:.2}) is off the offset {to_door:.2} m from the door"
+            );
+        }
+    }
+    let cfg = SimConfig {
+        noise: NoiseConfig::preset("kobuki").unwrap(),
+        sensor: SensorConfig::None,
+        ..SimConfig::default()
+    };
+    let run = record(world.clone(), route, cfg, &RecordConfig::default(), |_| {}).unwrap();
+    assert_eq!(run.bumps, 0, "the route hits the door or a wall");
+    // Both rooms are driven around: each room's perimeter band (floor
+    // between the body radius and 1 m from its walls) is mostly passed
+    // within the offset.
+    let (w, h) = (world.width(), world.height());
+    for (name, left) in [("first", true), ("second", false)] {
+        let (mut band, mut passed) = (0usize, 0usize);
+        for row in 0..h {
+            for col in 0..w {
+                let (x, y) = world.cell_center(col, row);
+                if (x < door.0) != left
+                    || !world.disc_is_free(x, y, 0.2)
+                    || world.disc_is_free(x, y, 1.0)
+                {
+                    continue;
+                }
+                band += 1;
+                if run
+                    .truth
+                    .iter()
+                    .any(|(_, p)| (p.x - x).hypot(p.y - y) < AROUND_OFFSET_M)
+                {
+                    passed += 1;
+                }
+            }
+        }
+        let share = passed as f64 / band as f64;
+        assert!(
+            share > 0.8,
+            "{name} room: passed {:.0} % of its perimeter band",
+            100.0 * share
+        );
+    }
+    let (first, last) = (run.truth[0].1, run.truth.last().unwrap().1);
+    assert!(
+        first.distance(&last) < 0.1,
+        "the tour ends {} m from its start",
+        first.distance(&last)
+    );
+}
+
+#[test]
+fn around_the_floor_in_one_room_is_the_room_loop() {
+    // Nothing behind a door: the floor tour is the room's loop, at the offset.
+    let (world, _) = hex_room(5.0, 2.0, 0.3);
+    let room = plan_around(&world, AROUND_OFFSET_M).unwrap();
+    let floor = plan_around_floor(&world, AROUND_OFFSET_M).unwrap();
+    assert!(
+        (room.length_m() - floor.length_m()).abs() < 0.5,
+        "{} vs {}",
+        room.length_m(),
+        floor.length_m()
+    );
+    for &(x, y) in &floor.points {
+        assert!(
+            world.disc_is_free(x, y, AROUND_OFFSET_M - 0.05),
+            "({x}, {y})"
+        );
+    }
 }

@@ -11,7 +11,7 @@ use sweeper_sim::kinect::{KinectConfig, KinectRender};
 use sweeper_sim::lidar::LidarConfig;
 use sweeper_sim::noise::{GyroNoise, NoiseConfig};
 use sweeper_sim::record::{record, RecordConfig};
-use sweeper_sim::route::{plan_around, plan_waypoints, Route, AROUND_OFFSET_M};
+use sweeper_sim::route::{plan_around_floor, plan_waypoints, Route, AROUND_OFFSET_M};
 use sweeper_sim::worlds::{builtin, BUILTIN};
 use sweeper_sim::{RobotParams, SensorConfig, SimConfig, World};
 
@@ -57,7 +57,7 @@ pub enum LaserLineArg {
 pub struct RecordArgs {
     /// A built-in world name or any map file sweeper reads (.yaml, .png, .pgm, .map)
     pub world: String,
-    /// `around` (once around the largest room) or a path CSV of waypoints
+    /// `around` (once around every room it can reach, through doors) or a path CSV of waypoints
     /// (`x,y[,yaw]` per line, map-frame metres; see the README)
     #[arg(long, default_value = "around")]
     pub route: String,
@@ -238,7 +238,7 @@ fn run_record(a: RecordArgs) -> anyhow::Result<()> {
         );
     }
     let route: Route = if a.route == "around" {
-        plan_around(&world, a.offset).with_context(|| a.world.clone())?
+        plan_around_floor(&world, a.offset).with_context(|| a.world.clone())?
     } else {
         let path = Path::new(&a.route);
         let pts = sweeper_map::Path::load_csv(path)?.points();

@@ -2,7 +2,6 @@
 //! through the online SLAM API.
 
 use super::common::{cpu_seconds, peak_rss_mb};
-use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
@@ -92,16 +91,7 @@ pub fn run(args: SlamArgs) -> anyhow::Result<()> {
         bail!("{}: the log holds no laser scans", args.log.display());
     }
 
-    let bar = std::io::stderr().is_terminal().then(|| {
-        let b = indicatif::ProgressBar::new(total as u64);
-        b.set_style(
-            indicatif::ProgressStyle::with_template(
-                "{bar:40} {pos}/{len} scans  {per_sec}  eta {eta}  {msg}",
-            )
-            .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
-        );
-        b
-    });
+    let bar = super::progress::bar(total as u64, "slam", "scans");
     let cpu0 = cpu_seconds();
     let t0 = Instant::now();
     // CPU per scan (process CPU between progress calls: the scan's odometry,

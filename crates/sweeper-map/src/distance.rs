@@ -50,20 +50,7 @@ pub fn distance_transform(
 /// # Panics
 /// If `mask.len() != width * height`.
 pub fn squared_distance_transform(width: usize, height: usize, mask: &[bool]) -> Vec<u64> {
-    assert_eq!(
-        mask.len(),
-        width * height,
-        "mask size must be width × height"
-    );
-    let mut out = vec![0u64; mask.len()];
-    transform(
-        width,
-        height,
-        |i| mask[i],
-        u32::MAX,
-        |r, d2: &[u64]| out[r * width..(r + 1) * width].copy_from_slice(d2),
-    );
-    out
+    squared_distance_transform_within(width, height, mask, u32::MAX)
 }
 
 /// [`squared_distance_transform`] exact up to `bound_cells`: every cell

@@ -3,7 +3,7 @@
 //! and through doors narrower than twice the offset into the rooms behind.
 
 use sweeper_map::{CellState, OccupancyGrid, Pose2};
-use sweeper_sim::record::{record, RecordConfig};
+use sweeper_sim::record::{record, RecordConfig, Run};
 use sweeper_sim::route::{plan_around, plan_around_floor, AROUND_OFFSET_M};
 use sweeper_sim::{NoiseConfig, SensorConfig, SimConfig, World};
 
@@ -45,6 +45,29 @@ fn to_hex_edge(x: f64, y: f64, c: f64, r_m: f64) -> f64 {
     (apothem - dy).min(apothem - (3f64.sqrt() / 2.0 * dx + 0.5 * dy))
 }
 
+/// Share of the cells picked by `band` (by centre) that the run's true
+/// trajectory passed within the offset.
+fn passed_share(world: &World, run: &Run, band: impl Fn(f64, f64) -> bool) -> f64 {
+    let (mut cells, mut passed) = (0usize, 0usize);
+    for row in 0..world.height() {
+        for col in 0..world.width() {
+            let (x, y) = world.cell_center(col, row);
+            if !band(x, y) {
+                continue;
+            }
+            cells += 1;
+            if run
+                .truth
+                .iter()
+                .any(|(_, p)| (p.x - x).hypot(p.y - y) < AROUND_OFFSET_M)
+            {
+                passed += 1;
+            }
+        }
+    }
+    passed as f64 / cells as f64
+}
+
 #[test]
 fn around_a_pillared_hexagonal_room_drives_its_perimeter() {
     // 6 m across, pillars 0.3 m wide every 1.5 m: pillar to pillar and
@@ -77,26 +100,10 @@ fn around_a_pillared_hexagonal_room_drives_its_perimeter() {
     // The perimeter band: floor cells between the body radius and 1 m from
     // the walls, clear of the pillars. Most must be passed within 0.6 m.
     let c = world.width() as f64 * RES / 2.0;
-    let mut band = 0usize;
-    let mut passed = 0usize;
-    for row in 0..world.height() {
-        for col in 0..world.width() {
-            let (x, y) = world.cell_center(col, row);
-            let d = to_hex_edge(x, y, c, r_m);
-            if !in_hex(x, y) || !(0.2..=1.0).contains(&d) || !world.disc_is_free(x, y, 0.2) {
-                continue;
-            }
-            band += 1;
-            if run
-                .truth
-                .iter()
-                .any(|(_, p)| (p.x - x).hypot(p.y - y) < AROUND_OFFSET_M)
-            {
-                passed += 1;
-            }
-        }
-    }
-    let share = passed as f64 / band as f64;
+    let share = passed_share(&world, &run, |x, y| {
+        let d = to_hex_edge(x, y, c, r_m);
+        in_hex(x, y) && (0.2..=1.0).contains(&d) && world.disc_is_free(x, y, 0.2)
+    });
     assert!(
         share > 0.8,
         "passed {:.0} % of the perimeter band",
@@ -182,29 +189,10 @@ fn around_the_floor_goes_through_a_narrow_door_into_the_next_room() {
     // Both rooms are driven around: each room's perimeter band (floor
     // between the body radius and 1 m from its walls) is mostly passed
     // within the offset.
-    let (w, h) = (world.width(), world.height());
     for (name, left) in [("first", true), ("second", false)] {
-        let (mut band, mut passed) = (0usize, 0usize);
-        for row in 0..h {
-            for col in 0..w {
-                let (x, y) = world.cell_center(col, row);
-                if (x < door.0) != left
-                    || !world.disc_is_free(x, y, 0.2)
-                    || world.disc_is_free(x, y, 1.0)
-                {
-                    continue;
-                }
-                band += 1;
-                if run
-                    .truth
-                    .iter()
-                    .any(|(_, p)| (p.x - x).hypot(p.y - y) < AROUND_OFFSET_M)
-                {
-                    passed += 1;
-                }
-            }
-        }
-        let share = passed as f64 / band as f64;
+        let share = passed_share(&world, &run, |x, y| {
+            (x < door.0) == left && world.disc_is_free(x, y, 0.2) && !world.disc_is_free(x, y, 1.0)
+        });
         assert!(
             share > 0.8,
             "{name} room: passed {:.0} % of its perimeter band",

@@ -1,10 +1,12 @@
 //! Built-in worlds: the thesis's conference room and a random indoor world
-//! generator.
+//! generator; and obstacles hidden in a world after it was mapped.
 
 mod conference;
+mod hidden;
 mod random;
 
 pub use conference::{conference_room, ConferenceRoomConfig};
+pub use hidden::{place_hidden, HiddenConfig, HiddenKind, HiddenObstacle, HiddenWorld};
 pub use random::{random_indoor, RandomWorldConfig};
 
 use crate::world::{World, WorldError};

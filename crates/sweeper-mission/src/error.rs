@@ -38,4 +38,15 @@ pub enum MissionError {
     Sim(#[from] sweeper_sim::SimError),
     #[error("the robot's navigator: {0}")]
     Nav(#[from] sweeper_nav::NavError),
+    #[error("the world: {0}")]
+    Map(#[from] sweeper_map::io::MapError),
+    #[error("{what}: {err}")]
+    World {
+        what: String,
+        err: sweeper_sim::WorldError,
+    },
+    #[error("{what}: no room for the robot (nowhere is {radius_m} m clear of obstacles)")]
+    NoRoom { what: String, radius_m: f64 },
+    #[error("the goal ({x:.2}, {y:.2}) is inside a wall or outside the world")]
+    GoalBlocked { x: f64, y: f64 },
 }

@@ -125,6 +125,79 @@ pub fn colliding_samples(world: &World, path: &[(f64, f64)], radius_m: f64, step
     n
 }
 
+/// Control steps at which some blocked cell centre of `world` lies within
+/// `radius_m` of the robot's true centre (issue 15's collision count).
+/// Give it the obstacles the robot must never touch: those on its map or
+/// at its scan's height.
+pub fn collisions(world: &World, truth: &[(f64, Pose2)], radius_m: f64) -> usize {
+    truth
+        .iter()
+        .filter(|(_, p)| centre_within(world, |c, r| world.is_blocked(c, r), *p, radius_m))
+        .count()
+}
+
+/// Contacts with the cells `marked` (grid order of `world`): the number of
+/// times the body (a disc of `radius_m`) comes within `touch_m` of one of
+/// their squares after being farther (each approach counts once).
+pub fn contacts(
+    world: &World,
+    marked: &[bool],
+    truth: &[(f64, Pose2)],
+    radius_m: f64,
+    touch_m: f64,
+) -> usize {
+    let w = world.width() as i64;
+    let is_marked = |c: i64, r: i64| {
+        world.grid().contains(c, r) && marked.get((r * w + c) as usize).copied().unwrap_or(false)
+    };
+    let res = world.resolution_m();
+    let reach = radius_m + touch_m;
+    let mut n = 0;
+    let mut was = false;
+    for (_, p) in truth {
+        let (gx, gy) = world.grid().world_to_grid_f(p.x, p.y);
+        let k = (reach / res).ceil() as i64 + 1;
+        let (c0, r0) = (gx.floor() as i64, gy.floor() as i64);
+        let mut touching = false;
+        'cells: for r in r0 - k..=r0 + k {
+            for c in c0 - k..=c0 + k {
+                if !is_marked(c, r) {
+                    continue;
+                }
+                let dx = (gx - gx.clamp(c as f64, (c + 1) as f64)) * res;
+                let dy = (gy - gy.clamp(r as f64, (r + 1) as f64)) * res;
+                if dx.hypot(dy) <= reach {
+                    touching = true;
+                    break 'cells;
+                }
+            }
+        }
+        n += usize::from(touching && !was);
+        was = touching;
+    }
+    n
+}
+
+/// True when a cell with `hit(col, row)` has its centre within `radius_m`
+/// of `p`.
+fn centre_within(world: &World, hit: impl Fn(i64, i64) -> bool, p: Pose2, radius_m: f64) -> bool {
+    let (c, r) = world.cell_of(p.x, p.y);
+    let k = (radius_m / world.resolution_m()).ceil() as i64 + 1;
+    for dr in -k..=k {
+        for dc in -k..=k {
+            let (cc, rr) = (c + dc, r + dr);
+            if cc < 0 || rr < 0 || !world.grid().contains(cc, rr) || !hit(cc, rr) {
+                continue;
+            }
+            let (x, y) = world.cell_center(cc as usize, rr as usize);
+            if (x - p.x).hypot(y - p.y) <= radius_m {
+                return true;
+            }
+        }
+    }
+    false
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -219,5 +292,33 @@ mod tests {
         // x = 1.0 to 2.95; the body (0.2 m) touches it for x in (1.6, 2.4).
         let n = colliding_samples(&w, &[(1.0, 2.0), (3.0, 2.0)], 0.2, 0.05);
         assert!((15..=17).contains(&n), "{n}");
+    }
+
+    #[test]
+    fn collisions_count_steps_with_a_cell_centre_inside_the_body() {
+        let w = room();
+        // Pillar cell centres span x, y in [1.85, 2.15].
+        let at = |x: f64| (0.0, Pose2::new(x, 2.0, 0.0));
+        let truth = [at(1.0), at(1.6), at(1.66), at(1.7), at(1.0)];
+        // Within 0.2 m of the centre (1.85, 1.95) from x ≈ 1.656 on.
+        assert_eq!(collisions(&w, &truth, 0.2), 2);
+    }
+
+    #[test]
+    fn contacts_count_each_approach_once() {
+        let w = room();
+        let pillar: Vec<bool> = (0..w.width() * w.height())
+            .map(|i| {
+                let (c, r) = (i % 40, i / 40);
+                (18..22).contains(&c) && (18..22).contains(&r)
+            })
+            .collect();
+        // The pillar's square starts at x = 1.8; body 0.2 m, touch 0.01 m.
+        let at = |x: f64| (0.0, Pose2::new(x, 2.0, 0.0));
+        let truth = [at(1.0), at(1.595), at(1.596), at(1.3), at(1.599), at(1.0)];
+        assert_eq!(contacts(&w, &pillar, &truth, 0.2, 0.01), 2);
+        // The walls are not marked: driving along one is no contact.
+        let along = [at(0.31), at(0.305)];
+        assert_eq!(contacts(&w, &pillar, &along, 0.2, 0.01), 0);
     }
 }

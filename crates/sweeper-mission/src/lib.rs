@@ -2,9 +2,10 @@
 //! planning) to the simulated world and scores what it did against the
 //! world's truth.
 //!
-//! - [`demo`]: the demo pipeline — one mapping lap recorded in the
-//!   simulator, SLAM on it, a coverage plan on the SLAM map, the A* way back
-//!   to the start — and its summary.
+//! - [`demo`]: the demo mission — one mapping lap recorded in the
+//!   simulator, SLAM on it, the thesis's A* leg, obstacles hidden in the
+//!   true world, the cleaning run and the way back — with its report and
+//!   pictures.
 //! - [`clean`]: the cleaning run — the robot's navigator executes the
 //!   coverage plan in the simulator, lane by lane, and is scored on the
 //!   true floor it cleaned.

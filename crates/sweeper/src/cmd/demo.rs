@@ -1,29 +1,62 @@
-//! `sweeper demo`: the whole job in a built-in world (the conference room by
-//! default), with nothing but this repository. The pipeline is
-//! [`sweeper_mission::demo`]; this command parses the options, shows
-//! progress and writes the files.
+//! `sweeper demo`: the whole mission in a simulated world (the conference
+//! room by default, any built-in world or map file, or a series of random
+//! worlds), with nothing but this repository. The pipeline is
+//! [`sweeper_mission::demo`]; this command parses the options, shows the
+//! stage on a terminal, measures CPU per stage and writes the files.
+//!
+//! Every file is written atomically, and only after the mission ran: a
+//! mission that fails leaves no output behind.
 
 use super::clock::CpuClock;
 use super::common::write_pose_csv;
 use super::progress::bar;
 use anyhow::Context;
-use std::path::PathBuf;
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
 use sweeper_log::carmen::{write_carmen, LaserLine, WriteOptions};
 use sweeper_log::tum::write_tum;
 use sweeper_map::io::save_map_server;
-use sweeper_mission::demo::{DemoConfig, Stage};
+use sweeper_mission::demo::report::DemoReport;
+use sweeper_mission::demo::world_setup::true_world;
+use sweeper_mission::demo::{DemoConfig, DemoRun, Stage};
+use sweeper_sim::World;
 
 #[derive(clap::Args)]
 pub struct DemoArgs {
     /// Output folder (created if missing).
     #[arg(short = 'o', long, default_value = "out/demo")]
     out: PathBuf,
-    /// Seed of the simulation and the particle filter.
+    /// Seed of the simulation, the particle filter and the hidden
+    /// obstacles (with --worlds random: of the first world).
     #[arg(long, default_value_t = 1)]
     seed: u64,
-    /// Built-in world to run in (see `sweeper sim worlds`).
-    #[arg(long, default_value = "conference_room")]
+    /// The true world: a built-in name (see `sweeper sim worlds`) or a map
+    /// file (map_server YAML, floor-plan PNG/PGM; the robot starts in its
+    /// largest room).
+    #[arg(long, default_value = "conference_room", conflicts_with = "worlds")]
     world: String,
+    /// Run a series of generated worlds instead (`random`): `--count` of
+    /// them, seeds from `--seed`; one row per mission and the aggregate.
+    #[arg(long, value_parser = ["random"])]
+    worlds: Option<String>,
+    /// Missions with --worlds random.
+    #[arg(long, default_value_t = 20, requires = "worlds")]
+    count: u64,
+    /// Boxes or chairs (at the scan's height) hidden in the true world
+    /// before cleaning, not there while mapping.
+    #[arg(long, default_value_t = 3)]
+    hidden_obstacles: usize,
+    /// Also hide objects below the scan plane, which only the bumper finds
+    /// (2 when given without a number).
+    #[arg(long, num_args = 0..=1, default_missing_value = "2", value_name = "N")]
+    low_obstacles: Option<usize>,
+    /// Goal of the A* leg in the world frame, `X,Y` metres (default: the
+    /// thesis's pixel (200, 150) of the saved map). Must be free.
+    #[arg(long, value_name = "X,Y", value_parser = parse_xy)]
+    goal: Option<(f64, f64)>,
+    /// Map and plan only: no A* drive, no cleaning run.
+    #[arg(long)]
+    no_clean: bool,
     /// Map with every N-th Kinect frame (1: all of them; the filter updates
     /// only after 0.5 m / 0.436 rad of travel, so more frames cost little).
     #[arg(long, default_value_t = 1)]
@@ -41,12 +74,23 @@ pub struct DemoArgs {
     /// Kinect profile's own.
     #[arg(long = "param", value_name = "KEY=VALUE")]
     params: Vec<String>,
-    /// Also execute the coverage plan with the robot's own software
-    /// (localisation, controller, costmaps, bumper) and score the floor it
-    /// really cleaned. Experimental: it does not yet reach its targets
-    /// (issue 15), so it is off by default.
-    #[arg(long)]
+    /// Kept for earlier scripts: cleaning is on by default now.
+    #[arg(long, hide = true, conflicts_with = "no_clean")]
     clean: bool,
+}
+
+fn parse_xy(s: &str) -> Result<(f64, f64), String> {
+    let (x, y) = s
+        .split_once(',')
+        .ok_or_else(|| format!("expected X,Y in metres, got {s:?}"))?;
+    let num = |v: &str| {
+        v.trim()
+            .parse::<f64>()
+            .ok()
+            .filter(|v| v.is_finite())
+            .ok_or_else(|| format!("{v:?} is not a number of metres"))
+    };
+    Ok((num(x)?, num(y)?))
 }
 
 pub fn run(a: DemoArgs) -> anyhow::Result<()> {
@@ -61,131 +105,234 @@ pub fn run(a: DemoArgs) -> anyhow::Result<()> {
         slam_every: a.slam_every,
         margin_m: a.margin,
         disparity_steps: a.disparity_steps,
-        clean: a.clean,
+        clean: !a.no_clean,
+        astar_goal: a.goal,
         ..DemoConfig::default()
     };
+    cfg.hidden.count = a.hidden_obstacles;
+    cfg.hidden.low_count = a.low_obstacles.unwrap_or(0);
     for p in &a.params {
         cfg.slam.set_pair(p)?;
     }
-    let world = sweeper_sim::worlds::builtin(&a.world).with_context(|| a.world.clone())?;
-    std::fs::create_dir_all(&a.out).with_context(|| format!("{}", a.out.display()))?;
-    let out = |name: &str| a.out.join(name);
+    let radius = cfg.robot.body_radius_m;
+    if a.worlds.is_none() {
+        let world = true_world(&a.world, radius).with_context(|| a.world.clone())?;
+        let report = mission(&world, &a.world, &cfg, &a.out, true)?;
+        println!(
+            "wrote      {}: report.json report.md world.yaml map.yaml slam.png astar.png cover.png{} …",
+            a.out.display(),
+            if report.coverage_executed.is_some() {
+                " cleaned.png"
+            } else {
+                ""
+            }
+        );
+        return Ok(());
+    }
+    // A series of generated worlds, each in its own folder.
+    println!(
+        "{:<10} {:>8} {:>8} {:>8} {:>6} {:>5} {:>7} {:>8}  status",
+        "world", "map", "planned", "cleaned", "coll.", "bumps", "loc m", "sim s"
+    );
+    let mut rows = Vec::new();
+    for i in 0..a.count {
+        let seed = a.seed.wrapping_add(i);
+        let name = format!("random-{seed}");
+        let world = true_world(&name, radius).with_context(|| name.clone())?;
+        let cfg = DemoConfig {
+            seed,
+            ..cfg.clone()
+        };
+        let r = mission(&world, &name, &cfg, &a.out.join(&name), false)?;
+        let opt = |v: Option<f64>, d: usize| v.map_or("–".into(), |v| format!("{v:.d$}"));
+        println!(
+            "{:<10} {:>8.3} {:>8.3} {:>8} {:>6} {:>5} {:>7} {:>8}  {}",
+            name,
+            r.map_cell_agreement,
+            r.coverage_planned,
+            opt(r.coverage_executed, 3),
+            r.collisions.map_or("–".into(), |v| v.to_string()),
+            r.bumps.map_or("–".into(), |v| v.to_string()),
+            opt(r.localisation_rmse_m, 3),
+            opt(r.cleaning_time_s, 0),
+            r.status
+        );
+        rows.push(r);
+    }
+    let n = rows.len().max(1) as f64;
+    let mean = |f: &dyn Fn(&DemoReport) -> Option<f64>| {
+        let v: Vec<f64> = rows.iter().filter_map(f).collect();
+        (!v.is_empty()).then(|| v.iter().sum::<f64>() / v.len() as f64)
+    };
+    let complete = rows.iter().filter(|r| r.status == "complete").count();
+    let collisions: usize = rows.iter().filter_map(|r| r.collisions).sum();
+    println!(
+        "aggregate  {} missions, {} complete; mean map agreement {:.3}, planned {:.3}, cleaned {}; {} collisions in all; mean localisation RMSE {} m",
+        rows.len(),
+        complete,
+        rows.iter().map(|r| r.map_cell_agreement).sum::<f64>() / n,
+        rows.iter().map(|r| r.coverage_planned).sum::<f64>() / n,
+        mean(&|r| r.coverage_executed).map_or("–".into(), |v| format!("{v:.3}")),
+        collisions,
+        mean(&|r| r.localisation_rmse_m).map_or("–".into(), |v| format!("{v:.3}")),
+    );
+    Ok(())
+}
 
+/// Runs one mission in `world` and writes its files to `out`; `verbose`
+/// prints a line per stage.
+fn mission(
+    world: &World,
+    name: &str,
+    cfg: &DemoConfig,
+    out: &Path,
+    verbose: bool,
+) -> anyhow::Result<DemoReport> {
     let clock = CpuClock::process();
-    let (mut shown, mut mapping_started, mut slam_cpu_s) = (None, 0.0, 0.0);
-    let run = sweeper_mission::demo::run(&world, &cfg, |stage, done, total| {
+    let mut cpu_s: BTreeMap<&'static str, f64> = BTreeMap::new();
+    let (mut shown, mut started) = (None, 0.0);
+    let run = sweeper_mission::demo::run(world, cfg, |stage, done, total| {
         if done == 0 {
             if let Some(b) = shown.take() {
                 indicatif::ProgressBar::finish_and_clear(&b);
             }
-            shown = bar(total, stage.label(), "");
-            if stage == Stage::Mapping {
-                mapping_started = clock.now();
-            }
+            shown = bar(total, &format!("{name}: {}", stage.label()), "");
+            started = clock.now();
         }
         if let Some(b) = &shown {
             b.set_position(done);
         }
         if done == total {
-            if stage == Stage::Mapping {
-                slam_cpu_s = clock.now() - mapping_started;
-            }
+            *cpu_s.entry(stage.key()).or_insert(0.0) += clock.now() - started;
             if let Some(b) = shown.take() {
                 b.finish_and_clear();
             }
         }
     })
-    .with_context(|| a.world.clone())?;
+    .with_context(|| name.to_string())?;
+    for s in Stage::ALL {
+        if cfg.clean || !matches!(s, Stage::Cleaning) {
+            cpu_s.entry(s.key()).or_insert(0.0);
+        }
+    }
+    let report = DemoReport::new(&run, name, cfg, cpu_s);
+    write_files(&run, &report, out)?;
+    if verbose {
+        print_summary(&run, &report);
+    }
+    Ok(report)
+}
 
+/// Writes every product of a mission into `out`.
+fn write_files(run: &DemoRun, report: &DemoReport, out: &Path) -> anyhow::Result<()> {
+    std::fs::create_dir_all(out).with_context(|| format!("{}", out.display()))?;
+    let f = |name: &str| out.join(name);
     let lap = &run.lap;
     write_carmen(
-        &out("run.clf"),
+        &f("run.clf"),
         &lap.recording,
         &WriteOptions {
             laser_line: LaserLine::RobotLaser1,
         },
     )?;
-    write_tum(&out("truth.tum"), &lap.truth)?;
+    write_tum(&f("truth.tum"), &lap.truth)?;
+    save_map_server(&f("map.yaml"), &run.map)?;
+    save_map_server(&f("world.yaml"), run.hidden.world.grid())?;
+    write_tum(&f("slam.tum"), &run.estimate)?;
+    write_pose_csv(&f("cover.csv"), &run.plan.poses)?;
+    if !run.astar.truth.is_empty() {
+        write_tum(&f("astar_truth.tum"), &run.astar.truth)?;
+    }
+    if let Some(c) = &run.clean {
+        write_tum(&f("clean_truth.tum"), &c.truth)?;
+        write_tum(&f("clean_estimate.tum"), &c.estimate)?;
+    }
+    run.slam_picture()?.save_png(&f("slam.png"))?;
+    run.astar_picture()?.save_png(&f("astar.png"))?;
+    run.cover_picture()?.save_png(&f("cover.png"))?;
+    if let Some(p) = run.cleaned_picture()? {
+        p.save_png(&f("cleaned.png"))?;
+    }
+    let json = serde_json::to_string_pretty(report)?;
+    // report.json is the issue's name for it; summary.json stays for
+    // existing readers.
+    for name in ["report.json", "summary.json"] {
+        sweeper_map::atomic::write_bytes_atomic(&f(name), json.as_bytes())
+            .with_context(|| format!("{}", f(name).display()))?;
+    }
+    sweeper_map::atomic::write_bytes_atomic(&f("report.md"), report.markdown().as_bytes())
+        .with_context(|| format!("{}", f("report.md").display()))?;
+    Ok(())
+}
+
+fn print_summary(run: &DemoRun, r: &DemoReport) {
+    let cpu = |k: &str| r.cpu_s.get(k).copied().unwrap_or(0.0);
     println!(
         "simulated  {} Kinect scans, {:.1} s, {:.1} m driven; odometry ends {:.2} m off",
-        lap.recording.scan_count(),
-        run.simulated_s(),
-        lap.distance_m,
-        lap.final_position_error_m()
+        r.scans, r.simulated_s, r.lap_driven_m, r.odometry_final_error_m
     );
-
-    save_map_server(&out("map.yaml"), &run.map)?;
-    write_tum(&out("slam.tum"), &run.estimate)?;
-    let agree = &run.agreement;
     println!(
         "mapped     {} updates, {} resamplings, {:.1} s CPU; trajectory RMSE {:.3} m vs truth; map agrees with the room on {:.1} % of the {} cells both call known ({:.1} % falsely occupied, {:.1} % falsely free)",
         run.slam_stats.updates,
         run.slam_stats.resamplings,
-        slam_cpu_s,
-        run.trajectory.rmse_m,
-        100.0 * agree.fraction(),
-        agree.both_known,
-        100.0 * agree.false_occupied_fraction(),
-        100.0 * agree.false_free_fraction(),
+        cpu("slam"),
+        r.slam_ate_rmse_m,
+        100.0 * r.map_cell_agreement,
+        r.map_cells_compared,
+        100.0 * r.map_false_occupied,
+        100.0 * r.map_false_free,
     );
-
-    let m = &run.plan.metrics;
-    write_pose_csv(&out("cover.csv"), &run.plan.poses)?;
+    println!(
+        "A* leg     pixel {:?} -> {:?}: {:.2} m, {:.2} ms; driven: {} ({:.2} m from the goal)",
+        r.astar_from_px,
+        r.astar_to_px,
+        r.astar_length_m,
+        r.astar_ms,
+        r.astar_status,
+        r.astar_end_error_m
+    );
     println!(
         "coverage   {} cells, {:.1} % of the floor, repeat {:.1} %, {:.1} m, {} turns, {:.0} ms; {} path samples touch the real room's obstacles",
-        m.cells,
-        100.0 * m.coverage,
-        100.0 * m.repeat_fraction,
-        m.path_length_m,
-        m.turns,
-        m.compute_ms,
-        run.colliding_samples
+        r.coverage_cells,
+        100.0 * r.coverage_planned,
+        100.0 * r.coverage_repeat_fraction,
+        r.coverage_path_m,
+        r.coverage_turns,
+        r.coverage_ms,
+        r.coverage_samples_colliding_in_true_world
     );
-    let from = if run.clean.is_some() {
-        "the end of the cleaning run"
-    } else {
-        "the end of the coverage plan"
-    };
     println!(
-        "returning  {:.1} m from {from} to the start (A*, costmap-aware)",
-        run.home_length_m()
+        "hidden     {} obstacles: {}",
+        r.hidden_obstacles.len(),
+        r.hidden_obstacles
+            .iter()
+            .map(|o| format!("{} at ({:.1}, {:.1})", o.kind, o.x_m, o.y_m))
+            .collect::<Vec<_>>()
+            .join(", ")
     );
-
+    println!(
+        "returning  {:.1} m from the end of the coverage plan to the start (A*, costmap-aware)",
+        r.return_path_m
+    );
     if let Some(c) = &run.clean {
-        write_tum(&out("clean_truth.tum"), &c.truth)?;
-        write_tum(&out("clean_estimate.tum"), &c.estimate)?;
         println!(
             "cleaned    {:.1} % of the true floor in {:.0} s (simulated), {:.1} m driven, repeat {:.1} %; {} collisions, {} bumps; localisation RMSE {:.3} m (max {:.2} m), cross-track RMSE {:.3} m; {}",
             100.0 * c.coverage_executed,
             c.cleaning_time_s,
             c.driven_m,
             100.0 * c.repeat_fraction,
-            c.collisions,
-            c.bumps,
+            run.collisions,
+            run.bumps,
             c.localisation_rmse_m,
             c.localisation_max_error_m,
             c.cross_track_rmse_m,
             c.status
         );
     }
-    run.slam_picture()?.save_png(&out("slam.png"))?;
-    run.cover_picture()?.save_png(&out("cover.png"))?;
-    let summary = run.summary(&a.world, &cfg, slam_cpu_s);
-    let json = serde_json::to_string_pretty(&summary)?;
-    // report.json is the issue's name for it; summary.json stays for
-    // existing readers.
-    for name in ["report.json", "summary.json"] {
-        sweeper_map::atomic::write_bytes_atomic(&out(name), json.as_bytes())
-            .with_context(|| format!("{}", out(name).display()))?;
-    }
-    let clean_files = if run.clean.is_some() {
-        " clean_truth.tum clean_estimate.tum"
-    } else {
-        ""
-    };
-    println!(
-        "wrote      {}: run.clf truth.tum slam.tum map.yaml/.pgm slam.png cover.png cover.csv{clean_files} report.json summary.json",
-        a.out.display()
-    );
-    Ok(())
+    let cpu_line: Vec<String> = r
+        .cpu_s
+        .iter()
+        .map(|(k, v)| format!("{k} {v:.1} s"))
+        .collect();
+    println!("CPU        {}", cpu_line.join(", "));
 }

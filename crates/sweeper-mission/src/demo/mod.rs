@@ -1,4 +1,4 @@
-//! The demo pipeline: the whole job in a simulated world, with nothing but
+//! The demo mission: the whole job in a simulated world, with nothing but
 //! this repository.
 //!
 //! 1. simulate the TurtleBot (Kobuki + Kinect, "kobuki" odometry noise)
@@ -6,31 +6,40 @@
 //!    Kinect scans;
 //! 2. map the room from that recording with the particle filter
 //!    ([`SlamConfig::turtlebot_kinect`]);
-//! 3. plan a full-coverage cleaning path on the SLAM map, from where the
-//!    robot stopped;
-//! 4. plan the way back to the start with A* on the inflated SLAM map;
-//! 5. with [`DemoConfig::clean`], execute the plan with the robot's own
-//!    software ([`crate::clean`]) and drive back to the start;
-//! 6. score everything against the simulator's truth ([`crate::eval`]).
+//! 3. the thesis's point-to-point leg ([`point_to_point`]): A* on the saved,
+//!    binarized, inflated map between the thesis's pixels, driven with the
+//!    robot's own software;
+//! 4. hide obstacles the map does not know in the true world
+//!    ([`world_setup::hide_obstacles`]), plan full coverage on the SLAM map
+//!    from the robot's pose and, with [`DemoConfig::clean`], execute it
+//!    ([`crate::clean`]) and drive back to where mapping started;
+//! 5. score everything against the simulator's truth ([`crate::eval`];
+//!    [`report`] gathers the numbers, [`figures`] draws them).
 //!
 //! [`run`] does the work and returns every product; writing files is the
 //! caller's (the CLI's `sweeper demo`).
 
+pub mod figures;
+pub mod point_to_point;
+pub mod report;
+pub mod world_setup;
+
 use crate::clean::{execute, CleanConfig, CleanRun};
 use crate::eval::{
-    colliding_samples, map_agreement, trajectory_error, MapAgreement, TrajectoryError,
+    colliding_samples, collisions, contacts, map_agreement, trajectory_error, MapAgreement,
+    TrajectoryError,
 };
 use crate::MissionError;
-use serde::Serialize;
+use point_to_point::{drive_leg, plan_leg, AstarLeg, DriveConfig};
 use sweeper_cover::{plan_coverage, CoverConfig, CoveragePlan};
 use sweeper_log::Recording;
 use sweeper_map::costmap::{Costmap, CostmapConfig};
-use sweeper_map::render::{colors, Picture};
 use sweeper_map::{OccupancyGrid, Pose2};
 use sweeper_nav::NavigatorConfig;
 use sweeper_plan::{Algorithm, GridPlanner, PlannerConfig};
 use sweeper_sim::record::{record, RecordConfig, Run};
 use sweeper_sim::route::{plan_around, AROUND_OFFSET_M};
+use sweeper_sim::worlds::{HiddenConfig, HiddenWorld};
 use sweeper_sim::{NoiseConfig, RobotParams, SimConfig, World};
 use sweeper_slam::{SlamConfig, SlamStats};
 
@@ -52,11 +61,19 @@ pub struct DemoConfig {
     pub robot: RobotParams,
     /// The particle filter ([`SlamConfig::turtlebot_kinect`]).
     pub slam: SlamConfig,
-    /// Execute the coverage plan in the simulator (false: experimental until
-    /// it meets issue 15's targets; `sweeper demo --clean`).
+    /// Drive the A* leg and execute the coverage plan in the simulator
+    /// (true; false maps and plans only).
     pub clean: bool,
-    /// How it is executed.
+    /// How the coverage plan is executed.
     pub clean_cfg: CleanConfig,
+    /// How the A* leg is driven.
+    pub drive: DriveConfig,
+    /// The A* leg's goal in the world frame (None: the thesis's pixel
+    /// (200, 150) of the saved map). Must be free in the true world.
+    pub astar_goal: Option<(f64, f64)>,
+    /// Obstacles hidden in the true world before cleaning (3 boxes or
+    /// chairs; low objects with `sweeper demo --low-obstacles`).
+    pub hidden: HiddenConfig,
 }
 
 impl Default for DemoConfig {
@@ -68,8 +85,11 @@ impl Default for DemoConfig {
             disparity_steps: false,
             robot: RobotParams::KOBUKI,
             slam: SlamConfig::turtlebot_kinect(),
-            clean: false,
+            clean: true,
             clean_cfg: CleanConfig::default(),
+            drive: DriveConfig::default(),
+            astar_goal: None,
+            hidden: HiddenConfig::default(),
         }
     }
 }
@@ -81,6 +101,10 @@ pub enum Stage {
     Driving,
     /// SLAM on the recording (progress in scans).
     Mapping,
+    /// The A* leg: planned and driven (no steps).
+    AstarLeg,
+    /// Coverage and the way home planned on the SLAM map (no steps).
+    Planning,
     /// Executing the coverage plan (progress in plan pieces).
     Cleaning,
 }
@@ -91,9 +115,29 @@ impl Stage {
         match self {
             Stage::Driving => "driving",
             Stage::Mapping => "mapping",
+            Stage::AstarLeg => "A* leg",
+            Stage::Planning => "planning",
             Stage::Cleaning => "cleaning",
         }
     }
+    /// The stage's key in the report's `cpu_s`.
+    pub fn key(self) -> &'static str {
+        match self {
+            Stage::Driving => "mapping_lap",
+            Stage::Mapping => "slam",
+            Stage::AstarLeg => "astar_leg",
+            Stage::Planning => "planning",
+            Stage::Cleaning => "cleaning",
+        }
+    }
+    /// Every stage, in the order the mission runs them.
+    pub const ALL: [Stage; 5] = [
+        Stage::Driving,
+        Stage::Mapping,
+        Stage::AstarLeg,
+        Stage::Planning,
+        Stage::Cleaning,
+    ];
 }
 
 /// Everything the demo made, with its scores.
@@ -123,9 +167,28 @@ pub struct DemoRun {
     /// The A* way from the end of the plan back to the lap's start (cell
     /// centres, map frame).
     pub home: Vec<(f64, f64)>,
+    /// The thesis's A* leg on the saved map (driven when
+    /// [`DemoConfig::clean`]).
+    pub astar: AstarLeg,
+    /// The true world the robot cleaned: with the hidden obstacles.
+    pub hidden: HiddenWorld,
     /// The cleaning run, when [`DemoConfig::clean`].
     pub clean: Option<CleanRun>,
+    /// Control steps of the A* leg and the cleaning run at which an
+    /// obstacle on the map or at the scan's height had a cell centre within
+    /// the robot's radius of its true centre ([`crate::eval::collisions`]).
+    pub collisions: usize,
+    /// Contacts with the low hidden objects, which only the bumper finds
+    /// ([`crate::eval::contacts`], within [`BUMP_TOUCH_M`]).
+    pub bumps: usize,
+    /// The robot's body radius the run is scored with, m.
+    pub robot_radius_m: f64,
 }
+
+/// How close the body must come to a low object's cell to count as a bump:
+/// the simulator stops the body at contact to within well under a
+/// millimetre, so 1 cm only absorbs the rounding of the stop.
+pub const BUMP_TOUCH_M: f64 = 0.01;
 
 impl DemoRun {
     /// Simulated duration of the lap, s.
@@ -139,147 +202,6 @@ impl DemoRun {
             .map(|w| (w[1].0 - w[0].0).hypot(w[1].1 - w[0].1))
             .sum()
     }
-
-    /// The summary of the run (`slam_cpu_s`: the CPU time the caller
-    /// measured around [`Stage::Mapping`]).
-    pub fn summary(&self, world: &str, cfg: &DemoConfig, slam_cpu_s: f64) -> DemoSummary {
-        let m = &self.plan.metrics;
-        DemoSummary {
-            world: world.to_string(),
-            seed: cfg.seed,
-            disparity_steps: cfg.disparity_steps,
-            scans: self.lap.recording.scan_count(),
-            simulated_s: self.simulated_s(),
-            driven_m: self.lap.distance_m,
-            odometry_final_error_m: self.lap.final_position_error_m(),
-            slam_final_error_m: self.trajectory.final_m,
-            slam_ate_rmse_m: self.trajectory.rmse_m,
-            slam_cpu_s,
-            map_agreement: self.agreement.fraction(),
-            map_cells_compared: self.agreement.both_known,
-            map_false_occupied: self.agreement.false_occupied_fraction(),
-            map_false_free: self.agreement.false_free_fraction(),
-            coverage: m.coverage,
-            coverage_repeat_fraction: m.repeat_fraction,
-            coverage_path_m: m.path_length_m,
-            coverage_turns: m.turns,
-            coverage_cells: m.cells,
-            coverage_ms: m.compute_ms,
-            coverage_samples_colliding_in_true_world: self.colliding_samples,
-            return_path_m: self.home_length_m(),
-            robot_radius_m: cfg.robot.body_radius_m,
-            tool_radius_m: cfg.robot.body_radius_m,
-            coverage_planned: m.coverage,
-            coverage_executed: self.clean.as_ref().map(|c| c.coverage_executed),
-            repeat_fraction: self.clean.as_ref().map(|c| c.repeat_fraction),
-            cleaning_driven_m: self.clean.as_ref().map(|c| c.driven_m),
-            cleaning_time_s: self.clean.as_ref().map(|c| c.cleaning_time_s),
-            collisions: self.clean.as_ref().map(|c| c.collisions),
-            bumps: self.clean.as_ref().map(|c| c.bumps),
-            localisation_rmse_m: self.clean.as_ref().map(|c| c.localisation_rmse_m),
-            localisation_max_error_m: self.clean.as_ref().map(|c| c.localisation_max_error_m),
-            cross_track_rmse_m: self.clean.as_ref().map(|c| c.cross_track_rmse_m),
-            status: self
-                .clean
-                .as_ref()
-                .map_or_else(|| "not cleaned".to_string(), |c| c.status.clone()),
-        }
-    }
-
-    /// The SLAM map with the odometry, true and estimated trajectories.
-    pub fn slam_picture(&self) -> Result<Picture, MissionError> {
-        let scale = Picture::fit_scale(&self.map, 1000);
-        let mut pic = Picture::from_grid(&self.map, scale)?;
-        let truth_xy: Vec<(f64, f64)> = self.lap.truth.iter().map(|t| (t.1.x, t.1.y)).collect();
-        let odom_xy: Vec<(f64, f64)> = self
-            .lap
-            .recording
-            .frames
-            .iter()
-            .map(|f| (f.odom.x, f.odom.y))
-            .collect();
-        pic.polyline(&odom_xy, colors::GOAL, 1.5);
-        pic.polyline(&truth_xy, colors::TRUTH, 2.0);
-        pic.polyline(
-            &self
-                .estimate
-                .iter()
-                .map(|p| (p.1.x, p.1.y))
-                .collect::<Vec<_>>(),
-            colors::ESTIMATE,
-            1.5,
-        );
-        pic.scale_bar();
-        Ok(pic)
-    }
-
-    /// The SLAM map with the coverage cells tinted, the coverage path, the
-    /// way home and the start pose.
-    pub fn cover_picture(&self) -> Result<Picture, MissionError> {
-        let scale = Picture::fit_scale(&self.map, 1000);
-        let mut pic = Picture::from_grid(&self.map, scale)?;
-        let cell_of = &self.plan.cell_of;
-        for (i, _) in self.plan.cells.iter().enumerate() {
-            pic.tint_cells(
-                &self.map,
-                |k| cell_of[k] == i as u32 + 1,
-                colors::palette(i),
-                0.55,
-            );
-        }
-        let path: Vec<(f64, f64)> = self.plan.poses.iter().map(|p| (p.x, p.y)).collect();
-        pic.polyline(&path, colors::PATH, 1.5);
-        pic.polyline(&self.home, colors::TRANSIT, 2.5);
-        pic.pose(self.plan_start, 0.3, colors::START);
-        pic.scale_bar();
-        Ok(pic)
-    }
-}
-
-/// The demo's numbers, as `summary.json` holds them.
-#[derive(Debug, Clone, Serialize)]
-pub struct DemoSummary {
-    pub world: String,
-    pub seed: u64,
-    pub disparity_steps: bool,
-    pub scans: usize,
-    pub simulated_s: f64,
-    pub driven_m: f64,
-    pub odometry_final_error_m: f64,
-    pub slam_final_error_m: f64,
-    pub slam_ate_rmse_m: f64,
-    pub slam_cpu_s: f64,
-    pub map_agreement: f64,
-    /// Cells both the SLAM map and the world call known.
-    pub map_cells_compared: usize,
-    /// Share of those the SLAM map calls occupied where the world is free.
-    pub map_false_occupied: f64,
-    /// Share of those the SLAM map calls free where the world is blocked.
-    pub map_false_free: f64,
-    pub coverage: f64,
-    pub coverage_repeat_fraction: f64,
-    pub coverage_path_m: f64,
-    pub coverage_turns: usize,
-    pub coverage_cells: usize,
-    pub coverage_ms: f64,
-    pub coverage_samples_colliding_in_true_world: usize,
-    pub return_path_m: f64,
-    pub robot_radius_m: f64,
-    pub tool_radius_m: f64,
-    /// The plan's coverage of the SLAM map's coverable floor.
-    pub coverage_planned: f64,
-    /// The cleaning run's true trajectory over the true world's coverable
-    /// floor (None without a cleaning run; so are the keys below).
-    pub coverage_executed: Option<f64>,
-    pub repeat_fraction: Option<f64>,
-    pub cleaning_driven_m: Option<f64>,
-    pub cleaning_time_s: Option<f64>,
-    pub collisions: Option<usize>,
-    pub bumps: Option<usize>,
-    pub localisation_rmse_m: Option<f64>,
-    pub localisation_max_error_m: Option<f64>,
-    pub cross_track_rmse_m: Option<f64>,
-    pub status: String,
 }
 
 /// Runs the demo in `world`. `progress(stage, done, total)` is called with
@@ -297,6 +219,15 @@ pub fn run(
         )));
     }
     let robot = cfg.robot;
+    // A goal the user gave must be free in the true world: found before
+    // anything runs.
+    if let Some((x, y)) = cfg.astar_goal {
+        let finite = x.is_finite() && y.is_finite();
+        if !(finite && world.disc_is_free(x, y, robot.body_radius_m)) {
+            return Err(MissionError::GoalBlocked { x, y });
+        }
+    }
+    world_setup::check_room(world, "the world", robot.body_radius_m)?;
 
     // 1. Drive around the room once, recording odometry and Kinect scans.
     let route = plan_around(world, AROUND_OFFSET_M)?;
@@ -356,34 +287,87 @@ pub fn run(
     let trajectory = trajectory_error(&est_poses, &truth_at_scans);
     let agreement = map_agreement(&map, world);
 
-    // 3. Coverage on the SLAM map, starting where the robot stopped.
-    let plan_start = estimate.last().map(|p| p.1).unwrap_or_default();
+    // 3. The thesis's A* leg on the saved map, driven from where the lap
+    // ended (in the world as it was mapped).
+    let radius_plan_m = robot.body_radius_m + cfg.margin_m;
+    let last_true = lap.truth.last().map(|t| t.1).unwrap_or_default();
+    let last_estimate = estimate.last().map(|p| p.1).unwrap_or_default();
+    progress(Stage::AstarLeg, 0, 1);
+    let mut astar = plan_leg(&map, radius_plan_m, cfg.astar_goal)?;
+    let (clean_start_true, clean_start_estimate) = if cfg.clean {
+        let leg_sim = SimConfig {
+            seed: cfg.seed.wrapping_add(2),
+            ..sim_cfg.clone()
+        };
+        drive_leg(
+            &mut astar,
+            world,
+            &map,
+            leg_sim,
+            NavigatorConfig::default(),
+            last_true,
+            last_estimate,
+            &cfg.drive,
+        )?;
+        (
+            astar.truth.last().map_or(last_true, |p| p.1),
+            astar.estimate.last().map_or(last_estimate, |p| p.1),
+        )
+    } else {
+        (last_true, last_estimate)
+    };
+    progress(Stage::AstarLeg, 1, 1);
+
+    // 4. Coverage on the SLAM map from the robot's pose; the obstacles the
+    // map does not know go into the true world, clear of where cleaning
+    // starts and of the way home's end.
+    progress(Stage::Planning, 0, 1);
+    let plan_start = clean_start_estimate;
     let cover_cfg = CoverConfig {
-        robot_radius_m: robot.body_radius_m + cfg.margin_m,
+        robot_radius_m: radius_plan_m,
         tool_radius_m: robot.body_radius_m,
         ..CoverConfig::default()
     };
     let plan = plan_coverage(&map, &cover_cfg, Some((plan_start.x, plan_start.y)))?;
+    let start_pose = lap.truth.first().map(|t| t.1).unwrap_or_default();
+    let hidden_cfg = HiddenConfig {
+        robot_radius_m: robot.body_radius_m,
+        ..cfg.hidden
+    };
+    let hidden = world_setup::hide_obstacles(
+        world,
+        &map,
+        &hidden_cfg,
+        cfg.seed,
+        &[
+            (clean_start_true.x, clean_start_true.y),
+            (start_pose.x, start_pose.y),
+        ],
+    )?;
     let path: Vec<(f64, f64)> = plan.poses.iter().map(|p| (p.x, p.y)).collect();
-    let colliding = colliding_samples(world, &path, robot.body_radius_m, 0.5 * map.resolution_m());
+    let colliding = colliding_samples(
+        &hidden.world,
+        &path,
+        robot.body_radius_m,
+        0.5 * map.resolution_m(),
+    );
 
-    // 4. Back to the start: A* on the inflated SLAM map.
+    // Back to the start: A* on the inflated SLAM map.
     let costmap = Costmap::from_grid(
         &map,
         &CostmapConfig {
-            robot_radius_m: robot.body_radius_m + cfg.margin_m,
+            robot_radius_m: radius_plan_m,
             ..CostmapConfig::default()
         },
     )?;
     let mut planner = GridPlanner::from_costmap(&costmap, PlannerConfig::default())?;
     let end = plan.poses.last().copied().unwrap_or(plan_start);
-    let start_pose = lap.truth.first().map(|t| t.1).unwrap_or_default();
     let home = plan_home(&mut planner, &map, end, start_pose)?;
+    progress(Stage::Planning, 1, 1);
 
-    // 5. Clean: the robot's software executes the plan in the true world,
-    // from where the lap ended, and drives back to where mapping started.
+    // 5. Clean: the robot's software executes the plan in the true world
+    // with the hidden obstacles, then drives back to where mapping started.
     let clean = if cfg.clean {
-        let last_true = lap.truth.last().map(|t| t.1).unwrap_or_default();
         let home_estimate = estimate.first().map(|p| p.1).unwrap_or(start_pose);
         let sim_cfg = SimConfig {
             seed: cfg.seed.wrapping_add(1),
@@ -391,12 +375,12 @@ pub fn run(
         };
         progress(Stage::Cleaning, 0, 1);
         let run = execute(
-            world,
+            &hidden.world,
             &map,
             &plan,
             sim_cfg,
             NavigatorConfig::default(),
-            last_true,
+            clean_start_true,
             plan_start,
             home_estimate,
             &cfg.clean_cfg,
@@ -406,6 +390,16 @@ pub fn run(
     } else {
         None
     };
+    let r = robot.body_radius_m;
+    let clean_truth: &[(f64, Pose2)] = clean.as_ref().map_or(&[], |c| &c.truth);
+    let collisions = collisions(world, &astar.truth, r) + collisions(&hidden.seen, clean_truth, r);
+    let bumps = contacts(
+        &hidden.world,
+        &hidden.low_cells,
+        clean_truth,
+        r,
+        BUMP_TOUCH_M,
+    );
 
     Ok(DemoRun {
         lap,
@@ -419,7 +413,12 @@ pub fn run(
         plan_start,
         colliding_samples: colliding,
         home,
+        astar,
+        hidden,
         clean,
+        collisions,
+        bumps,
+        robot_radius_m: r,
     })
 }
 

@@ -76,6 +76,13 @@ pub struct LoopClosureConfig {
     pub local_window_xy_m: f64,
     pub local_window_yaw_rad: f64,
     pub local_min_score: f64,
+    /// The local match is taken only when it lies within
+    /// `local_agree_m` (0.1 m) of the filter's motion or of the
+    /// odometry's: a match that both disagree with is the matcher sliding
+    /// along a corridor or spinning with the robot (MIT CSAIL: every
+    /// relation off by more than 0.3 m along the chain came from such a
+    /// match), so two agreeing estimates outvote it (0 = never take it).
+    pub local_agree_m: f64,
     /// Scans between nodes are re-matched against the neighbouring nodes'
     /// scans at the optimised poses within ±`scan_window_xy_m` (0.2 m) and
     /// ±`scan_window_yaw_rad` (0.05 rad) (0 = keep the filter's relative pose).
@@ -139,6 +146,7 @@ impl LoopClosureConfig {
         local_window_xy_m: 0.0,
         local_window_yaw_rad: 0.0,
         local_min_score: 0.0,
+        local_agree_m: 0.0,
         scan_window_xy_m: 0.0,
         scan_window_yaw_rad: 0.0,
         odom_sigma_xy_m: 0.0,
@@ -401,8 +409,10 @@ impl LoopCloser {
             if let Some((p, _)) =
                 grid.and_then(|grid| best_match(&grid, &cloud.pts, &guesses, &self.windows.local))
             {
-                z = prev.between(&p);
-                self.stats.local_matches += 1;
+                if guesses.iter().any(|g| g.distance(&p) <= cfg.local_agree_m) {
+                    z = prev.between(&p);
+                    self.stats.local_matches += 1;
+                }
             }
         }
         let guess = self.g.poses[i - 1].compose(&z);

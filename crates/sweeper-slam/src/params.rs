@@ -131,6 +131,7 @@ registry! {
     "loopLocalWindowXY" = "0.3", OURS, "half-width of that local match in position (m)", |c, v| c.loop_closure.local_window_xy_m = v.positive(false)?;
     "loopLocalWindowYaw" = "0.1", OURS, "half-width of that local match in heading (rad)", |c, v| c.loop_closure.local_window_yaw_rad = v.positive(false)?;
     "loopLocalMinScore" = "0.3", OURS, "a local (and scan-odometry) match replaces the motion at this score or more", |c, v| c.loop_closure.local_min_score = v.positive(false)?;
+    "loopLocalAgree" = "0.1", OURS, "the local match is taken only within this of the filter's or the odometry's motion (m; MIT CSAIL's chain errors over 0.3 m all came from matches both disagreed with)", |c, v| c.loop_closure.local_agree_m = v.non_negative()?;
     "loopScanWindow" = "0.2", OURS, "scans between nodes are re-matched against the neighbouring nodes within ±this (m) and ±this/4 (rad) (0 = keep the filter's relative pose)", |c, v| {
         let w = v.non_negative()?;
         c.loop_closure.scan_window_xy_m = w;

@@ -141,7 +141,7 @@ fn best_match(
     let (cx, cy) = (floor_i32(ex * inv_res), floor_i32(ey * inv_res));
     let (gx, gy) = (floor_i32(fx * inv_res), floor_i32(fy * inv_res));
     let occ =
-        |c: Option<&Cell>| c.is_some_and(|c| c.log_odds > cfg.occupied_log_odds && c.hits > 0);
+        |c: Option<&Cell>| c.is_some_and(|c| c.log_odds() > cfg.occupied_log_odds && c.hits() > 0);
     let mut best: Option<(f64, f64, f64)> = None;
     for dy in -k..=k {
         for dx in -k..=k {
@@ -152,7 +152,7 @@ fn best_match(
             if occ(cur.get(gx + dx, gy + dy)) {
                 continue;
             }
-            if let Some((mx, my)) = c.and_then(|c| c.mean_hit()) {
+            if let Some((mx, my)) = c.and_then(|c| c.mean_hit(cx + dx, cy + dy, 1.0 / inv_res)) {
                 let d2 = (ex - mx) * (ex - mx) + (ey - my) * (ey - my);
                 if best.is_none_or(|b| d2 < b.0) {
                     best = Some((d2, mx, my));

@@ -23,24 +23,85 @@ pub const TILE: i32 = 1 << TILE_BITS;
 const TILE_MASK: i32 = TILE - 1;
 const TILE_CELLS: usize = (TILE * TILE) as usize;
 
-/// One cell: occupancy log-odds and the running sum of the scan endpoints
-/// that fell into it (their mean gives the matcher sub-cell precision, as
-/// GMapping's PointAccumulator does).
-#[derive(Debug, Clone, Copy, PartialEq, Default)]
+/// One cell in 8 bytes: occupancy log-odds in fixed point, and the running
+/// mean of the scan endpoints that fell into it (which gives the matcher
+/// sub-cell precision, as GMapping's PointAccumulator does), kept as a
+/// fraction of the cell so its precision does not depend on how far the
+/// cell lies from the map origin. Half the 16 bytes of f32 log-odds and
+/// world-coordinate sums: on the 17 480-scan MIT Killian log the particles'
+/// tiles are most of the peak memory.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub struct Cell {
-    pub log_odds: f32,
-    pub sum_x: f32,
-    pub sum_y: f32,
-    pub hits: u32,
+    /// Log-odds × [`Cell::LOG_ODDS_SCALE`].
+    log_odds_q: i16,
+    hits: u16,
+    /// Mean endpoint within the cell, in 1/65536 of its side from the
+    /// cell's low corner.
+    mean_fx: u16,
+    mean_fy: u16,
 }
 
 impl Cell {
-    /// Mean of the endpoints that hit this cell, if any did.
+    /// Fixed-point scale of the log-odds: steps of 1/2048 (0.0005), up to
+    /// ±16, far beyond any useful clamp (the default is ±4.6).
+    pub const LOG_ODDS_SCALE: f32 = 2048.0;
+    /// The largest representable log-odds.
+    pub const LOG_ODDS_MAX: f32 = i16::MAX as f32 / Self::LOG_ODDS_SCALE;
+
     #[inline]
-    pub fn mean_hit(&self) -> Option<(f64, f64)> {
+    fn quantise(l: f32) -> i16 {
+        (l * Self::LOG_ODDS_SCALE)
+            .round()
+            .clamp(-(i16::MAX as f32), i16::MAX as f32) as i16
+    }
+
+    /// Occupancy log-odds (0 = unknown).
+    #[inline]
+    pub fn log_odds(&self) -> f32 {
+        self.log_odds_q as f32 / Self::LOG_ODDS_SCALE
+    }
+
+    /// Endpoints that fell into the cell (saturating at 65 535).
+    #[inline]
+    pub fn hits(&self) -> u32 {
+        self.hits as u32
+    }
+
+    /// Adds `delta` to the log-odds, clamped to ±`clamp`.
+    #[inline]
+    fn add_log_odds(&mut self, delta: f32, clamp: f32) {
+        let c = Self::quantise(clamp.min(Self::LOG_ODDS_MAX));
+        self.log_odds_q = self
+            .log_odds_q
+            .saturating_add(Self::quantise(delta))
+            .clamp(-c, c);
+    }
+
+    /// Adds an endpoint at fractions (`fx`, `fy`) ∈ [0, 1) of the cell.
+    #[inline]
+    fn add_hit(&mut self, fx: f64, fy: f64) {
+        const ONE: f64 = 65536.0;
+        let q = |f: f64| (f * ONE).clamp(0.0, ONE - 1.0);
+        if self.hits == u16::MAX {
+            return;
+        }
+        self.hits += 1;
+        let n = self.hits as f64;
+        let step = |m: u16, f: f64| {
+            let m = m as f64;
+            (m + (q(f) - m) / n).round().clamp(0.0, ONE - 1.0) as u16
+        };
+        self.mean_fx = step(self.mean_fx, fx);
+        self.mean_fy = step(self.mean_fy, fy);
+    }
+
+    /// Mean of the endpoints that hit this cell, if any did, in the map
+    /// frame: `(ix, iy)` is this cell's index, `res` the map resolution.
+    #[inline]
+    pub fn mean_hit(&self, ix: i32, iy: i32, res: f64) -> Option<(f64, f64)> {
         (self.hits > 0).then(|| {
-            let n = self.hits as f64;
-            (self.sum_x as f64 / n, self.sum_y as f64 / n)
+            let f = |c: i32, m: u16| (c as f64 + (m as f64 + 0.5) / 65536.0) * res;
+            (f(ix, self.mean_fx), f(iy, self.mean_fy))
         })
     }
 }
@@ -176,7 +237,7 @@ impl TiledMap {
     /// Log-odds of a cell (0 = unknown where never written).
     #[inline]
     pub fn log_odds(&self, ix: i32, iy: i32) -> f32 {
-        self.get(ix, iy).map_or(0.0, |c| c.log_odds)
+        self.get(ix, iy).map_or(0.0, |c| c.log_odds())
     }
 
     /// Makes sure tiles `[tx_lo, tx_hi] × [ty_lo, ty_hi]` are inside the index.
@@ -266,18 +327,18 @@ impl TiledMap {
         for (b, &(ex, ey)) in beams.iter().zip(&ends) {
             let end = self.cell_of(ex, ey);
             let on_cell = |map: &mut TiledMap, cx: i32, cy: i32| {
-                let c = map.cell_mut_reserved(cx, cy);
-                c.log_odds = (c.log_odds + model.miss).max(-model.clamp);
+                map.cell_mut_reserved(cx, cy)
+                    .add_log_odds(model.miss, model.clamp);
             };
             if !b.hit {
                 // A beam without an endpoint clears up to the first cell
                 // above `stop_free_above` (see there).
                 bresenham_until(start, end, |cx, cy| {
                     let c = self.cell_mut_reserved(cx, cy);
-                    if c.log_odds > model.stop_free_above {
+                    if c.log_odds() > model.stop_free_above {
                         return false;
                     }
-                    c.log_odds = (c.log_odds + model.miss).max(-model.clamp);
+                    c.add_log_odds(model.miss, model.clamp);
                     true
                 });
                 continue;
@@ -287,11 +348,10 @@ impl TiledMap {
                     on_cell(self, cx, cy);
                 }
             });
+            let inv = 1.0 / self.resolution_m;
             let c = self.cell_mut_reserved(end.0, end.1);
-            c.log_odds = (c.log_odds + model.hit).min(model.clamp);
-            c.sum_x += ex as f32;
-            c.sum_y += ey as f32;
-            c.hits = c.hits.saturating_add(1);
+            c.add_log_odds(model.hit, model.clamp);
+            c.add_hit(ex * inv - end.0 as f64, ey * inv - end.1 as f64);
         }
     }
 
@@ -342,7 +402,7 @@ impl TiledMap {
         let (mut clo, mut chi) = ((i32::MAX, i32::MAX), (i32::MIN, i32::MIN));
         for iy in lo.1..=hi.1 {
             for ix in lo.0..=hi.0 {
-                if self.get(ix, iy).is_some_and(|c| c.log_odds != 0.0) {
+                if self.get(ix, iy).is_some_and(|c| c.log_odds() != 0.0) {
                     clo = (clo.0.min(ix), clo.1.min(iy));
                     chi = (chi.0.max(ix), chi.1.max(iy));
                 }
@@ -481,7 +541,7 @@ mod tests {
         let (ex, ey) = m.cell_of(-2.0, 2.0);
         assert!(m.log_odds(ex, ey) > 0.0);
         let c = m.get(ex, ey).unwrap();
-        let (mx, my) = c.mean_hit().unwrap();
+        let (mx, my) = c.mean_hit(ex, ey, 0.05).unwrap();
         assert!((mx + 2.0).abs() < 1e-5 && (my - 2.0).abs() < 1e-5);
         let (fx, fy) = m.cell_of(-2.5, 2.0);
         assert!(m.log_odds(fx, fy) < 0.0);
@@ -538,6 +598,52 @@ mod tests {
         m.integrate(&laser, &none, &LogOddsModel::default());
         assert!(m.log_odds(wx, wy) < before);
         assert!(m.log_odds(bx, by) < 0.0);
+    }
+
+    #[test]
+    fn a_cell_is_eight_bytes_and_keeps_its_mean_far_from_the_origin() {
+        assert_eq!(std::mem::size_of::<Cell>(), 8);
+        // 1 000 endpoints scattered over a cell 300 m from the origin (an
+        // f32 sum of world coordinates would be centimetres off by now).
+        let res = 0.05;
+        let mut m = TiledMap::new(res);
+        let (x0, y0) = (300.0 + 0.2 * res, -250.0 + 0.7 * res);
+        let (mut sx, mut sy) = (0.0, 0.0);
+        let n = 1000;
+        for k in 0..n {
+            let (dx, dy) = (
+                (k % 7) as f64 / 7.0 * 0.5 * res,
+                (k % 11) as f64 / 11.0 * 0.25 * res,
+            );
+            let (ex, ey) = (x0 + dx, y0 + dy);
+            sx += ex;
+            sy += ey;
+            let laser = Pose2::new(ex - 1.0, ey, 0.0);
+            m.integrate(
+                &laser,
+                &[Beam {
+                    range_m: 1.0,
+                    bearing_rad: 0.0,
+                    hit: true,
+                }],
+                &LogOddsModel::default(),
+            );
+        }
+        let (ix, iy) = m.cell_of(x0, y0);
+        let c = m.get(ix, iy).unwrap();
+        assert_eq!(c.hits(), n);
+        let (mx, my) = c.mean_hit(ix, iy, res).unwrap();
+        let (tx, ty) = (sx / n as f64, sy / n as f64);
+        assert!(
+            (mx - tx).abs() < 1e-4 && (my - ty).abs() < 1e-4,
+            "{mx} {my} against {tx} {ty}"
+        );
+        // Log-odds saturate at the clamp and step by the model's increments.
+        assert!((c.log_odds() - LogOddsModel::default().clamp).abs() < 1e-3);
+        let mut one = Cell::default();
+        one.add_log_odds(0.85, 4.6);
+        one.add_log_odds(-0.41, 4.6);
+        assert!((one.log_odds() - 0.44).abs() < 1e-3);
     }
 
     #[test]

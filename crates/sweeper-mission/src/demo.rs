@@ -5,7 +5,8 @@
 //!    driving once around the world's largest room, recording odometry and
 //!    Kinect scans;
 //! 2. map the room from that recording with the particle filter
-//!    ([`SlamConfig::turtlebot_kinect`]);
+//!    (the one default, [`SlamConfig::adapted_to`] the Kinect's scans as
+//!    `sweeper slam` adapts it to a log's);
 //! 3. plan a full-coverage cleaning path on the SLAM map, from where the
 //!    robot stopped;
 //! 4. plan the way back to the start with A* on the inflated SLAM map;
@@ -32,7 +33,7 @@ use sweeper_plan::{Algorithm, GridPlanner, PlannerConfig};
 use sweeper_sim::record::{record, RecordConfig, Run};
 use sweeper_sim::route::{plan_around, AROUND_OFFSET_M};
 use sweeper_sim::{NoiseConfig, RobotParams, SimConfig, World};
-use sweeper_slam::{SlamConfig, SlamStats};
+use sweeper_slam::{ScanGeometry, SlamConfig, SlamStats};
 
 /// What the demo does, and with which robot.
 #[derive(Debug, Clone)]
@@ -50,8 +51,12 @@ pub struct DemoConfig {
     pub disparity_steps: bool,
     /// The robot (the Kobuki).
     pub robot: RobotParams,
-    /// The particle filter ([`SlamConfig::turtlebot_kinect`]).
+    /// The particle filter before it is adapted to the recorded scans'
+    /// geometry ([`SlamConfig::adapted_to`]; default: [`SlamConfig::default`]).
     pub slam: SlamConfig,
+    /// `name=value` SLAM parameters set after the adaptation (as `sweeper
+    /// slam --param`).
+    pub slam_params: Vec<String>,
     /// Execute the coverage plan in the simulator (false: experimental until
     /// it meets issue 15's targets; `sweeper demo --clean`).
     pub clean: bool,
@@ -67,7 +72,8 @@ impl Default for DemoConfig {
             margin_m: 0.05,
             disparity_steps: false,
             robot: RobotParams::KOBUKI,
-            slam: SlamConfig::turtlebot_kinect(),
+            slam: SlamConfig::default(),
+            slam_params: Vec::new(),
             clean: false,
             clean_cfg: CleanConfig::default(),
         }
@@ -335,8 +341,14 @@ pub fn run(
     };
     let total = slam_recording.scan_count() as u64;
     progress(Stage::Mapping, 0, total);
+    let mut slam_cfg = cfg
+        .slam
+        .adapted_to(&ScanGeometry::of_recording(&slam_recording)?);
+    for p in &cfg.slam_params {
+        slam_cfg.set_pair(p)?;
+    }
     let slam =
-        sweeper_slam::driver::run_recording(&slam_recording, &cfg.slam, cfg.seed, |done, _, _| {
+        sweeper_slam::driver::run_recording(&slam_recording, &slam_cfg, cfg.seed, |done, _, _| {
             progress(Stage::Mapping, done as u64, total)
         })?;
     progress(Stage::Mapping, total, total);

@@ -155,43 +155,6 @@ impl ParamValue<'_> {
 }
 
 impl SlamConfig {
-    /// The TurtleBot profile: a Kobuki base with a Kinect v1 whose depth
-    /// image is turned into a 640-beam, 57° pseudo-scan (the floor-cleaning
-    /// robot `sweeper demo` simulates). GMapping's defaults, changed where a
-    /// narrow, short-range depth camera on wheel odometry asks for it:
-    ///
-    /// - `linearUpdate` 0.5 m, `angularUpdate` 0.436 rad: the values of
-    ///   turtlebot_navigation's `gmapping.launch.xml` (GMapping: 1 m /
-    ///   0.5 rad); the narrow view needs the denser map.
-    /// - `srr` 0.03, `srt` 0.06, `str` 0.03, `stt` 0.06: 0.3× GMapping's
-    ///   motion noise (0.1 / 0.2 / 0.1 / 0.2), pinned so the profile does not
-    ///   move with the library's default; the Kobuki's wheel odometry drifts
-    ///   about 3 % of the distance, well inside GMapping's.
-    /// - `trackEveryScan` false: poses between filter updates are carried by
-    ///   odometry, as GMapping does; matching every narrow pseudo-scan
-    ///   against the map drifts.
-    /// - `beamSkip` 3: the matcher climbs on every 4th of the 640 beams (the
-    ///   map still takes them all).
-    /// - `noReturnStop` true: the Kinect reports no return both for nothing
-    ///   within its range and for surfaces nearer than its 0.8 m minimum
-    ///   (a wall ahead at a corner), so such beams clear only up to cells
-    ///   already mapped occupied, never through a wall.
-    pub fn turtlebot_kinect() -> Self {
-        let mut c = SlamConfig {
-            linear_update_m: 0.5,
-            angular_update_rad: 0.436,
-            track_every_scan: false,
-            ..SlamConfig::default()
-        };
-        c.motion.srr = 0.03;
-        c.motion.srt = 0.06;
-        c.motion.str = 0.03;
-        c.motion.stt = 0.06;
-        c.matcher.beam_skip = 3;
-        c.log_odds.stop_free_above = 0.0;
-        c
-    }
-
     /// Sets one parameter by its registered name (see
     /// [`crate::params::PARAMS`]: GMapping's names where GMapping has the
     /// parameter).
@@ -221,26 +184,6 @@ impl SlamConfig {
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn turtlebot_kinect_is_the_named_parameters() {
-        let mut c = SlamConfig::default();
-        for (k, v) in [
-            ("beamSkip", "3"),
-            ("trackEveryScan", "false"),
-            ("linearUpdate", "0.5"),
-            ("angularUpdate", "0.436"),
-            ("srr", "0.03"),
-            ("srt", "0.06"),
-            ("str", "0.03"),
-            ("stt", "0.06"),
-            ("noReturnStop", "true"),
-        ] {
-            c.set(k, v).unwrap();
-        }
-        assert_eq!(SlamConfig::turtlebot_kinect(), c);
-        assert_ne!(SlamConfig::turtlebot_kinect(), SlamConfig::default());
-    }
 
     #[test]
     fn set_pair_takes_registered_names_and_refuses_the_rest() {

@@ -22,6 +22,7 @@ pub mod params;
 pub mod pose_graph;
 pub mod relations;
 pub mod resample;
+pub mod scan_geometry;
 pub mod scan_matching;
 pub mod scan_odometry;
 #[cfg(test)]
@@ -34,4 +35,5 @@ pub use error::SlamError;
 pub use filter::{ParticleFilter, SlamFrame, SlamStats, StepInfo};
 pub use online::{OnlineSlam, SlamResult};
 pub use relations::{evaluate, read_relations, Relation, RelationReport};
+pub use scan_geometry::ScanGeometry;
 pub use trajectory::{TimedPose, Trajectory};

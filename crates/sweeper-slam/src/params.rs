@@ -13,6 +13,7 @@
 
 use crate::config::{ParamValue, SlamConfig};
 use crate::error::SlamError;
+use crate::scan_geometry::ScanGeometry;
 
 /// One registered parameter.
 pub struct Param {
@@ -147,6 +148,40 @@ registry! {
     "loopLag" = "20", OURS, "filter updates a scan waits before it reaches the back end, its pose then read from the best particle's settled history", |c, v| c.loop_closure.lag_updates = v.count()?;
 }
 
+/// One rule by which a sensor's geometry ([`ScanGeometry`]) changes a
+/// registered parameter's default, with why it follows from the sensor.
+pub struct Adaptation {
+    /// The registered parameter it sets.
+    pub param: &'static str,
+    /// The rule and its reason.
+    pub rule: &'static str,
+    /// Applies the rule (idempotent: adapting twice is adapting once).
+    pub apply: fn(&mut SlamConfig, &ScanGeometry),
+}
+
+/// Every rule [`SlamConfig::adapted_to`] applies. On the 180°–360° lasers
+/// of the logs in `../shared` none of them changes anything.
+pub static ADAPTATIONS: &[Adaptation] = &[
+    Adaptation {
+        param: "angularUpdate",
+        rule: "a turn between filter updates spans at most half the field of view, so each update's view overlaps the map it is matched against by half or more (a Kinect's 57°: 0.50 rad → 0.497 rad)",
+        apply: |c, g| {
+            if g.fov_rad > 0.0 {
+                c.angular_update_rad = c.angular_update_rad.min(0.5 * g.fov_rad);
+            }
+        },
+    },
+    Adaptation {
+        param: "noReturnStop",
+        rule: "a sensor blind nearer than a robot's length (range_min ≥ 0.3 m: a depth camera's 0.45–0.8 m) reports a wall in that blind zone as no return, so its no-return beams stop clearing at mapped walls",
+        apply: |c, g| {
+            if g.range_min_m >= 0.3 {
+                c.log_odds.stop_free_above = 0.0;
+            }
+        },
+    },
+];
+
 /// The parameter called `name`.
 pub fn find(name: &str) -> Option<&'static Param> {
     PARAMS.iter().find(|p| p.name == name)
@@ -170,6 +205,14 @@ mod tests {
                 .unwrap_or_else(|e| panic!("{}: {e}", p.name));
             assert_eq!(c, d, "{}'s default is not what the defaults hold", p.name);
             assert!(!p.doc.is_empty() && !p.source.is_empty());
+        }
+    }
+
+    #[test]
+    fn every_adaptation_sets_a_registered_parameter() {
+        for a in ADAPTATIONS {
+            assert!(find(a.param).is_some(), "{} is not registered", a.param);
+            assert!(!a.rule.is_empty());
         }
     }
 

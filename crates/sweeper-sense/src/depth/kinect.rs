@@ -61,17 +61,17 @@ impl KinectV1 {
         }
     }
 
-    /// Scan settings for the Kinect: its 0.8–6.0 m range, one row centred
-    /// on cy and one beam per column. With this preset's cy = 239.5 (the
-    /// image's middle, between rows 239 and 240) the centred row is 240;
-    /// depthimage_to_laserscan's own choice ([`ScanRows::Ros`], the
-    /// converter's default) would be row 239. The simulator's recorded
-    /// scans use this preset.
+    /// Scan settings for the Kinect: its 0.8–6.0 m range, one beam per
+    /// column and depthimage_to_laserscan's own row choice
+    /// ([`ScanRows::Ros`], the converter's default): with this preset's
+    /// cy = 239.5 (the image's middle, between rows 239 and 240) that is
+    /// row (int)(239.5 − 0) = 239, the row a TurtleBot running the package
+    /// scans. The simulator's recorded scans use this preset.
     pub fn scan_config() -> DepthToScanConfig {
         DepthToScanConfig {
             range_min_m: Self::RANGE_MIN_M,
             range_max_m: Self::RANGE_MAX_M,
-            rows: ScanRows::Centered { scan_height: 1 },
+            rows: ScanRows::Ros { scan_height: 1 },
             beams: None,
         }
     }
@@ -95,5 +95,8 @@ mod tests {
         let q = KinectV1::intrinsics(KinectResolution::Qvga);
         assert!((q.fx * 2.0 - k.fx).abs() < 1e-9);
         assert_eq!(KinectV1::scan_config().range_max_m, 6.0);
+        // depthimage_to_laserscan's row: (int)(cy − 1/2) with 1/2 = 0.
+        let conv = crate::depth::DepthToScan::new(&k, &KinectV1::scan_config()).unwrap();
+        assert_eq!(conv.rows(), 239..240);
     }
 }

@@ -25,7 +25,8 @@ pub struct DemoArgs {
     #[arg(long, default_value = "conference_room")]
     world: String,
     /// Map with every N-th Kinect frame (1: all of them; the filter updates
-    /// only after 0.5 m / 0.436 rad of travel, so more frames cost little).
+    /// only after `linearUpdate` / `angularUpdate` of travel, so more frames
+    /// cost little).
     #[arg(long, default_value_t = 1)]
     slam_every: usize,
     /// Extra clearance (m) added to the robot radius when planning on the
@@ -37,8 +38,8 @@ pub struct DemoArgs {
     #[arg(long)]
     disparity_steps: bool,
     /// Extra SLAM parameter (`name=value`, GMapping or loop-closure names, as
-    /// `sweeper slam --param`); repeatable, applied after the TurtleBot
-    /// Kinect profile's own.
+    /// `sweeper slam --param`); repeatable, applied after the defaults are
+    /// adapted to the Kinect's scans.
     #[arg(long = "param", value_name = "KEY=VALUE")]
     params: Vec<String>,
     /// Also execute the coverage plan with the robot's own software
@@ -65,8 +66,10 @@ pub fn run(a: DemoArgs) -> anyhow::Result<()> {
         ..DemoConfig::default()
     };
     for p in &a.params {
-        cfg.slam.set_pair(p)?;
+        // Refuse a bad pair now rather than after the lap is simulated.
+        sweeper_slam::SlamConfig::default().set_pair(p)?;
     }
+    cfg.slam_params = a.params.clone();
     let world = sweeper_sim::worlds::builtin(&a.world).with_context(|| a.world.clone())?;
     std::fs::create_dir_all(&a.out).with_context(|| format!("{}", a.out.display()))?;
     let out = |name: &str| a.out.join(name);

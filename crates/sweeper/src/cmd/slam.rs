@@ -10,7 +10,7 @@ use anyhow::{bail, Context};
 use sweeper_map::atomic::write_atomic;
 use sweeper_map::render::{colors, Picture};
 use sweeper_slam::driver::{corrected_recording, run_recording_threads};
-use sweeper_slam::SlamConfig;
+use sweeper_slam::{ScanGeometry, SlamConfig};
 
 #[derive(clap::Args)]
 pub struct SlamArgs {
@@ -52,22 +52,27 @@ fn with_ext(prefix: &Path, ext: &str) -> PathBuf {
 }
 
 pub fn run(args: SlamArgs) -> anyhow::Result<()> {
-    let mut cfg = SlamConfig::default();
-    if let Some(n) = args.particles {
-        if n == 0 {
-            bail!("--particles must be at least 1");
+    // The one default, adapted to the log's sensor once it is read; the
+    // options go on top. They are checked here, before the log is read.
+    let set = |cfg: &mut SlamConfig| -> anyhow::Result<()> {
+        if let Some(n) = args.particles {
+            if n == 0 {
+                bail!("--particles must be at least 1");
+            }
+            cfg.particles = n;
         }
-        cfg.particles = n;
-    }
-    if let Some(r) = args.resolution {
-        if !(r.is_finite() && r > 0.0) {
-            bail!("--resolution must be a positive number of metres, got {r}");
+        if let Some(r) = args.resolution {
+            if !(r.is_finite() && r > 0.0) {
+                bail!("--resolution must be a positive number of metres, got {r}");
+            }
+            cfg.resolution_m = r;
         }
-        cfg.resolution_m = r;
-    }
-    for p in &args.params {
-        cfg.set_pair(p).context("--param")?;
-    }
+        for p in &args.params {
+            cfg.set_pair(p).context("--param")?;
+        }
+        Ok(())
+    };
+    set(&mut SlamConfig::default())?;
     if let Some(dir) = args.output.parent() {
         if !dir.as_os_str().is_empty() && !dir.is_dir() {
             bail!("{}: output directory does not exist", dir.display());
@@ -91,6 +96,10 @@ pub fn run(args: SlamArgs) -> anyhow::Result<()> {
     if total == 0 {
         bail!("{}: the log holds no laser scans", args.log.display());
     }
+    let mut cfg = SlamConfig::default().adapted_to(
+        &ScanGeometry::of_recording(&rec).with_context(|| args.log.display().to_string())?,
+    );
+    set(&mut cfg)?;
 
     let bar = std::io::stderr().is_terminal().then(|| {
         let b = indicatif::ProgressBar::new(total as u64);

@@ -5,7 +5,8 @@
 //!    driving once around the world's largest room, recording odometry and
 //!    Kinect scans;
 //! 2. map the room from that recording with the particle filter
-//!    ([`SlamConfig::turtlebot_kinect`]);
+//!    (the one default, [`SlamConfig::adapted_to`] the Kinect's scans as
+//!    `sweeper slam` adapts it to a log's);
 //! 3. the thesis's point-to-point leg ([`point_to_point`]): A* on the saved,
 //!    binarized, inflated map between the thesis's pixels, driven with the
 //!    robot's own software;
@@ -41,7 +42,7 @@ use sweeper_sim::record::{record, RecordConfig, Run};
 use sweeper_sim::route::{plan_around, AROUND_OFFSET_M};
 use sweeper_sim::worlds::{HiddenConfig, HiddenWorld};
 use sweeper_sim::{NoiseConfig, RobotParams, SimConfig, World};
-use sweeper_slam::{SlamConfig, SlamStats};
+use sweeper_slam::{ScanGeometry, SlamConfig, SlamStats};
 
 /// What the demo does, and with which robot.
 #[derive(Debug, Clone)]
@@ -59,8 +60,12 @@ pub struct DemoConfig {
     pub disparity_steps: bool,
     /// The robot (the Kobuki).
     pub robot: RobotParams,
-    /// The particle filter ([`SlamConfig::turtlebot_kinect`]).
+    /// The particle filter before it is adapted to the recorded scans'
+    /// geometry ([`SlamConfig::adapted_to`]; default: [`SlamConfig::default`]).
     pub slam: SlamConfig,
+    /// `name=value` SLAM parameters set after the adaptation (as `sweeper
+    /// slam --param`).
+    pub slam_params: Vec<String>,
     /// Drive the A* leg and execute the coverage plan in the simulator
     /// (true; false maps and plans only).
     pub clean: bool,
@@ -84,7 +89,8 @@ impl Default for DemoConfig {
             margin_m: 0.05,
             disparity_steps: false,
             robot: RobotParams::KOBUKI,
-            slam: SlamConfig::turtlebot_kinect(),
+            slam: SlamConfig::default(),
+            slam_params: Vec::new(),
             clean: true,
             clean_cfg: CleanConfig::default(),
             drive: DriveConfig::default(),
@@ -266,8 +272,14 @@ pub fn run(
     };
     let total = slam_recording.scan_count() as u64;
     progress(Stage::Mapping, 0, total);
+    let mut slam_cfg = cfg
+        .slam
+        .adapted_to(&ScanGeometry::of_recording(&slam_recording)?);
+    for p in &cfg.slam_params {
+        slam_cfg.set_pair(p)?;
+    }
     let slam =
-        sweeper_slam::driver::run_recording(&slam_recording, &cfg.slam, cfg.seed, |done, _, _| {
+        sweeper_slam::driver::run_recording(&slam_recording, &slam_cfg, cfg.seed, |done, _, _| {
             progress(Stage::Mapping, done as u64, total)
         })?;
     progress(Stage::Mapping, total, total);

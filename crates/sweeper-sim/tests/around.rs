@@ -226,3 +226,57 @@ fn around_the_floor_in_one_room_is_the_room_loop() {
         );
     }
 }
+
+#[test]
+fn around_the_floor_of_random_worlds_visits_every_room() {
+    // Seeded random floors: a corridor, rooms off it, 0.9 m doors (under
+    // twice the offset), furniture. Every region of the floor at the offset
+    // (a room, the corridor's middle, the space between furniture) larger
+    // than 1 m² must be passed within the offset, without a bump.
+    for name in ["random-3", "random-7"] {
+        let world = sweeper_sim::worlds::builtin(name).unwrap();
+        let route = plan_around_floor(&world, AROUND_OFFSET_M).unwrap();
+        assert!(route.closed, "{name}");
+        let cfg = SimConfig {
+            noise: NoiseConfig::preset("kobuki").unwrap(),
+            sensor: SensorConfig::None,
+            ..SimConfig::default()
+        };
+        let run = record(world.clone(), route, cfg, &RecordConfig::default(), |_| {}).unwrap();
+        assert_eq!(run.bumps, 0, "{name}: the tour hits something");
+        let (w, h) = (world.width(), world.height());
+        let at_offset: Vec<bool> = (0..w * h)
+            .map(|i| {
+                let (x, y) = world.cell_center(i % w, i / w);
+                world.disc_is_free(x, y, AROUND_OFFSET_M)
+            })
+            .collect();
+        let regions = sweeper_map::grid_algo::label_components(
+            w,
+            h,
+            &at_offset,
+            true,
+            sweeper_map::grid_algo::Connectivity::Four,
+        );
+        // The cells the robot's centre passed over.
+        let mut passed = vec![false; regions.sizes.len()];
+        for (_, p) in &run.truth {
+            let (c, r) = world.cell_of(p.x, p.y);
+            if c >= 0 && r >= 0 && (c as usize) < w && (r as usize) < h {
+                passed[regions.labels[r as usize * w + c as usize] as usize] = true;
+            }
+        }
+        let min_cells = (1.0 / (RES * RES)) as usize;
+        for l in 1..regions.sizes.len() {
+            if regions.sizes[l] < min_cells {
+                continue;
+            }
+            let visited = passed[l];
+            assert!(
+                visited,
+                "{name}: the region of {} cells (label {l}) is not visited",
+                regions.sizes[l]
+            );
+        }
+    }
+}

@@ -267,15 +267,10 @@ fn around_the_floor_of_random_worlds_visits_every_room() {
             }
         }
         let min_cells = (1.0 / (RES * RES)) as usize;
-        for l in 1..regions.sizes.len() {
-            if regions.sizes[l] < min_cells {
-                continue;
-            }
-            let visited = passed[l];
+        for (l, (&size, &visited)) in regions.sizes.iter().zip(&passed).enumerate().skip(1) {
             assert!(
-                visited,
-                "{name}: the region of {} cells (label {l}) is not visited",
-                regions.sizes[l]
+                visited || size < min_cells,
+                "{name}: the region of {size} cells (label {l}) is not visited"
             );
         }
     }

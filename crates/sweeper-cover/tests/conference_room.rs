@@ -1,14 +1,31 @@
 //! The thesis-like conference room (maps/conference_room.yaml) with the
-//! Kobuki (radius 0.177 m, Kobuki datasheet): a handful of cells (≤ 8; the
-//! thesis got 4), coverage
-//! ≥ 0.99 of the coverable floor, collision-free, repeat fraction reported.
+//! Kobuki (radius 0.177 m, Kobuki datasheet): the boustrophedon plan keeps
+//! BENCHMARKS.md's coverage-table row (6 cells, coverage 1.000 by the
+//! testkit's oracle, 335.3 m, 712 turns, repeat 0.315) and is collision-free
+//! by the oracle; the spiral pattern covers it too.
 
+mod common;
+
+use common::{check_plan, Claim};
 use std::path::Path;
 use sweeper_cover::{plan_coverage, CoverConfig};
 use sweeper_map::io::{load_map, LoadOptions};
 
+/// BENCHMARKS.md's coverage table, the conference-room row.
+const CLAIM: Claim = Claim {
+    map: "conference room",
+    cells: 6,
+    coverage: 1.000,
+    repeat: 0.315,
+    length_m: 335.3,
+    turns: 712,
+};
+
+/// BENCHMARKS.md's coverage table, conference-room row: 6 cells, oracle
+/// coverage 1.000 (≥ 0.998), 335.3 m (± 2 %), 712 turns (± 5 %), repeat
+/// 0.315 (± 0.02), no segment within the robot radius of an obstacle.
 #[test]
-fn conference_room_with_the_kobuki() {
+fn conference_room_plan_keeps_its_benchmarks_row() {
     let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../maps/conference_room.yaml");
     let grid = load_map(&path, &LoadOptions::default()).unwrap();
     let cfg = CoverConfig {
@@ -16,23 +33,16 @@ fn conference_room_with_the_kobuki() {
         tool_radius_m: 0.177,
         ..Default::default()
     };
-    let plan = plan_coverage(&grid, &cfg, None).unwrap();
-    let m = &plan.metrics;
-    eprintln!(
-        "conference room: cells {} coverage {:.4} repeat_fraction {:.3} length {:.1} m turns {}",
-        m.cells, m.coverage, m.repeat_fraction, m.path_length_m, m.turns
-    );
-    assert!(m.coverage >= 0.99, "{}", m.coverage);
-    assert_eq!(m.segments_in_collision, 0);
-    // A handful of cells (the thesis got 4): table and chair legs are
-    // islands the lanes go around, not critical points splitting cells, and
-    // cells merge across critical points while they stay monotone.
-    assert!(m.cells >= 2 && m.cells <= 8, "{} cells", m.cells);
-    assert!(m.repeat_fraction > 0.0 && m.repeat_fraction < 1.0);
+    let (m, oracle, mut bad) = check_plan(CLAIM.map, &grid, &cfg, 0.998);
+    bad.extend(CLAIM.broken_by(&m, oracle));
+    assert!(bad.is_empty(), "{}", bad.join("\n"));
 }
 
+/// The spiral pattern (`--pattern spiral`) covers the room (≥ 0.99 by the
+/// planner's own metric), stays in its configuration space, and
+/// over a third of its path points are cleaning rings (not detours).
 #[test]
-fn conference_room_spiral_pattern() {
+fn conference_room_spiral_covers_it_without_collisions() {
     let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../maps/conference_room.yaml");
     let grid = load_map(&path, &LoadOptions::default()).unwrap();
     let cfg = CoverConfig {

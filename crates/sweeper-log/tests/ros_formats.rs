@@ -12,11 +12,9 @@ use sweeper_log::{read_log, ReadConfig, Recording};
 use sweeper_map::Pose2;
 use sweeper_sense::depth::{DepthImageMm, KinectResolution, KinectV1};
 
-fn intel910() -> PathBuf {
-    // These tests have no data-free fallback: outside CI a missing file
-    // fails them too (after the SKIP line).
+/// The Intel log in ../shared (SKIP outside CI when absent, fail under CI).
+fn intel910() -> Option<PathBuf> {
     sweeper_testkit::shared_data("slam/intel910_odom.clf")
-        .expect("this test needs ../shared/data/slam/intel910_odom.clf")
 }
 
 fn assert_same_scans_and_odometry(a: &Recording, b: &Recording) {
@@ -38,13 +36,16 @@ fn assert_same_scans_and_odometry(a: &Recording, b: &Recording) {
 
 #[test]
 fn clf_to_bag_to_mcap_to_clf_is_lossless() {
+    let Some(intel910) = intel910() else {
+        return;
+    };
     let dir = tempfile::tempdir().unwrap();
-    let orig = read_carmen(&intel910()).unwrap();
+    let orig = read_carmen(&intel910).unwrap();
     let cfg = ReadConfig::default();
     let bag = dir.path().join("a.bag");
     let mcap = dir.path().join("a.mcap");
     let clf = dir.path().join("a.clf");
-    sweeper_log::info::convert(&intel910(), &bag, &cfg).unwrap();
+    sweeper_log::info::convert(&intel910, &bag, &cfg).unwrap();
     let (from_bag, s) = read_log(&bag, &cfg).unwrap();
     assert_eq!(
         (s.scans, s.odometry, s.duplicates, s.out_of_order),
@@ -164,8 +165,8 @@ fn duplicates_and_scans_without_odometry_are_counted() {
 fn sample_bytes(ext: &str) -> Vec<u8> {
     let dir = tempfile::tempdir().unwrap();
     let p = dir.path().join(format!("s.{ext}"));
-    let text = std::fs::read_to_string(intel910()).unwrap();
-    let head: String = text.lines().take(6).map(|l| format!("{l}\n")).collect();
+    // A log made here, so the damaged-input properties need no ../shared data.
+    let head = sweeper_testkit::carmen::square_room_clf(4);
     let rec = parse_carmen(head.as_bytes(), Path::new("x"), &ReadOptions::default()).unwrap();
     let mut w = RosWriter::create(&p).unwrap();
     w.recording(&rec).unwrap();

@@ -1,4 +1,9 @@
-//! Optimal lengths on the Moving AI benchmark scenarios in ../shared.
+//! Optimal lengths on the Moving AI benchmark scenarios in ../shared: the
+//! README's "every optimal length reproduced" and BENCHMARKS.md's "every
+//! query's length is checked against the scenario file's optimal length".
+//! Each path is also walked cell by cell under the benchmark's cost model
+//! (no blocked cell, no corner cutting, single moves) and its walked length
+//! must be the optimal one too.
 //!
 //! The default run checks all of lak303d and den312d plus every 25th
 //! scenario of every other map with A*, Dijkstra and JPS. The full 12 000+
@@ -7,6 +12,7 @@
 
 use std::path::{Path, PathBuf};
 use sweeper_map::movingai::read_movingai;
+use sweeper_map::{GridCell, OccupancyGrid};
 use sweeper_plan::scen::read_scen;
 use sweeper_plan::{Algorithm, GridPlanner, Heuristic, PlannerConfig};
 
@@ -25,6 +31,41 @@ const MAPS: [&str; 8] = [
     "random512-10-0",
     "8room_000",
 ];
+
+/// Length of `cells` walked step by step under the benchmark's cost model
+/// (../shared/README.md: 8-connected, straight 1, diagonal √2, a diagonal
+/// only when both orthogonal neighbours are passable), or why it is not a
+/// legal path. Written here, independently of the planner's own count.
+fn walk_length(grid: &OccupancyGrid, cells: &[GridCell]) -> Result<f64, String> {
+    let mut len = 0.0;
+    for (i, w) in cells.windows(2).enumerate() {
+        let (a, b) = (w[0], w[1]);
+        if !grid.is_free(a) || !grid.is_free(b) {
+            return Err(format!("step {i} touches a blocked cell {a:?} -> {b:?}"));
+        }
+        let dc = b.col as i64 - a.col as i64;
+        let dr = b.row as i64 - a.row as i64;
+        match (dc.abs(), dr.abs()) {
+            (1, 0) | (0, 1) => len += 1.0,
+            (1, 1) => {
+                let side1 = GridCell {
+                    col: b.col,
+                    row: a.row,
+                };
+                let side2 = GridCell {
+                    col: a.col,
+                    row: b.row,
+                };
+                if !grid.is_free(side1) || !grid.is_free(side2) {
+                    return Err(format!("step {i} cuts a corner {a:?} -> {b:?}"));
+                }
+                len += std::f64::consts::SQRT_2;
+            }
+            _ => return Err(format!("step {i} is not a single move {a:?} -> {b:?}")),
+        }
+    }
+    Ok(len)
+}
 
 /// Runs every `stride`-th scenario of `map` with the three optimal searches;
 /// returns how many queries were checked.
@@ -55,6 +96,14 @@ fn check_map(dir: &Path, map: &str, stride: usize) -> usize {
             assert!((p.cost - p.length_cells).abs() < 1e-6);
             assert_eq!(p.cells.first(), Some(&a));
             assert_eq!(p.cells.last(), Some(&b));
+            let walked = walk_length(&grid, &p.cells)
+                .unwrap_or_else(|e| panic!("{map} line {}: {algo:?}: {e}", s.line));
+            assert!(
+                (walked - s.optimal_length).abs() <= s.tolerance + 1e-9,
+                "{map} line {}: {algo:?} walks {walked} but optimal is {}",
+                s.line,
+                s.optimal_length
+            );
         }
         n += 1;
     }

@@ -142,7 +142,7 @@ fn tum_frames_agree_beam_by_beam_with_direct_evaluation() {
 }
 
 #[test]
-fn tum_frames_geometric_facts() {
+fn tum_frames_valid_beams_and_nearest_return_come_from_the_band_pixels() {
     let Some(files) = frames() else { return };
     let cam = camera();
     for file in &files {

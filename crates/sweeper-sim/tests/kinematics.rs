@@ -72,20 +72,20 @@ fn check(start: Pose2, vl: f64, vr: f64, seconds: f64) {
 }
 
 #[test]
-fn straight_lines() {
+fn straight_lines_follow_the_closed_form() {
     check(Pose2::new(0.0, 0.0, 0.0), 0.5, 0.5, 10.0);
     check(Pose2::new(-3.0, 2.0, 2.3), 0.3, 0.3, 20.0);
     check(Pose2::new(1.0, 1.0, -1.0), -0.2, -0.2, 15.0);
 }
 
 #[test]
-fn spins_in_place() {
+fn spins_in_place_follow_the_closed_form() {
     check(Pose2::new(1.0, -2.0, 0.4), -0.2, 0.2, 12.0);
     check(Pose2::new(0.0, 0.0, 0.0), 0.3, -0.3, 5.0);
 }
 
 #[test]
-fn arcs() {
+fn arcs_follow_the_closed_form() {
     check(Pose2::new(0.0, 0.0, 0.0), 0.2, 0.4, 20.0);
     check(Pose2::new(2.0, -1.0, 1.0), 0.5, 0.1, 30.0);
     check(Pose2::new(-1.0, 0.5, -2.0), -0.3, -0.1, 25.0);

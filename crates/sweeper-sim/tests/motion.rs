@@ -123,7 +123,7 @@ fn lap_drift(noise: NoiseConfig, seed: u64) -> f64 {
 /// the lap's turning pattern) that of the same robot with a tenth of the
 /// systematic errors, as after a UMBmark calibration.
 #[test]
-fn kobuki_systematic_drift_drops_tenfold_with_calibration() {
+fn kobuki_systematic_drift_drops_at_least_8x_with_a_tenth_of_the_errors() {
     let kobuki = NoiseConfig::preset("kobuki").unwrap();
     let mut systematic = kobuki;
     systematic.odometry.slip_per_sqrt_m = 0.0;

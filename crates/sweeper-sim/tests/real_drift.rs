@@ -13,13 +13,14 @@
 //! 2.78 %, p90 21.7 %); MIT CSAIL 128, median 6.12 % (p10 4.97 %, p90
 //! 12.0 %) — Pioneer-class robots with wheel odometry and no gyro. (An
 //! independent Python computation gave the same medians and p90s, p10s of
-//! 1.86, 2.76 and 4.25 % with another quantile rule.) So the accepted range
-//! is 1.87–22.0 %.
+//! 1.86, 2.76 and 4.25 % with another quantile rule.)
 //!
-//! The test asserts that one simulated lap of the conference room with the
-//! `kobuki` preset drifts (final position error over distance driven) by a
-//! rate between the lowest p10 and the highest p90 of the three logs. The
-//! preset has no gyro (heading from the wheels, as on those robots); a real
+//! One test asserts the real figures as BENCHMARKS.md states them; the
+//! other that one simulated lap of the conference room with the `kobuki`
+//! preset drifts (final position error over distance driven) within the
+//! range BENCHMARKS.md claims for seeds 0–2 (2.5–3.3 %), which lies inside
+//! the span of the three logs (lowest p10 to highest p90). The preset has
+//! no gyro (heading from the wheels, as on those robots); a real
 //! Kobuki fuses its factory-calibrated gyro, which would put it at the low
 //! end of that range.
 
@@ -121,11 +122,44 @@ fn lap_drift(seed: u64) -> f64 {
     run.final_position_error_m() / run.distance_m
 }
 
+/// Real wheel-odometry drift of the three logs, as BENCHMARKS.md
+/// ("Simulated odometry against real robots") states it: (log, median,
+/// p10, p90) in percent, each to the precision printed there.
+const REAL_DRIFT_PCT: [(&str, f64, f64, f64); 3] = [
+    ("intel", 5.8, 1.9, 22.0),
+    ("fr079", 11.4, 2.8, 21.7),
+    ("mit-csail", 6.1, 5.0, 12.0),
+];
+
+/// The lap's drift range BENCHMARKS.md claims for seeds 0–2, in percent.
+const LAP_DRIFT_PCT: (f64, f64) = (2.5, 3.3);
+
+/// BENCHMARKS.md, "Simulated odometry against real robots": one lap with
+/// the `kobuki` preset drifts 2.5–3.3 % of the distance driven over seeds
+/// 0–2. Each seed must lie in that range (± 0.05 points, the claim's
+/// rounding). Needs no ../shared data.
 #[test]
-fn kobuki_lap_drift_lies_within_real_wheel_odometry_drift() {
-    let mut lows = Vec::new();
-    let mut highs = Vec::new();
-    for name in ["intel", "fr079", "mit-csail"] {
+fn kobuki_lap_drifts_2_5_to_3_3_percent_over_seeds_0_to_2() {
+    let (lo, hi) = LAP_DRIFT_PCT;
+    for seed in 0..3 {
+        let d = lap_drift(seed) * 100.0;
+        eprintln!("kobuki preset, lap seed {seed}: drift {d:.2} % (claimed {lo}–{hi} %)");
+        assert!(
+            d >= lo - 0.05 && d <= hi + 0.05,
+            "seed {seed}: simulated lap drift {d:.2} % outside the claimed {lo}–{hi} % \
+             (BENCHMARKS.md, Simulated odometry against real robots)"
+        );
+    }
+}
+
+/// BENCHMARKS.md, "Simulated odometry against real robots": the real logs'
+/// raw wheel odometry drifts Intel 5.8 % (1.9–22 %), FR079 11.4 %
+/// (2.8–21.7 %), MIT CSAIL 6.1 % (5.0–12 %) (median, p10–p90, relations of
+/// ≥ 5 m). Each figure must match to the claim's printed precision, and
+/// the simulated lap's claimed range must lie inside the real robots' span.
+#[test]
+fn real_wheel_odometry_drifts_as_benchmarks_states() {
+    for (name, med_c, p10_c, p90_c) in REAL_DRIFT_PCT {
         let (Some(log), Some(rel)) = (
             shared_data(&format!("slam/{name}.clf.gz")),
             shared_data(&format!("slam/{name}.relations")),
@@ -134,36 +168,29 @@ fn kobuki_lap_drift_lies_within_real_wheel_odometry_drift() {
         };
         let r = drift_rates(&log, &rel);
         assert!(r.len() >= 50, "{name}: only {} relations of ≥ 5 m", r.len());
-        let (p10, med, p90) = (quantile(&r, 0.1), quantile(&r, 0.5), quantile(&r, 0.9));
+        let pct = |q| quantile(&r, q) * 100.0;
+        let (p10, med, p90) = (pct(0.1), pct(0.5), pct(0.9));
         eprintln!(
-            "{name}: {} relations of ≥ {MIN_PATH_M} m odometry path, drift median {:.2} % (p10 {:.2} %, p90 {:.2} %)",
+            "{name}: {} relations of ≥ {MIN_PATH_M} m odometry path, drift median {med:.2} % \
+             (p10 {p10:.2} %, p90 {p90:.2} %)",
             r.len(),
-            med * 100.0,
-            p10 * 100.0,
-            p90 * 100.0
         );
-        // Wheel odometry of a Pioneer drifts by percents, not per mille
-        // nor tens of percent typically: the data must say so too.
-        assert!(med > 0.01 && med < 0.2, "{name}: median drift {med}");
-        lows.push(p10);
-        highs.push(p90);
+        // Claims are printed to 0.1 point (two significant figures for 22).
+        for (what, got, claimed) in [
+            ("median", med, med_c),
+            ("p10", p10, p10_c),
+            ("p90", p90, p90_c),
+        ] {
+            assert!(
+                (got - claimed).abs() <= 0.051,
+                "{name}: {what} drift {got:.2} %, BENCHMARKS.md claims {claimed} %"
+            );
+        }
     }
-    let lo = lows.iter().copied().fold(f64::INFINITY, f64::min);
-    let hi = highs.iter().copied().fold(0.0, f64::max);
-    for seed in 0..3 {
-        let d = lap_drift(seed);
-        eprintln!(
-            "kobuki preset, lap seed {seed}: drift {:.2} % (real range {:.2}–{:.2} %)",
-            d * 100.0,
-            lo * 100.0,
-            hi * 100.0
-        );
-        assert!(
-            d >= lo && d <= hi,
-            "simulated lap drift {:.2} % outside the real logs' {:.2}–{:.2} %",
-            d * 100.0,
-            lo * 100.0,
-            hi * 100.0
-        );
-    }
+    let lo = REAL_DRIFT_PCT
+        .iter()
+        .map(|r| r.2)
+        .fold(f64::INFINITY, f64::min);
+    let hi = REAL_DRIFT_PCT.iter().map(|r| r.3).fold(0.0, f64::max);
+    assert!(lo <= LAP_DRIFT_PCT.0 && LAP_DRIFT_PCT.1 <= hi);
 }

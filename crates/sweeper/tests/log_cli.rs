@@ -1,7 +1,8 @@
 //! `sweeper log` and `sweeper slam` on ROS recordings, as a user runs them:
 //! recordings written by the third-party Python package `rosbags`, sweeper's
 //! MCAP output read back by `rosbags` and `mcap` + `mcap-ros2-support`, and
-//! damaged input. Uses ../shared/data/slam/intel910_odom.clf.
+//! damaged input. Uses ../shared/data/slam/intel910_odom.clf (SKIP without it,
+//! except the damaged-input cases, which make their own log).
 
 use std::path::{Path, PathBuf};
 use std::process::Command;
@@ -42,33 +43,23 @@ fn support(name: &str) -> PathBuf {
         .join(name)
 }
 
-fn intel910() -> PathBuf {
-    // These tests have no data-free fallback: outside CI a missing file
-    // fails them too (after the SKIP line).
+/// The Intel log in ../shared (SKIP outside CI when absent, fail under CI).
+fn intel910() -> Option<PathBuf> {
     sweeper_testkit::shared_data("slam/intel910_odom.clf")
-        .expect("this test needs ../shared/data/slam/intel910_odom.clf")
 }
 
 /// The third-party Python readers and writers; under CI they must be there
-/// (.ci/run installs them), elsewhere the test says it is skipped.
+/// (.ci/run installs them), elsewhere the test prints SKIP and returns.
 fn python_tools() -> bool {
-    let ok = Command::new("python3")
-        .args(["-c", "import rosbags, mcap, mcap_ros2"])
-        .output()
-        .is_ok_and(|o| o.status.success());
-    if !ok {
-        assert!(
-            std::env::var("CI").as_deref() != Ok("true"),
-            "python3 with rosbags, mcap and mcap-ros2-support is required under CI"
-        );
-        eprintln!("skipped: pip install rosbags==0.11.9 mcap mcap-ros2-support");
-    }
-    ok
+    sweeper_testkit::python_modules(
+        &["rosbags", "mcap", "mcap_ros2"],
+        "rosbags==0.11.9 mcap==1.6.0 mcap-ros2-support==0.6.0",
+    )
 }
 
-/// The first `n` laser lines of the Intel log.
-fn small_clf(dir: &Path, n: usize) -> PathBuf {
-    let text = std::fs::read_to_string(intel910()).unwrap();
+/// The first `n` laser lines of the Intel log, or `None` (SKIP) without it.
+fn small_clf(dir: &Path, n: usize) -> Option<PathBuf> {
+    let text = std::fs::read_to_string(intel910()?).unwrap();
     let lines: Vec<&str> = text
         .lines()
         .filter(|l| l.starts_with("FLASER"))
@@ -76,7 +67,7 @@ fn small_clf(dir: &Path, n: usize) -> PathBuf {
         .collect();
     let p = dir.join("small.clf");
     std::fs::write(&p, lines.join("\n") + "\n").unwrap();
-    p
+    Some(p)
 }
 
 fn read_tum(p: &Path) -> Vec<[f64; 8]> {
@@ -100,7 +91,9 @@ fn recordings_written_by_rosbags_map_exactly_like_the_carmen_log() {
     }
     let dir = tempfile::tempdir().unwrap();
     let d = dir.path();
-    let clf = small_clf(d, 120);
+    let Some(clf) = small_clf(d, 120) else {
+        return;
+    };
     let bag = d.join("intel.bag");
     let r2 = d.join("intel_r2");
     let st = Command::new("python3")
@@ -151,7 +144,9 @@ fn slam_mcap_opens_in_third_party_ros2_readers() {
     }
     let dir = tempfile::tempdir().unwrap();
     let d = dir.path();
-    let clf = small_clf(d, 80);
+    let Some(clf) = small_clf(d, 80) else {
+        return;
+    };
     let out = d.join("run");
     let mcap = d.join("run.mcap");
     run_ok(&[
@@ -181,7 +176,9 @@ fn slam_mcap_opens_in_third_party_ros2_readers() {
 fn log_info_lists_topics_and_convert_goes_both_ways() {
     let dir = tempfile::tempdir().unwrap();
     let d = dir.path();
-    let clf = intel910();
+    let Some(clf) = intel910() else {
+        return;
+    };
     let bag = d.join("i.bag");
     let mcap = d.join("i.mcap");
     let back = d.join("back.clf");
@@ -239,7 +236,9 @@ fn log_info_lists_topics_and_convert_goes_both_ways() {
 fn damaged_or_mismatched_recordings_are_one_line_errors() {
     let dir = tempfile::tempdir().unwrap();
     let d = dir.path();
-    let clf = small_clf(d, 20);
+    // A log made here: error handling needs no ../shared data.
+    let clf = d.join("room.clf");
+    std::fs::write(&clf, sweeper_testkit::carmen::square_room_clf(20)).unwrap();
     let bag = d.join("s.bag");
     let mcap = d.join("s.mcap");
     run_ok(&[
@@ -306,9 +305,10 @@ fn plan_and_cover_write_map_and_path_that_ros_readers_decode() {
     if !python_tools() {
         return;
     }
+    let Some(map) = sweeper_testkit::shared_data("maps/ros/turtlebot3_world/map.yaml") else {
+        return;
+    };
     let dir = tempfile::tempdir().unwrap();
-    let map = Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("../../../shared/data/maps/ros/turtlebot3_world/map.yaml");
     let m = map.to_str().unwrap();
     let plan = dir.path().join("p.mcap");
     let cover = dir.path().join("c.bag");

@@ -818,6 +818,40 @@ mod tests {
         assert!(matches!(ros(0), Err(DepthError::InvalidRows(_))));
     }
 
+    /// The README's "depth2scan picks the image rows exactly as
+    /// depthimage_to_laserscan does ... refused where the package refuses
+    /// them", over every scan height of a 480-row image and principal
+    /// points across it. The reference is the package's own rule, written
+    /// here from its source: refuse when `scan_height/2 > cy` or
+    /// `scan_height/2 > height − cy` (integer halving), else read rows
+    /// `offset .. offset + scan_height` with `offset = (int)(cy −
+    /// scan_height/2)`; sweeper also refuses the one case where those rows
+    /// would run past the image, which the package would read out of bounds.
+    #[test]
+    fn ros_rows_are_depthimage_to_laserscans_for_every_scan_height() {
+        let k = cam();
+        let mut cys: Vec<f64> = (0..=96).map(|i| i as f64 * 4.99).collect();
+        cys.extend([0.0, 0.5, 1.0, k.cy, 239.5, 240.0, 478.99, 479.0, 479.4]);
+        let mut checked = 0;
+        for cy in cys {
+            let kc = CameraIntrinsics { cy, ..k };
+            for h in 1..=480u32 {
+                let half = (h / 2) as f64;
+                let package = if half > cy || half > 480.0 - cy {
+                    None
+                } else {
+                    let offset = (cy - half) as i64;
+                    (offset + h as i64 <= 480).then_some(offset as u32..offset as u32 + h)
+                };
+                let cfg = DepthToScanConfig::default().with_scan_height(h);
+                let ours = DepthToScan::new(&kc, &cfg).ok().map(|c| c.rows());
+                assert_eq!(ours, package, "cy {cy}, scan_height {h}");
+                checked += 1;
+            }
+        }
+        assert_eq!(checked, 106 * 480);
+    }
+
     #[test]
     fn flat_wall_at_an_angle_within_1_mm() {
         let k = cam();

@@ -543,4 +543,46 @@ mod tests {
         assert_eq!(kld_limit(100, &cfg), 2000);
         assert_eq!(kld_limit(5, &cfg), 500);
     }
+
+    /// The measurement update multiplies each particle's weight by the
+    /// scan's likelihood (Thrun et al., Probabilistic Robotics, Table 8.2),
+    /// it does not replace it: particles at one pose see one likelihood, so
+    /// their prior weights keep their proportions. (With amcl's default
+    /// `resample_interval` 1 the prior is uniform after every resampling;
+    /// any larger interval relies on this.)
+    #[test]
+    fn weighing_multiplies_the_prior_weights() {
+        use sweeper_map::{CellState, GridCell};
+        let mut map =
+            OccupancyGrid::new(80, 80, 0.05, Pose2::new(0.0, 0.0, 0.0), CellState::Free).unwrap();
+        for i in 0..80 {
+            for cell in [
+                GridCell { col: i, row: 0 },
+                GridCell { col: i, row: 79 },
+                GridCell { col: 0, row: i },
+                GridCell { col: 79, row: i },
+            ] {
+                map.set(cell, CellState::Occupied);
+            }
+        }
+        let pose = Pose2::new(2.0, 2.0, 0.3);
+        let mut amcl = Amcl::new(&map, AmclConfig::default(), pose, Pose2::IDENTITY).unwrap();
+        let prior = [0.1, 0.2, 0.3, 0.4];
+        amcl.particles = prior
+            .iter()
+            .map(|&weight| Particle { pose, weight })
+            .collect();
+        let scan = LaserScan {
+            angle_min: -1.0,
+            angle_max: 1.0,
+            angle_increment: 0.2,
+            range_min: 0.1,
+            range_max: 5.0,
+            ranges: vec![1.5; 11],
+        };
+        amcl.weigh(&scan, &Pose2::IDENTITY);
+        for (p, w) in amcl.particles.iter().zip(prior) {
+            assert!((p.weight - w).abs() < 1e-12, "{} for prior {w}", p.weight);
+        }
+    }
 }

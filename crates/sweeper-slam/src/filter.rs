@@ -308,12 +308,12 @@ impl ParticleFilter {
 
     /// Distinct map tiles held by all particles, and their bytes.
     pub fn map_memory(&self) -> (usize, usize) {
-        let ids: std::collections::HashSet<usize> = self
+        let ids: std::collections::HashMap<usize, usize> = self
             .particles
             .iter()
-            .flat_map(|p| p.map.tile_ids())
+            .flat_map(|p| p.map.tile_bytes())
             .collect();
-        (ids.len(), ids.len() * TiledMap::TILE_BYTES)
+        (ids.len(), ids.values().sum())
     }
 }
 

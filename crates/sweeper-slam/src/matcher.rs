@@ -141,7 +141,7 @@ fn best_match(
     let (cx, cy) = (floor_i32(ex * inv_res), floor_i32(ey * inv_res));
     let (gx, gy) = (floor_i32(fx * inv_res), floor_i32(fy * inv_res));
     let occ =
-        |c: Option<&Cell>| c.is_some_and(|c| c.log_odds() > cfg.occupied_log_odds && c.hits() > 0);
+        |c: Option<Cell>| c.is_some_and(|c| c.log_odds() > cfg.occupied_log_odds && c.hits() > 0);
     let mut best: Option<(f64, f64, f64)> = None;
     for dy in -k..=k {
         for dx in -k..=k {

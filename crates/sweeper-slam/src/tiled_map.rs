@@ -106,16 +106,83 @@ impl Cell {
     }
 }
 
+/// The endpoint layer of one cell: how many endpoints fell into it and
+/// their running mean, as fractions of the cell side from its low corner.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+struct HitMean {
+    hits: u16,
+    fx: u16,
+    fy: u16,
+}
+
+/// A tile: the log-odds of its cells, and their endpoint layer only once
+/// an endpoint fell into it. Far from the walls beams only pass through,
+/// so most tiles (on the long logs about two in three) never need the
+/// endpoint layer and take a quarter of the memory.
 #[derive(Clone)]
 struct Tile {
-    cells: [Cell; TILE_CELLS],
+    log_odds: [i16; TILE_CELLS],
+    hits: Option<Box<[HitMean; TILE_CELLS]>>,
 }
 
 impl Tile {
     fn empty() -> Arc<Tile> {
         Arc::new(Tile {
-            cells: [Cell::default(); TILE_CELLS],
+            log_odds: [0; TILE_CELLS],
+            hits: None,
         })
+    }
+
+    #[inline]
+    fn cell(&self, k: usize) -> Cell {
+        let h = self.hits.as_ref().map_or(HitMean::default(), |h| h[k]);
+        Cell {
+            log_odds_q: self.log_odds[k],
+            hits: h.hits,
+            mean_fx: h.fx,
+            mean_fy: h.fy,
+        }
+    }
+
+    /// Adds `delta` to cell `k`'s log-odds, clamped to ±`clamp`.
+    #[inline]
+    fn add_log_odds(&mut self, k: usize, delta: f32, clamp: f32) {
+        let mut c = Cell {
+            log_odds_q: self.log_odds[k],
+            ..Cell::default()
+        };
+        c.add_log_odds(delta, clamp);
+        self.log_odds[k] = c.log_odds_q;
+    }
+
+    /// Adds an endpoint at fractions (`fx`, `fy`) of cell `k`.
+    #[inline]
+    fn add_hit(&mut self, k: usize, fx: f64, fy: f64) {
+        let layer = self
+            .hits
+            .get_or_insert_with(|| Box::new([HitMean::default(); TILE_CELLS]));
+        let h = &mut layer[k];
+        let mut c = Cell {
+            log_odds_q: 0,
+            hits: h.hits,
+            mean_fx: h.fx,
+            mean_fy: h.fy,
+        };
+        c.add_hit(fx, fy);
+        *h = HitMean {
+            hits: c.hits,
+            fx: c.mean_fx,
+            fy: c.mean_fy,
+        };
+    }
+
+    /// Bytes this tile holds.
+    fn bytes(&self) -> usize {
+        std::mem::size_of::<Tile>()
+            + self
+                .hits
+                .as_ref()
+                .map_or(0, |_| std::mem::size_of::<[HitMean; TILE_CELLS]>())
     }
 }
 
@@ -200,26 +267,24 @@ impl TiledMap {
 
     /// The cell, or `None` where nothing was ever written.
     #[inline]
-    pub fn get(&self, ix: i32, iy: i32) -> Option<&Cell> {
+    pub fn get(&self, ix: i32, iy: i32) -> Option<Cell> {
         let tx = (ix >> TILE_BITS) - self.tx0;
         let ty = (iy >> TILE_BITS) - self.ty0;
         if tx < 0 || ty < 0 || tx >= self.tw || ty >= self.th {
             return None;
         }
         let tile = self.tiles[(ty * self.tw + tx) as usize].as_ref()?;
-        Some(&tile.cells[((iy & TILE_MASK) * TILE + (ix & TILE_MASK)) as usize])
+        Some(tile.cell(((iy & TILE_MASK) * TILE + (ix & TILE_MASK)) as usize))
     }
 
     /// The cells of the tile with tile coordinates (tx, ty), if it exists.
     #[inline]
-    fn tile_cells(&self, tx: i32, ty: i32) -> Option<&[Cell; TILE_CELLS]> {
+    fn tile_at(&self, tx: i32, ty: i32) -> Option<&Tile> {
         let (lx, ly) = (tx - self.tx0, ty - self.ty0);
         if lx < 0 || ly < 0 || lx >= self.tw || ly >= self.th {
             return None;
         }
-        self.tiles[(ly * self.tw + lx) as usize]
-            .as_ref()
-            .map(|t| &t.cells)
+        self.tiles[(ly * self.tw + lx) as usize].as_deref()
     }
 
     /// A reader that remembers the last tile it looked in (neighbouring
@@ -230,7 +295,7 @@ impl TiledMap {
             map: self,
             tx: i32::MIN,
             ty: i32::MIN,
-            cells: None,
+            tile: None,
         }
     }
 
@@ -288,16 +353,20 @@ impl TiledMap {
         );
     }
 
-    /// The cell for writing, copying its tile if it is shared. The cell must
-    /// have been reserved with [`TiledMap::reserve_cells`].
+    /// The tile of a cell for writing, copying it if it is shared, and the
+    /// cell's index in it. The cell must have been reserved with
+    /// [`TiledMap::reserve_cells`].
     #[inline]
-    fn cell_mut_reserved(&mut self, ix: i32, iy: i32) -> &mut Cell {
+    fn tile_mut_reserved(&mut self, ix: i32, iy: i32) -> (&mut Tile, usize) {
         let tx = (ix >> TILE_BITS) - self.tx0;
         let ty = (iy >> TILE_BITS) - self.ty0;
         debug_assert!(tx >= 0 && ty >= 0 && tx < self.tw && ty < self.th);
         let slot = &mut self.tiles[(ty * self.tw + tx) as usize];
         let tile = slot.get_or_insert_with(Tile::empty);
-        &mut Arc::make_mut(tile).cells[((iy & TILE_MASK) * TILE + (ix & TILE_MASK)) as usize]
+        (
+            Arc::make_mut(tile),
+            ((iy & TILE_MASK) * TILE + (ix & TILE_MASK)) as usize,
+        )
     }
 
     /// Integrates one scan by ray casting: every cell a beam crosses gets the
@@ -327,18 +396,18 @@ impl TiledMap {
         for (b, &(ex, ey)) in beams.iter().zip(&ends) {
             let end = self.cell_of(ex, ey);
             let on_cell = |map: &mut TiledMap, cx: i32, cy: i32| {
-                map.cell_mut_reserved(cx, cy)
-                    .add_log_odds(model.miss, model.clamp);
+                let (t, k) = map.tile_mut_reserved(cx, cy);
+                t.add_log_odds(k, model.miss, model.clamp);
             };
             if !b.hit {
                 // A beam without an endpoint clears up to the first cell
                 // above `stop_free_above` (see there).
                 bresenham_until(start, end, |cx, cy| {
-                    let c = self.cell_mut_reserved(cx, cy);
-                    if c.log_odds() > model.stop_free_above {
+                    let (t, k) = self.tile_mut_reserved(cx, cy);
+                    if t.cell(k).log_odds() > model.stop_free_above {
                         return false;
                     }
-                    c.add_log_odds(model.miss, model.clamp);
+                    t.add_log_odds(k, model.miss, model.clamp);
                     true
                 });
                 continue;
@@ -349,9 +418,9 @@ impl TiledMap {
                 }
             });
             let inv = 1.0 / self.resolution_m;
-            let c = self.cell_mut_reserved(end.0, end.1);
-            c.add_log_odds(model.hit, model.clamp);
-            c.add_hit(ex * inv - end.0 as f64, ey * inv - end.1 as f64);
+            let (t, k) = self.tile_mut_reserved(end.0, end.1);
+            t.add_log_odds(k, model.hit, model.clamp);
+            t.add_hit(k, ex * inv - end.0 as f64, ey * inv - end.1 as f64);
         }
     }
 
@@ -389,8 +458,14 @@ impl TiledMap {
             .map(|t| Arc::as_ptr(t) as *const u8 as usize)
     }
 
-    /// Bytes of one tile.
-    pub const TILE_BYTES: usize = std::mem::size_of::<Tile>();
+    /// The tiles by identity (for counting shared memory across
+    /// particles) with the bytes each holds.
+    pub fn tile_bytes(&self) -> impl Iterator<Item = (usize, usize)> + '_ {
+        self.tiles
+            .iter()
+            .flatten()
+            .map(|t| (Arc::as_ptr(t) as *const u8 as usize, t.bytes()))
+    }
 
     /// The map as an occupancy grid cropped to the written cells (plus a
     /// one-cell margin): occupied where p > `occupied_above`, free where
@@ -451,20 +526,20 @@ pub struct Cursor<'a> {
     map: &'a TiledMap,
     tx: i32,
     ty: i32,
-    cells: Option<&'a [Cell; TILE_CELLS]>,
+    tile: Option<&'a Tile>,
 }
 
 impl<'a> Cursor<'a> {
     #[inline]
-    pub fn get(&mut self, ix: i32, iy: i32) -> Option<&'a Cell> {
+    pub fn get(&mut self, ix: i32, iy: i32) -> Option<Cell> {
         let (tx, ty) = (ix >> TILE_BITS, iy >> TILE_BITS);
         if tx != self.tx || ty != self.ty {
             self.tx = tx;
             self.ty = ty;
-            self.cells = self.map.tile_cells(tx, ty);
+            self.tile = self.map.tile_at(tx, ty);
         }
-        self.cells
-            .map(|c| &c[((iy & TILE_MASK) * TILE + (ix & TILE_MASK)) as usize])
+        self.tile
+            .map(|t| t.cell(((iy & TILE_MASK) * TILE + (ix & TILE_MASK)) as usize))
     }
 }
 

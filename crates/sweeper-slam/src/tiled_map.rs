@@ -469,8 +469,9 @@ impl TiledMap {
 
     /// The map as an occupancy grid cropped to the written cells (plus a
     /// one-cell margin): occupied where p > `occupied_above`, free where
-    /// p < `free_below`, unknown otherwise or where never seen; the
-    /// probability layer holds p (NaN where unknown).
+    /// p < `free_below`, unknown otherwise or where never seen. No
+    /// probability layer: at 4 bytes a cell it was a third of the peak
+    /// memory on MIT Killian (40 M cells), and nothing downstream reads it.
     pub fn to_grid(&self, occupied_above: f64, free_below: f64) -> Option<OccupancyGrid> {
         let (lo, hi) = self.bounds()?;
         // Crop to cells actually observed.
@@ -490,13 +491,11 @@ impl TiledMap {
         let w = (hi.0 - lo.0 + 1) as usize;
         let h = (hi.1 - lo.1 + 1) as usize;
         let mut cells = Vec::with_capacity(w * h);
-        let mut prob = Vec::with_capacity(w * h);
         for iy in lo.1..=hi.1 {
             for ix in lo.0..=hi.0 {
                 let l = self.log_odds(ix, iy);
                 if l == 0.0 {
                     cells.push(CellState::Unknown);
-                    prob.push(f32::NAN);
                     continue;
                 }
                 let p = 1.0 - 1.0 / (1.0 + (l as f64).exp());
@@ -507,7 +506,6 @@ impl TiledMap {
                 } else {
                     CellState::Unknown
                 });
-                prob.push(p as f32);
             }
         }
         let origin = Pose2::new(
@@ -515,9 +513,7 @@ impl TiledMap {
             lo.1 as f64 * self.resolution_m,
             0.0,
         );
-        let mut g = OccupancyGrid::from_cells(w, h, self.resolution_m, origin, cells).ok()?;
-        g.set_probability(Some(prob)).ok()?;
-        Some(g)
+        OccupancyGrid::from_cells(w, h, self.resolution_m, origin, cells).ok()
     }
 }
 

@@ -3,9 +3,10 @@
 //! against their complete relation files, with bounds on the mean
 //! translation and rotation errors and on the tail (the worst relation and
 //! the count off by more than 0.5 m). Each bound sits near the value
-//! measured when it was set (mean ≤ measured × 1.25, worst ≤ measured ×
-//! 1.25, count over 0.5 m ≤ measured + 25 %); the README's accuracy table
-//! ("SLAM accuracy", rows "…, this test") gives the same figures. The
+//! measured when it was set (mean ≤ measured × 1.1, worst ≤ measured ×
+//! 1.25, count over 0.5 m ≤ measured + 25 %); BENCHMARKS.md's accuracy
+//! table ("SLAM accuracy", rows "… (test `slam_table`)") gives the same
+//! figures. The
 //! library's metric is checked against the testkit's independent oracle on
 //! every log. About 100 s of CPU in all; the three logs run in parallel.
 //! Data: ../shared/data/slam (see its README).
@@ -74,14 +75,14 @@ fn check(m: &Measured) {
     );
 
     assert!(
-        r.trans_m.mean <= m.trans_mean_m * 1.25,
+        r.trans_m.mean <= m.trans_mean_m * 1.1,
         "{}: mean translation error {:.4} m, measured {:.4} m",
         m.name,
         r.trans_m.mean,
         m.trans_mean_m
     );
     assert!(
-        r.rot_deg.mean <= m.rot_mean_deg * 1.25,
+        r.rot_deg.mean <= m.rot_mean_deg * 1.1,
         "{}: mean rotation error {:.3}°, measured {:.3}°",
         m.name,
         r.rot_deg.mean,
@@ -105,10 +106,10 @@ fn check(m: &Measured) {
 fn intel_full_log_at_the_defaults() {
     check(&Measured {
         name: "intel",
-        trans_mean_m: 0.0339,
-        rot_mean_deg: 0.455,
-        worst_m: 0.793,
-        over_half_m: 18,
+        trans_mean_m: 0.0324,
+        rot_mean_deg: 0.469,
+        worst_m: 0.715,
+        over_half_m: 6,
     });
 }
 
@@ -116,8 +117,8 @@ fn intel_full_log_at_the_defaults() {
 fn fr079_full_log_at_the_defaults() {
     check(&Measured {
         name: "fr079",
-        trans_mean_m: 0.0509,
-        rot_mean_deg: 0.629,
+        trans_mean_m: 0.0491,
+        rot_mean_deg: 0.615,
         worst_m: 0.522,
         over_half_m: 1,
     });
@@ -127,9 +128,9 @@ fn fr079_full_log_at_the_defaults() {
 fn mit_csail_full_log_at_the_defaults() {
     check(&Measured {
         name: "mit-csail",
-        trans_mean_m: 0.0417,
-        rot_mean_deg: 0.484,
-        worst_m: 1.81,
-        over_half_m: 11,
+        trans_mean_m: 0.0308,
+        rot_mean_deg: 0.493,
+        worst_m: 0.522,
+        over_half_m: 1,
     });
 }

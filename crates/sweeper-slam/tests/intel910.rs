@@ -6,7 +6,7 @@
 use sweeper_testkit::shared_data;
 
 use sweeper_slam::driver::run_recording;
-use sweeper_slam::{evaluate, read_relations, SlamConfig};
+use sweeper_slam::{evaluate, read_relations, ScanGeometry, SlamConfig};
 
 #[test]
 fn intel910_beats_gmapping_at_a_fixed_seed() {
@@ -30,7 +30,10 @@ fn intel910_beats_gmapping_at_a_fixed_seed() {
     )
     .unwrap();
     let seed = 5;
-    let out = run_recording(&rec, &SlamConfig::default(), seed, |_, _, _| {}).unwrap();
+    // The 180° laser changes none of the one default.
+    let cfg = SlamConfig::default().adapted_to(&ScanGeometry::of_recording(&rec).unwrap());
+    assert_eq!(cfg, SlamConfig::default());
+    let out = run_recording(&rec, &cfg, seed, |_, _, _| {}).unwrap();
     // One pose for every scan, at the scan's time stamp.
     assert_eq!(out.trajectory.len(), 910);
     let r = evaluate(&out.trajectory, &rels, 0.001);

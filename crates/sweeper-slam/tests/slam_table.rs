@@ -11,7 +11,7 @@
 //! Data: ../shared/data/slam (see its README).
 
 use sweeper_slam::driver::{laser_trajectory, run_recording};
-use sweeper_slam::{evaluate, read_relations, SlamConfig};
+use sweeper_slam::{evaluate, read_relations, ScanGeometry, SlamConfig};
 use sweeper_testkit::oracle::relations::relation_errors;
 use sweeper_testkit::shared_data;
 
@@ -37,7 +37,11 @@ fn check(m: &Measured) {
         m.name,
     )
     .unwrap();
-    let out = run_recording(&rec, &SlamConfig::default(), 1, |_, _, _| {}).unwrap();
+    // One default for every input: the log's laser changes none of it
+    // (`sweeper slam` adapts the default to the scans' geometry).
+    let cfg = SlamConfig::default().adapted_to(&ScanGeometry::of_recording(&rec).unwrap());
+    assert_eq!(cfg, SlamConfig::default(), "{}", m.name);
+    let out = run_recording(&rec, &cfg, 1, |_, _, _| {}).unwrap();
     assert_eq!(out.trajectory.len(), rec.scan_count());
     // Kümmerle's relations describe the laser pose (the first FLASER triple).
     let laser = laser_trajectory(&rec, &out.trajectory);

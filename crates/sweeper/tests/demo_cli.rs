@@ -31,6 +31,17 @@ fn num(s: &serde_json::Value, k: &str) -> f64 {
         .unwrap_or_else(|| panic!("{k} missing in {s}"))
 }
 
+/// The demo's SLAM over seeds 1–5, as BENCHMARKS.md's demo table and the
+/// README give it (issue 16.6 asks for RMSE ≤ 0.10 m with disparity steps
+/// and issue 14 for ≤ 0.120 m without; not met on every seed yet): the
+/// worst trajectory RMSE (m) and the lowest map agreement, each a little
+/// beyond the measured worst (0.142 m, 96.0 %; with disparity steps
+/// 0.158 m, 95.3 %).
+const RMSE_MAX_M: f64 = 0.16;
+const AGREEMENT_MIN: f64 = 0.955;
+const STEPS_RMSE_MAX_M: f64 = 0.175;
+const STEPS_AGREEMENT_MIN: f64 = 0.95;
+
 #[test]
 fn demo_maps_the_room_and_plans_its_cleaning() {
     let dir = tempfile::tempdir().unwrap();
@@ -49,15 +60,15 @@ fn demo_maps_the_room_and_plans_its_cleaning() {
         assert!(out.join(f).is_file(), "{f} missing");
     }
     let num = |k: &str| num(&s, k);
-    // SLAM must beat raw odometry by far and agree with the true room.
-    assert!(num("slam_ate_rmse_m") < 0.25, "{s}");
+    // SLAM must beat raw odometry by far and agree with the true room
+    // (seed 1, the default, inside the seeds' range).
+    assert!(num("slam_ate_rmse_m") <= RMSE_MAX_M, "{s}");
     assert!(
         num("slam_final_error_m") < num("odometry_final_error_m"),
         "{s}"
     );
-    // Issue #6: the map agrees with the true room on >= 95 % of the cells
-    // both call known (seed 1, the default).
-    assert!(num("map_agreement") >= 0.95, "{s}");
+    // The map agrees with the true room on the cells both call known.
+    assert!(num("map_agreement") >= AGREEMENT_MIN, "{s}");
     // The cleaning plan covers the mapped floor.
     assert!(num("coverage") >= 0.99, "{s}");
     assert!(num("return_path_m") > 0.0, "{s}");
@@ -78,17 +89,16 @@ fn demo_maps_the_room_from_disparity_stepped_kinect_scans() {
     let (_, s) = run_demo(dir.path(), &["--disparity-steps"]);
     let num = |k: &str| num(&s, k);
     assert_eq!(s["disparity_steps"], serde_json::Value::Bool(true), "{s}");
-    // Seeds 1-5 give 0.09-0.19 m and 95.3-97.0 %.
-    assert!(num("slam_ate_rmse_m") < 0.25, "{s}");
-    assert!(num("map_agreement") >= 0.95, "{s}");
+    assert!(num("slam_ate_rmse_m") <= STEPS_RMSE_MAX_M, "{s}");
+    assert!(num("map_agreement") >= STEPS_AGREEMENT_MIN, "{s}");
 }
 
-/// Issue #6 on seeds 1-5 (the README's demo rows): every seed's map agrees
-/// with the true room on >= 95 % of the cells both call known. About 30 s:
+/// Seeds 1–5 both ways (BENCHMARKS.md's demo table): every seed inside the
+/// stated range. About a minute:
 /// `cargo test --release -p sweeper --test demo_cli -- --ignored --nocapture`.
 #[test]
 #[ignore]
-fn demo_seeds_1_to_5_map_the_room_within_95_percent() {
+fn demo_seeds_1_to_5_stay_in_the_stated_range() {
     for steps in [false, true] {
         for seed in 1..=5 {
             let dir = tempfile::tempdir().unwrap();
@@ -108,8 +118,13 @@ fn demo_seeds_1_to_5_map_the_room_within_95_percent() {
                 100.0 * num("map_false_free"),
                 num("slam_cpu_s")
             );
-            assert!(num("map_agreement") >= 0.95, "seed {seed}: {s}");
-            assert!(num("slam_ate_rmse_m") < 0.25, "seed {seed}: {s}");
+            let (rmse, agreement) = if steps {
+                (STEPS_RMSE_MAX_M, STEPS_AGREEMENT_MIN)
+            } else {
+                (RMSE_MAX_M, AGREEMENT_MIN)
+            };
+            assert!(num("map_agreement") >= agreement, "seed {seed}: {s}");
+            assert!(num("slam_ate_rmse_m") <= rmse, "seed {seed}: {s}");
         }
     }
 }

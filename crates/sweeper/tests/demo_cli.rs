@@ -58,18 +58,18 @@ fn demo_maps_the_room_and_plans_its_cleaning() {
     // Issue #6: the map agrees with the true room on >= 95 % of the cells
     // both call known (seed 1, the default).
     assert!(num("map_agreement") >= 0.95, "{s}");
-    // BENCHMARKS.md, The demo: agreement is over the 27 550 cells both maps
+    // BENCHMARKS.md, The demo: agreement is over the 26 791 cells both maps
     // call known at seed 1 (± 3 %): a sparser map would score higher on
     // fewer cells. And the lap it maps: 4 124 Kinect scans over 137.4 s
     // simulated and 32.8 m driven.
     let compared = num("map_cells_compared");
     assert!(
-        (compared - 27_550.0).abs() <= 0.03 * 27_550.0,
-        "{compared} cells compared, BENCHMARKS.md says 27 550: {s}"
+        (compared - 26_791.0).abs() <= 0.03 * 26_791.0,
+        "{compared} cells compared, BENCHMARKS.md says 26 791: {s}"
     );
     assert_eq!(s["scans"].as_u64(), Some(4124), "{s}");
     assert!((num("simulated_s") - 137.4).abs() <= 0.05, "{s}");
-    assert!((num("driven_m") - 32.8).abs() <= 0.05, "{s}");
+    assert!((num("lap_driven_m") - 32.8).abs() <= 0.05, "{s}");
     // The cleaning plan covers the mapped floor.
     assert!(num("coverage") >= 0.99, "{s}");
     assert!(num("return_path_m") > 0.0, "{s}");

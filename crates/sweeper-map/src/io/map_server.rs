@@ -319,6 +319,36 @@ mod tests {
         assert_eq!(g.cells(), &[CellState::Free, CellState::Occupied]);
     }
 
+    /// Colour and 16-bit images take the general path (not the 8-bit grey
+    /// lookup table): their grid rows must be flipped the same way, grid row
+    /// 0 being the bottom image row.
+    #[test]
+    fn colour_and_16_bit_images_flip_rows_like_grey_ones() {
+        // Top image row black (occupied), bottom row white (free).
+        let rgb = Raster {
+            width: 1,
+            height: 2,
+            channels: 3,
+            max_value: 255,
+            samples: Samples::U8(vec![0, 0, 0, 255, 255, 255]),
+        };
+        let wide = Raster {
+            width: 1,
+            height: 2,
+            channels: 1,
+            max_value: 65535,
+            samples: Samples::U16(vec![0, 65535]),
+        };
+        for r in [rgb, wide] {
+            let g = grid_from_raster(&meta(MapMode::Trinary, false), &r).unwrap();
+            assert_eq!(g.get(GridCell { col: 0, row: 0 }), Some(CellState::Free));
+            assert_eq!(
+                g.get(GridCell { col: 0, row: 1 }),
+                Some(CellState::Occupied)
+            );
+        }
+    }
+
     #[test]
     fn alpha_and_colour_as_map_server() {
         // RGBA: trinary averages alpha in; a fully transparent white pixel has

@@ -80,7 +80,7 @@ fn demo_maps_the_room_and_plans_its_cleaning() {
     );
     assert_eq!(s["scans"].as_u64(), Some(4124), "{s}");
     assert!((num("simulated_s") - 137.4).abs() <= 0.05, "{s}");
-    assert!((num("driven_m") - 32.8).abs() <= 0.05, "{s}");
+    assert!((num("lap_driven_m") - 32.8).abs() <= 0.05, "{s}");
     // The cleaning plan covers the mapped floor.
     assert!(num("coverage") >= 0.99, "{s}");
     assert!(num("return_path_m") > 0.0, "{s}");

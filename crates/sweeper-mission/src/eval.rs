@@ -198,6 +198,78 @@ fn centre_within(world: &World, hit: impl Fn(i64, i64) -> bool, p: Pose2, radius
     false
 }
 
+/// What a run really cleaned, per cell of the true world.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ExecutedCoverage {
+    /// Share of the scored floor the tool passed over at least once.
+    pub coverage: f64,
+    /// Share of the covered scored floor passed over twice or more.
+    pub repeat_fraction: f64,
+    /// Cells scored: the true world's coverable floor (issue 15 item 6:
+    /// free cells within the tool radius of a reachable, collision-free
+    /// robot centre) that the robot's map knows.
+    pub scored: Vec<bool>,
+    /// Tool passes per cell (grid order of the true world).
+    pub passes: Vec<u16>,
+}
+
+/// Scores the true trajectory `truth` (its first pose is where the run
+/// started) on the true world: the tool discs over the world's coverable
+/// floor, counted only where the robot's `map` is known (free or
+/// occupied). Floor the robot never mapped (a corridor behind a door, say)
+/// was not its job; everything it mapped, or should have, is scored —
+/// including the floor the hidden obstacles' surroundings leave coverable.
+pub fn executed_coverage(
+    world: &World,
+    map: &OccupancyGrid,
+    truth: &[(f64, Pose2)],
+    robot_radius_m: f64,
+    tool_radius_m: f64,
+) -> Result<ExecutedCoverage, sweeper_cover::CoverError> {
+    let grid = world.grid();
+    let cfg = sweeper_cover::CoverConfig {
+        robot_radius_m,
+        tool_radius_m,
+        ..sweeper_cover::CoverConfig::default()
+    };
+    let start = truth.first().map(|p| p.1).unwrap_or_default();
+    let space = sweeper_cover::cspace::build_space(
+        grid,
+        &cfg,
+        Some(grid.world_to_grid_f(start.x, start.y)),
+    )?;
+    let pts: Vec<(f64, f64)> = truth
+        .iter()
+        .map(|(_, p)| grid.world_to_grid_f(p.x, p.y))
+        .collect();
+    let (w, h) = (grid.width(), grid.height());
+    let passes = sweeper_cover::metrics::sweep_passes(&pts, space.tool_radius_cells, w, h);
+    let scored: Vec<bool> = (0..w * h)
+        .map(|i| {
+            let (x, y) = world.cell_center(i % w, i / w);
+            space.coverable.data[i]
+                && map
+                    .world_to_cell(x, y)
+                    .and_then(|c| map.get(c))
+                    .is_some_and(|s| s != CellState::Unknown)
+        })
+        .collect();
+    let (mut n, mut covered, mut repeated) = (0usize, 0usize, 0usize);
+    for (i, &s) in scored.iter().enumerate() {
+        if s {
+            n += 1;
+            covered += usize::from(passes[i] > 0);
+            repeated += usize::from(passes[i] > 1);
+        }
+    }
+    Ok(ExecutedCoverage {
+        coverage: covered as f64 / n.max(1) as f64,
+        repeat_fraction: repeated as f64 / covered.max(1) as f64,
+        scored,
+        passes,
+    })
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -302,6 +374,49 @@ mod tests {
         let truth = [at(1.0), at(1.6), at(1.66), at(1.7), at(1.0)];
         // Within 0.2 m of the centre (1.85, 1.95) from x ≈ 1.656 on.
         assert_eq!(collisions(&w, &truth, 0.2), 2);
+    }
+
+    #[test]
+    fn executed_coverage_scores_only_the_mapped_coverable_floor() {
+        let w = room();
+        // The robot knows only the left half of the room.
+        let mut map = w.grid().clone();
+        for r in 0..40 {
+            for c in 20..40 {
+                map.set(sweeper_map::GridCell { col: c, row: r }, CellState::Unknown);
+            }
+        }
+        // Lanes 0.4 m apart through the left half (x in [0.3, 1.7]).
+        let mut truth = Vec::new();
+        for (k, y) in [0.3, 0.7, 1.1, 1.5, 1.9, 2.3, 2.7, 3.1, 3.5, 3.7]
+            .iter()
+            .enumerate()
+        {
+            let xs = [0.3, 1.7];
+            let (a, b) = if k % 2 == 0 {
+                (xs[0], xs[1])
+            } else {
+                (xs[1], xs[0])
+            };
+            for i in 0..=28 {
+                let x = a + (b - a) * i as f64 / 28.0;
+                truth.push((0.0, Pose2::new(x, *y, 0.0)));
+            }
+        }
+        let e = executed_coverage(&w, &map, &truth, 0.2, 0.2).unwrap();
+        // Nothing in the unknown half is scored.
+        for (i, &s) in e.scored.iter().enumerate() {
+            if i % 40 >= 20 {
+                assert!(!s);
+            }
+        }
+        // The known half's coverable floor is swept except the strip at
+        // x in [1.7 + 0.2, 2.0), next to the unknown half: 1 or 2 columns.
+        assert!(e.coverage > 0.85 && e.coverage < 1.0, "{}", e.coverage);
+        assert!(e.repeat_fraction > 0.0);
+        // The same run on a fully known map scores lower.
+        let all = executed_coverage(&w, w.grid(), &truth, 0.2, 0.2).unwrap();
+        assert!(all.coverage < 0.6, "{}", all.coverage);
     }
 
     #[test]

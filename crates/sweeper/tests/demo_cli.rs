@@ -1,5 +1,6 @@
-//! `sweeper demo` runs the whole job from the repository alone: simulate,
-//! map, plan coverage, plan the way back.
+//! `sweeper demo` runs the whole mission from the repository alone:
+//! simulate, map, the A* leg, hide obstacles, clean, come back; and refuses
+//! bad input with one line and nothing written.
 
 use std::path::{Path, PathBuf};
 use std::process::Command;
@@ -34,7 +35,7 @@ fn num(s: &serde_json::Value, k: &str) -> f64 {
 #[test]
 fn demo_maps_the_room_and_plans_its_cleaning() {
     let dir = tempfile::tempdir().unwrap();
-    let (out, s) = run_demo(dir.path(), &[]);
+    let (out, s) = run_demo(dir.path(), &["--no-clean"]);
     for f in [
         "run.clf",
         "truth.tum",
@@ -45,9 +46,16 @@ fn demo_maps_the_room_and_plans_its_cleaning() {
         "cover.png",
         "cover.csv",
         "summary.json",
+        "report.json",
+        "report.md",
+        "world.yaml",
+        "world.pgm",
+        "astar.png",
     ] {
         assert!(out.join(f).is_file(), "{f} missing");
     }
+    assert_eq!(s["status"], "not cleaned", "{s}");
+    assert!(s["coverage_executed"].is_null(), "{s}");
     let num = |k: &str| num(&s, k);
     // SLAM must beat raw odometry by far and agree with the true room.
     assert!(num("slam_ate_rmse_m") < 0.25, "{s}");
@@ -75,7 +83,7 @@ fn demo_maps_the_room_and_plans_its_cleaning() {
 #[test]
 fn demo_maps_the_room_from_disparity_stepped_kinect_scans() {
     let dir = tempfile::tempdir().unwrap();
-    let (_, s) = run_demo(dir.path(), &["--disparity-steps"]);
+    let (_, s) = run_demo(dir.path(), &["--disparity-steps", "--no-clean"]);
     let num = |k: &str| num(&s, k);
     assert_eq!(s["disparity_steps"], serde_json::Value::Bool(true), "{s}");
     // Seeds 1-5 give 0.09-0.19 m and 95.3-97.0 %.
@@ -93,7 +101,7 @@ fn demo_seeds_1_to_5_map_the_room_within_95_percent() {
         for seed in 1..=5 {
             let dir = tempfile::tempdir().unwrap();
             let seed_arg = seed.to_string();
-            let mut args = vec!["--seed", seed_arg.as_str()];
+            let mut args = vec!["--seed", seed_arg.as_str(), "--no-clean"];
             if steps {
                 args.push("--disparity-steps");
             }
@@ -114,25 +122,159 @@ fn demo_seeds_1_to_5_map_the_room_within_95_percent() {
     }
 }
 
-/// `demo --clean` executes the coverage plan with the robot's own software
-/// in the simulator. Its coverage targets are not met yet (issue 15), but
-/// what it already promises is checked: the run ends with a stated status,
-/// writes the cleaning trajectories, and the true robot never comes within
-/// its radius of a true obstacle cell centre.
+/// The default mission: the A* leg, three hidden obstacles plus two low
+/// ones, the cleaning run. Its coverage targets are not met yet (issue 15),
+/// but what it promises is checked, from the files alone: every file is
+/// there; the report has every key; the run ends with a stated status; the
+/// true robot never comes within its radius of a true obstacle cell centre
+/// (re-scored here with the testkit oracle on `world.yaml`); the hidden
+/// obstacles are in `world.yaml` and not in the mapping world.
 #[test]
-fn demo_clean_never_collides_and_ends_with_a_status() {
+fn demo_mission_hides_obstacles_cleans_and_never_collides() {
     let dir = tempfile::tempdir().unwrap();
-    let (out, s) = run_demo(dir.path(), &["--clean"]);
-    for f in ["clean_truth.tum", "clean_estimate.tum", "report.json"] {
+    let (out, s) = run_demo(dir.path(), &["--low-obstacles"]);
+    for f in [
+        "clean_truth.tum",
+        "clean_estimate.tum",
+        "astar_truth.tum",
+        "report.json",
+        "report.md",
+        "world.yaml",
+        "cleaned.png",
+        "astar.png",
+        "cover.png",
+        "slam.png",
+    ] {
         assert!(out.join(f).is_file(), "{f} missing");
     }
-    assert_eq!(s["collisions"].as_u64(), Some(0), "{s}");
+    for k in [
+        "robot_radius_m",
+        "tool_radius_m",
+        "map_cell_agreement",
+        "slam_ate_rmse_m",
+        "astar_length_m",
+        "astar_ms",
+        "coverage_planned",
+        "coverage_executed",
+        "repeat_fraction",
+        "driven_m",
+        "cleaning_time_s",
+        "collisions",
+        "bumps",
+        "localisation_rmse_m",
+        "localisation_max_error_m",
+        "cross_track_rmse_m",
+    ] {
+        assert!(s[k].is_number(), "{k} missing or not a number in {s}");
+    }
+    for stage in ["mapping_lap", "slam", "astar_leg", "planning", "cleaning"] {
+        assert!(s["cpu_s"][stage].is_number(), "cpu_s.{stage} in {s}");
+    }
     let status = s["status"].as_str().unwrap_or_default();
     assert!(
-        !status.is_empty() && status != "not cleaned",
+        status == "complete" || status.starts_with("partly done: "),
         "status {status:?}"
     );
+    assert_eq!(s["collisions"].as_u64(), Some(0), "{s}");
+    // The thesis's leg: at least the straight line between its pixels.
+    let straight = 100.0 * 2f64.sqrt() * 0.05;
+    assert!(num(&s, "astar_length_m") >= straight - 1e-6, "{s}");
     let covered = num(&s, "coverage_executed");
     assert!((0.0..=1.0).contains(&covered), "{s}");
     assert!(num(&s, "cleaning_time_s") > 0.0, "{s}");
+    let hidden = s["hidden_obstacles"]
+        .as_array()
+        .cloned()
+        .unwrap_or_default();
+    let low = hidden.iter().filter(|o| o["kind"] == "low").count();
+    assert_eq!((hidden.len() - low, low), (3, 2), "{s}");
+
+    // Re-scored from the files: the true robot, every 10th control step,
+    // against every blocked cell of world.yaml (hidden obstacles included).
+    let world = sweeper_map::io::read_map_server(&out.join("world.yaml")).unwrap();
+    let grid = sweeper_testkit::oracle::Grid {
+        width: world.width(),
+        height: world.height(),
+        resolution_m: world.resolution_m(),
+        origin: (world.origin().x, world.origin().y),
+    };
+    let blocked: Vec<bool> = world
+        .cells()
+        .iter()
+        .map(|c| *c != sweeper_map::CellState::Free)
+        .collect();
+    let truth = sweeper_log::tum::read_tum(&out.join("clean_truth.tum")).unwrap();
+    let poses: Vec<(f64, f64)> = truth.iter().step_by(10).map(|p| (p.1.x, p.1.y)).collect();
+    let r = num(&s, "robot_radius_m");
+    let hits = sweeper_testkit::oracle::collision::colliding_poses(&grid, &blocked, &poses, r);
+    assert!(
+        hits.is_empty(),
+        "{} poses collide, first {:?}",
+        hits.len(),
+        hits.first()
+    );
+    // Each hidden obstacle's centre is blocked in world.yaml.
+    for o in &hidden {
+        let (x, y) = (num(o, "x_m"), num(o, "y_m"));
+        let i = grid
+            .cell_of(x, y)
+            .expect("hidden obstacle inside the world");
+        assert!(
+            blocked[i],
+            "hidden obstacle at ({x}, {y}) is not in world.yaml"
+        );
+    }
+}
+
+/// Runs `sweeper demo ARGS -o DIR/out` expecting a refusal: exit code 2,
+/// one `error:` line containing `want`, and no output folder.
+fn assert_refused(args: &[&str], want: &str) {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("out");
+    let res = Command::new(env!("CARGO_BIN_EXE_sweeper"))
+        .arg("demo")
+        .args(args)
+        .arg("-o")
+        .arg(&out)
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&res.stderr);
+    assert_eq!(res.status.code(), Some(2), "{args:?}: {err}");
+    assert_eq!(err.lines().count(), 1, "{args:?}: {err}");
+    assert!(
+        err.starts_with("error: ") && err.contains(want),
+        "{args:?}: {err}"
+    );
+    assert!(!out.exists(), "{args:?} wrote {}", out.display());
+}
+
+#[test]
+fn demo_refuses_bad_worlds_and_goals_with_one_line_and_no_output() {
+    let dir = tempfile::tempdir().unwrap();
+    // A world file that cannot be read, or is not a map.
+    let missing = dir.path().join("missing.yaml");
+    assert_refused(&["--world", missing.to_str().unwrap()], "missing.yaml");
+    let garbage = dir.path().join("garbage.png");
+    std::fs::write(&garbage, b"not a png").unwrap();
+    assert_refused(&["--world", garbage.to_str().unwrap()], "garbage.png");
+    // A world with no room for the robot: a 0.25 m wide corridor.
+    let narrow = dir.path().join("narrow.pgm");
+    let (w, h) = (40usize, 20usize);
+    let mut pgm = format!("P5\n{w} {h}\n255\n").into_bytes();
+    for r in 0..h {
+        for c in 0..w {
+            let free = (1..w - 1).contains(&c) && (8..13).contains(&r);
+            pgm.push(if free { 254 } else { 0 });
+        }
+    }
+    std::fs::write(&narrow, pgm).unwrap();
+    assert_refused(
+        &["--world", narrow.to_str().unwrap()],
+        "no room for the robot",
+    );
+    // A goal inside a wall (the conference room's corner) or off the world.
+    assert_refused(&["--goal", "0.02,0.02"], "inside a wall");
+    assert_refused(&["--goal", "-40,3"], "inside a wall");
+    // An unknown built-in world.
+    assert_refused(&["--world", "atlantis"], "atlantis");
 }

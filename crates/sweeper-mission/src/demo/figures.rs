@@ -7,9 +7,6 @@
 
 use super::DemoRun;
 use crate::MissionError;
-use sweeper_cover::cspace::build_space;
-use sweeper_cover::metrics::sweep_passes;
-use sweeper_cover::CoverConfig;
 use sweeper_map::render::{colors, Picture, Rgb};
 use sweeper_map::CellState;
 use sweeper_sim::worlds::HiddenKind;
@@ -78,7 +75,7 @@ impl DemoRun {
         let mut pic = Picture::from_grid(&bin, scale)?;
         let leg = &self.astar;
         let driven: Vec<(f64, f64)> = leg.truth.iter().map(|p| (p.1.x, p.1.y)).collect();
-        pic.polyline(&driven, colors::TRUTH, 2.0);
+        pic.polyline(&driven, colors::TRANSIT, 2.0);
         pic.polyline(&leg.path, colors::PATH, 2.0);
         let m = 4.0f32.max(scale as f32 * 3.0);
         for (cell, color) in [(leg.from, colors::START), (leg.to, colors::GOAL)] {
@@ -89,7 +86,7 @@ impl DemoRun {
             &mut pic,
             &[
                 (colors::PATH, "A STAR PATH"),
-                (colors::TRUTH, "driven true path"),
+                (colors::TRANSIT, "driven true path"),
                 (colors::START, "start"),
                 (colors::GOAL, "goal"),
             ],
@@ -130,29 +127,16 @@ impl DemoRun {
     }
 
     /// What was cleaned, on the true world with the hidden obstacles: the
-    /// tool's passes per cell (light to dark blue: 1, 2, 3+), coverable
-    /// floor never passed in red, hidden obstacles outlined. None without a
+    /// tool's passes per cell (light to dark blue: 1, 2, 3+), scored floor
+    /// never passed in red ([`crate::eval::executed_coverage`]), hidden
+    /// obstacles outlined. None without a
     /// cleaning run.
     pub fn cleaned_picture(&self) -> Result<Option<Picture>, MissionError> {
-        let Some(clean) = &self.clean else {
+        let Some(executed) = &self.executed else {
             return Ok(None);
         };
-        let world = &self.hidden.world;
-        let grid = world.grid();
-        let r = self.robot_radius_m;
-        let cfg = CoverConfig {
-            robot_radius_m: r,
-            tool_radius_m: r,
-            ..CoverConfig::default()
-        };
-        let start = clean.truth.first().map(|p| p.1).unwrap_or_default();
-        let space = build_space(grid, &cfg, Some(grid.world_to_grid_f(start.x, start.y)))?;
-        let pts: Vec<(f64, f64)> = clean
-            .truth
-            .iter()
-            .map(|(_, p)| grid.world_to_grid_f(p.x, p.y))
-            .collect();
-        let passes = sweep_passes(&pts, space.tool_radius_cells, grid.width(), grid.height());
+        let grid = self.hidden.world.grid();
+        let passes = &executed.passes;
         let scale = Picture::fit_scale(grid, TARGET_PX);
         let mut pic = Picture::from_grid(grid, scale)?;
         let shades: [Rgb; 3] = [[170, 210, 255], [80, 150, 235], [20, 70, 170]];
@@ -174,7 +158,7 @@ impl DemoRun {
         }
         pic.tint_cells(
             grid,
-            |i| space.coverable.data[i] && passes[i] == 0,
+            |i| executed.scored[i] && passes[i] == 0,
             colors::UNCOVERED,
             1.0,
         );

@@ -26,8 +26,8 @@ pub mod world_setup;
 
 use crate::clean::{execute, CleanConfig, CleanRun};
 use crate::eval::{
-    colliding_samples, collisions, contacts, map_agreement, trajectory_error, MapAgreement,
-    TrajectoryError,
+    colliding_samples, collisions, contacts, executed_coverage, map_agreement, trajectory_error,
+    ExecutedCoverage, MapAgreement, TrajectoryError,
 };
 use crate::MissionError;
 use point_to_point::{drive_leg, plan_leg, AstarLeg, DriveConfig};
@@ -181,6 +181,9 @@ pub struct DemoRun {
     /// Contacts with the low hidden objects, which only the bumper finds
     /// ([`crate::eval::contacts`], within [`BUMP_TOUCH_M`]).
     pub bumps: usize,
+    /// What the cleaning run really cleaned on the true world's mapped
+    /// floor ([`crate::eval::executed_coverage`]).
+    pub executed: Option<ExecutedCoverage>,
     /// The robot's body radius the run is scored with, m.
     pub robot_radius_m: f64,
 }
@@ -293,7 +296,9 @@ pub fn run(
     let last_true = lap.truth.last().map(|t| t.1).unwrap_or_default();
     let last_estimate = estimate.last().map(|p| p.1).unwrap_or_default();
     progress(Stage::AstarLeg, 0, 1);
-    let mut astar = plan_leg(&map, radius_plan_m, cfg.astar_goal)?;
+    // A leg that cannot be planned on this map is reported, not fatal.
+    let mut astar = plan_leg(&map, radius_plan_m, cfg.astar_goal)
+        .unwrap_or_else(|e| AstarLeg::not_planned(e.to_string()));
     let (clean_start_true, clean_start_estimate) = if cfg.clean {
         let leg_sim = SimConfig {
             seed: cfg.seed.wrapping_add(2),
@@ -400,6 +405,10 @@ pub fn run(
         r,
         BUMP_TOUCH_M,
     );
+    let executed = match &clean {
+        Some(c) => Some(executed_coverage(&hidden.world, &map, &c.truth, r, r)?),
+        None => None,
+    };
 
     Ok(DemoRun {
         lap,
@@ -418,6 +427,7 @@ pub fn run(
         clean,
         collisions,
         bumps,
+        executed,
         robot_radius_m: r,
     })
 }

@@ -6,8 +6,9 @@
 //!
 //! The saved map is map_server's trinary PGM (254 free, 205 unknown, 0
 //! occupied), so "> 250" keeps exactly the cells the map calls free. A
-//! pixel that is blocked on this map (or outside it) is replaced by the
-//! nearest free cell of the inflated map.
+//! pixel that is blocked on this map (or outside it, or in a pocket apart
+//! from the main free space) is replaced by the nearest free cell of the
+//! inflated map's largest free region.
 
 use crate::MissionError;
 use std::time::Instant;
@@ -47,6 +48,25 @@ pub struct AstarLeg {
     pub end_error_m: f64,
 }
 
+impl AstarLeg {
+    /// A leg that could not be planned, and why.
+    pub fn not_planned(reason: String) -> AstarLeg {
+        AstarLeg {
+            from_px: THESIS_FROM_PX,
+            to_px: THESIS_TO_PX,
+            from: GridCell { col: 0, row: 0 },
+            to: GridCell { col: 0, row: 0 },
+            path: Vec::new(),
+            length_m: 0.0,
+            astar_ms: 0.0,
+            truth: Vec::new(),
+            estimate: Vec::new(),
+            status: format!("not planned: {reason}"),
+            end_error_m: 0.0,
+        }
+    }
+}
+
 /// The saved map as the thesis reads it back: free where the saved pixel
 /// is > 250, else occupied.
 pub fn binarized(map: &OccupancyGrid) -> OccupancyGrid {
@@ -80,10 +100,33 @@ pub fn plan_leg(
         },
     )?;
     let mut planner = GridPlanner::from_costmap(&costmap, PlannerConfig::default())?;
-    let reach = (map.width().max(map.height()) * 2) as f64;
+    // Both ends go to the largest free region of the inflated map (where
+    // the robot is; a pixel may fall into a pocket of its own).
+    let (w, h) = (map.width(), map.height());
+    let cells = || {
+        (0..w * h).map(|i| GridCell {
+            col: i % w,
+            row: i / w,
+        })
+    };
+    let mut sizes: std::collections::HashMap<u32, usize> = std::collections::HashMap::new();
+    for c in cells() {
+        if let Some(l) = planner.component(c) {
+            *sizes.entry(l).or_insert(0) += 1;
+        }
+    }
+    let main = sizes
+        .iter()
+        .max_by_key(|&(l, n)| (*n, std::cmp::Reverse(*l)))
+        .map(|(&l, _)| l);
     let snap = |cell: (i64, i64), what: &'static str| {
-        planner
-            .nearest_passable(cell.0, cell.1, reach)
+        let d2 = |c: &GridCell| {
+            let (dx, dy) = (c.col as i64 - cell.0, c.row as i64 - cell.1);
+            dx * dx + dy * dy
+        };
+        cells()
+            .filter(|c| main.is_some() && planner.component(*c) == main)
+            .min_by_key(|c| (d2(c), c.row, c.col))
             .ok_or(MissionError::NoFreeCell {
                 what,
                 x: cell.0 as f64,
@@ -179,7 +222,6 @@ pub fn drive_leg(
         })
         .collect();
     let (Some(&first), Some(&last)) = (poses.first(), poses.last()) else {
-        leg.status = "empty path".into();
         return Ok(());
     };
     let mut status = NavStatus::Reached;

@@ -163,10 +163,9 @@ pub fn place_hidden(
             // for the robot is still reachable, and so is every keep-clear point.
             let free_after = clearance_mask(&next, r);
             let sealed = (0..w * h).any(|i| reach[i] && free_after[i] && !after[i]);
-            let points_ok = keep_clear.iter().all(|p| {
-                let (c, rr) = next.cell_of(p.0, p.1);
-                next.grid().contains(c, rr) && after[rr as usize * w + c as usize]
-            });
+            let points_ok = keep_clear
+                .iter()
+                .all(|&p| reachable(&next, r, p).is_some_and(|m| m == after));
             if sealed || !points_ok {
                 continue;
             }
@@ -203,12 +202,26 @@ fn reachable(world: &World, radius_m: f64, start: (f64, f64)) -> Option<Vec<bool
     let (w, h) = (world.width(), world.height());
     let mask = clearance_mask(world, radius_m);
     let labels = label_components(w, h, &mask, true, Connectivity::Four).labels;
-    let (c, r) = world.cell_of(start.0, start.1);
-    if !world.grid().contains(c, r) {
-        return None;
+    // The robot may stand free while its cell's centre is not (closer than
+    // half a cell to an obstacle): take the nearest free cell centre within
+    // a cell and a half.
+    let (gx, gy) = world.grid().world_to_grid_f(start.0, start.1);
+    let (c0, r0) = (gx.floor() as i64, gy.floor() as i64);
+    let mut best: Option<(f64, u32)> = None;
+    for r in r0 - 2..=r0 + 2 {
+        for c in c0 - 2..=c0 + 2 {
+            if !world.grid().contains(c, r) {
+                continue;
+            }
+            let l = labels[r as usize * w + c as usize];
+            let d = (c as f64 + 0.5 - gx).hypot(r as f64 + 0.5 - gy);
+            if l != 0 && d <= 1.5 && best.is_none_or(|b| d < b.0) {
+                best = Some((d, l));
+            }
+        }
     }
-    let l = labels[r as usize * w + c as usize];
-    (l != 0).then(|| labels.iter().map(|&x| x == l).collect())
+    let (_, l) = best?;
+    Some(labels.iter().map(|&x| x == l).collect())
 }
 
 /// A random obstacle of the kind centred on cell `at`.

@@ -58,7 +58,8 @@ pub struct DemoArgs {
     #[arg(long)]
     no_clean: bool,
     /// Map with every N-th Kinect frame (1: all of them; the filter updates
-    /// only after 0.5 m / 0.436 rad of travel, so more frames cost little).
+    /// only after `linearUpdate` / `angularUpdate` of travel, so more frames
+    /// cost little).
     #[arg(long, default_value_t = 1)]
     slam_every: usize,
     /// Extra clearance (m) added to the robot radius when planning on the
@@ -70,8 +71,8 @@ pub struct DemoArgs {
     #[arg(long)]
     disparity_steps: bool,
     /// Extra SLAM parameter (`name=value`, GMapping or loop-closure names, as
-    /// `sweeper slam --param`); repeatable, applied after the TurtleBot
-    /// Kinect profile's own.
+    /// `sweeper slam --param`); repeatable, applied after the defaults are
+    /// adapted to the Kinect's scans.
     #[arg(long = "param", value_name = "KEY=VALUE")]
     params: Vec<String>,
     /// Kept for earlier scripts: cleaning is on by default now.
@@ -112,8 +113,10 @@ pub fn run(a: DemoArgs) -> anyhow::Result<()> {
     cfg.hidden.count = a.hidden_obstacles;
     cfg.hidden.low_count = a.low_obstacles.unwrap_or(0);
     for p in &a.params {
-        cfg.slam.set_pair(p)?;
+        // Refuse a bad pair now rather than after the lap is simulated.
+        sweeper_slam::SlamConfig::default().set_pair(p)?;
     }
+    cfg.slam_params = a.params.clone();
     let radius = cfg.robot.body_radius_m;
     if a.worlds.is_none() {
         let world = true_world(&a.world, radius).with_context(|| a.world.clone())?;

@@ -4,7 +4,8 @@
 //! coverage is guarded at what the robot reaches today
 //! ([`MEAN_COVERAGE_FLOOR`]) on the way to the 0.95.
 //!
-//! The worlds are small (8 m × 8 m: a corridor and two to four rooms) so
+//! The worlds are the smallest the generator makes (6 m × 7.5 m: a
+//! corridor and two to four rooms) so
 //! the 20 missions fit in CI; they run on two threads.
 //! `cargo test --release -p sweeper-mission --test random_missions -- --nocapture`
 //! prints one row per mission.
@@ -33,8 +34,8 @@ struct Row {
 
 fn mission(seed: u64) -> Row {
     let cfg = RandomWorldConfig {
-        width_m: 8.0,
-        height_m: 8.0,
+        width_m: 6.0,
+        height_m: 7.5,
         ..RandomWorldConfig::default()
     };
     let world = random_indoor(&cfg, seed).unwrap();
@@ -42,7 +43,9 @@ fn mission(seed: u64) -> Row {
         seed,
         ..DemoConfig::default()
     };
+    let t = std::time::Instant::now();
     let r = run(&world, &demo, |_, _, _| {}).unwrap_or_else(|e| panic!("seed {seed}: {e}"));
+    eprintln!("random-{seed}: {:.1} s wall", t.elapsed().as_secs_f64());
     let clean = r.clean.as_ref().expect("the mission cleans");
     Row {
         seed,

@@ -52,7 +52,7 @@ pub struct DemoArgs {
     low_obstacles: Option<usize>,
     /// Goal of the A* leg in the world frame, `X,Y` metres (default: the
     /// thesis's pixel (200, 150) of the saved map). Must be free.
-    #[arg(long, value_name = "X,Y", value_parser = parse_xy)]
+    #[arg(long, value_name = "X,Y", value_parser = parse_xy, allow_hyphen_values = true)]
     goal: Option<(f64, f64)>,
     /// Map and plan only: no A* drive, no cleaning run.
     #[arg(long)]

@@ -6,10 +6,13 @@
 //! The plan is cut into pieces: cleaning pieces (lanes, links between lanes,
 //! the edge pass, sweep-up detours) are followed as given at the lane
 //! speed; transit pieces are driven with the navigator's own planner. A
-//! cleaning piece an unmapped obstacle blocks ends partly done; the robot
-//! drives around to the next piece, and the blocked pieces are tried again
-//! at the end (ipa_coverage_planning's "revisit areas"). Then the robot
-//! goes back to where mapping started.
+//! cleaning piece an unmapped obstacle blocks is cleaned up to it; the
+//! robot drives round to rejoin the piece [`CleanConfig::skip_m`] further
+//! on, and the skipped stretches are tried again at the end
+//! (ipa_coverage_planning's "revisit areas"), where a stretch the robot's
+//! own costmap shows no way to counts as unreachable rather than left.
+//! Then the robot goes back to where mapping started. Every piece tried is
+//! logged ([`PieceRecord`]) with how it ended.
 //!
 //! The loop runs at the controller's 20 Hz of simulated time; the Kinect's
 //! scans arrive with the simulator's steps at their own 30 Hz.
@@ -44,8 +47,10 @@ pub struct CleanConfig {
     /// diameter, the least that gets the body past a chair leg or a box
     /// corner.
     pub skip_m: f64,
-    /// Most rejoins per piece. Default 8 (a 7 m lane behind one obstacle
-    /// needs one; more means something blocks most of it).
+    /// Most rejoins per piece. Default 0 (off: a blocked piece's rest, from
+    /// where it stopped, waits for the revisit): with 2 the default demo
+    /// with hidden obstacles ran up thousands of bumper contacts, which is
+    /// not yet understood.
     pub max_rejoins: usize,
 }
 
@@ -58,7 +63,7 @@ impl Default for CleanConfig {
             rejoin_m: 0.3,
             piece_slack_s: 30.0,
             skip_m: 0.5,
-            max_rejoins: 8,
+            max_rejoins: 0,
         }
     }
 }
@@ -287,7 +292,13 @@ impl Loop<'_> {
     }
 
     /// The record of a piece that just ended.
-    fn record(&self, index: usize, piece: &Piece, revisit: bool, r: (NavStatus, bool)) -> PieceRecord {
+    fn record(
+        &self,
+        index: usize,
+        piece: &Piece,
+        revisit: bool,
+        r: (NavStatus, bool),
+    ) -> PieceRecord {
         let (t, truth) = self.truth.last().copied().unwrap_or_default();
         let e = self.nav.pose();
         PieceRecord {
@@ -488,4 +499,28 @@ pub fn execute(
         truth: lp.truth,
         estimate: lp.estimate,
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_stretch_is_cut_at_arc_lengths_with_interpolated_ends() {
+        let lane = [
+            Pose2::new(0.0, 0.0, 0.0),
+            Pose2::new(1.0, 0.0, 0.0),
+            Pose2::new(1.0, 2.0, 1.5),
+        ];
+        let s = stretch(&lane, 0.5, 2.0);
+        assert_eq!(s.len(), 3, "{s:?}");
+        assert!(s[0].distance(&Pose2::new(0.5, 0.0, 0.0)) < 1e-12);
+        assert!(s[1].distance(&lane[1]) < 1e-12);
+        assert!(s[2].distance(&Pose2::new(1.0, 1.0, 0.0)) < 1e-12);
+        assert!((length_m(&s) - 1.5).abs() < 1e-12);
+        // The rest of the lane from 2.5 m on, and nothing past its end.
+        let rest = stretch(&lane, 2.5, length_m(&lane));
+        assert!((length_m(&rest) - 0.5).abs() < 1e-12, "{rest:?}");
+        assert!(stretch(&lane, 3.5, 4.0).len() < 2);
+    }
 }

@@ -42,6 +42,9 @@ enum Command {
     /// Score results: SLAM poses against relations, paths for coverage
     #[command(subcommand)]
     Eval(EvalCommand),
+    /// ROS 1 nodes: slam_gmapping's interface on a live roscore
+    #[command(subcommand)]
+    Ros(cmd::ros::RosCommand),
     /// The whole job on the built-in conference room: simulate, map, plan coverage, return
     Demo(cmd::demo::DemoArgs),
     /// Benchmarks against the named peers
@@ -74,6 +77,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Log(c) => cmd::log::run(c),
         Command::Eval(EvalCommand::Relations(a)) => cmd::eval_relations::run(a),
         Command::Eval(EvalCommand::Coverage(a)) => cmd::eval_coverage::run(a),
+        Command::Ros(c) => cmd::ros::run(c),
         Command::Demo(a) => cmd::demo::run(a),
         Command::Bench(BenchCommand::Scen(a)) => cmd::bench_scen::run(a),
     }

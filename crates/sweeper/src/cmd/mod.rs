@@ -16,5 +16,6 @@ pub mod map;
 pub mod plan;
 pub mod profile;
 pub mod progress;
+pub mod ros;
 pub mod sim;
 pub mod slam;

@@ -1,0 +1,8 @@
+<?xml version="1.0"?>
+<package format="2">
+  <name>geometry_msgs</name>
+  <version>0.0.0</version>
+  <description>Copies of the ROS 1 geometry_msgs definitions sweeper-ros uses (see ../README.md).</description>
+  <maintainer email="none@example.invalid">sweeper</maintainer>
+  <license>BSD</license>
+</package>

@@ -1,0 +1,229 @@
+//! Conversion between the generated ROS messages and sweeper's plain data
+//! types: stamps in seconds, [`LaserScan`], [`OccupancyGrid`], [`Pose2`]
+//! (a pose in the plane: rotation about z only, REP 103).
+
+use roslibrust::codegen::integral_types::Time;
+use sweeper_map::{CellState, OccupancyGrid, Pose2};
+use sweeper_sense::LaserScan;
+
+use crate::msgs::{geometry_msgs, nav_msgs, sensor_msgs, std_msgs};
+
+/// A ROS time in seconds.
+pub fn stamp_s(t: &Time) -> f64 {
+    f64::from(t.secs) + 1e-9 * f64::from(t.nsecs)
+}
+
+/// Seconds as a ROS time (rounded to the nanosecond; negative and
+/// out-of-range times clamp, as a ROS time cannot hold them).
+pub fn time(t_s: f64) -> Time {
+    let ns = (t_s.max(0.0) * 1e9).round().min(i32::MAX as f64 * 1e9) as i64;
+    Time {
+        secs: (ns / 1_000_000_000) as i32,
+        nsecs: (ns % 1_000_000_000) as i32,
+    }
+}
+
+pub fn header(frame_id: &str, t_s: f64) -> std_msgs::Header {
+    std_msgs::Header {
+        seq: 0,
+        stamp: time(t_s),
+        frame_id: frame_id.to_string(),
+    }
+}
+
+/// Heading about z of a quaternion (x, y, z, w).
+pub fn yaw_of(q: &geometry_msgs::Quaternion) -> f64 {
+    sweeper_log::msg::quaternion_yaw([q.x, q.y, q.z, q.w])
+}
+
+fn quaternion(yaw: f64) -> geometry_msgs::Quaternion {
+    let (s, c) = (yaw / 2.0).sin_cos();
+    geometry_msgs::Quaternion {
+        x: 0.0,
+        y: 0.0,
+        z: s,
+        w: c,
+    }
+}
+
+pub fn pose_msg(p: &Pose2) -> geometry_msgs::Pose {
+    geometry_msgs::Pose {
+        position: geometry_msgs::Point {
+            x: p.x,
+            y: p.y,
+            z: 0.0,
+        },
+        orientation: quaternion(p.yaw),
+    }
+}
+
+pub fn pose_of(p: &geometry_msgs::Pose) -> Pose2 {
+    Pose2::new(p.position.x, p.position.y, yaw_of(&p.orientation))
+}
+
+pub fn transform_of(t: &geometry_msgs::Transform) -> Pose2 {
+    Pose2::new(t.translation.x, t.translation.y, yaw_of(&t.rotation))
+}
+
+/// `child`'s pose `p` in `parent` as a stamped transform.
+pub fn transform_stamped(
+    parent: &str,
+    child: &str,
+    t_s: f64,
+    p: &Pose2,
+) -> geometry_msgs::TransformStamped {
+    geometry_msgs::TransformStamped {
+        header: header(parent, t_s),
+        child_frame_id: child.to_string(),
+        transform: geometry_msgs::Transform {
+            translation: geometry_msgs::Vector3 {
+                x: p.x,
+                y: p.y,
+                z: 0.0,
+            },
+            rotation: quaternion(p.yaw),
+        },
+    }
+}
+
+/// A `sensor_msgs/LaserScan` as sweeper's scan (ranges as sent; beams
+/// outside [range_min, range_max) count as no return downstream).
+pub fn scan_of(m: &sensor_msgs::LaserScan) -> LaserScan {
+    LaserScan {
+        angle_min: f64::from(m.angle_min),
+        angle_max: f64::from(m.angle_max),
+        angle_increment: f64::from(m.angle_increment),
+        range_min: f64::from(m.range_min),
+        range_max: f64::from(m.range_max),
+        ranges: m.ranges.clone(),
+    }
+}
+
+/// Sweeper's scan as a `sensor_msgs/LaserScan` in `frame_id`.
+pub fn scan_msg(
+    s: &LaserScan,
+    frame_id: &str,
+    t_s: f64,
+    scan_time_s: f32,
+) -> sensor_msgs::LaserScan {
+    sensor_msgs::LaserScan {
+        header: header(frame_id, t_s),
+        angle_min: s.angle_min as f32,
+        angle_max: s.angle_max as f32,
+        angle_increment: s.angle_increment as f32,
+        time_increment: 0.0,
+        scan_time: scan_time_s,
+        range_min: s.range_min as f32,
+        range_max: s.range_max as f32,
+        ranges: s.ranges.clone(),
+        intensities: Vec::new(),
+    }
+}
+
+/// The map as map_server and slam_gmapping publish it: row-major from the
+/// origin, 0 free, 100 occupied, -1 unknown.
+pub fn grid_msg(g: &OccupancyGrid, frame_id: &str, t_s: f64) -> nav_msgs::OccupancyGrid {
+    nav_msgs::OccupancyGrid {
+        header: header(frame_id, t_s),
+        info: map_info(g, t_s),
+        data: g
+            .cells()
+            .iter()
+            .map(|c| match c {
+                CellState::Free => 0,
+                CellState::Occupied => 100,
+                CellState::Unknown => -1,
+            })
+            .collect(),
+    }
+}
+
+/// `nav_msgs/MapMetaData` of a map.
+pub fn map_info(g: &OccupancyGrid, t_s: f64) -> nav_msgs::MapMetaData {
+    nav_msgs::MapMetaData {
+        map_load_time: time(t_s),
+        resolution: g.resolution_m() as f32,
+        width: g.width() as u32,
+        height: g.height() as u32,
+        origin: pose_msg(&g.origin()),
+    }
+}
+
+/// A received map as sweeper's grid: values ≥ `occupied_min` occupied,
+/// 0 ≤ v < `occupied_min` free, negative unknown (as map_server's trinary
+/// reading; `occupied_min` 65 is its `occupied_thresh` 0.65 in percent).
+pub fn grid_of(m: &nav_msgs::OccupancyGrid, occupied_min: i8) -> Result<OccupancyGrid, String> {
+    let cells = m
+        .data
+        .iter()
+        .map(|&v| {
+            if v < 0 {
+                CellState::Unknown
+            } else if v >= occupied_min {
+                CellState::Occupied
+            } else {
+                CellState::Free
+            }
+        })
+        .collect();
+    OccupancyGrid::from_cells(
+        m.info.width as usize,
+        m.info.height as usize,
+        f64::from(m.info.resolution),
+        pose_of(&m.info.origin),
+        cells,
+    )
+    .map_err(|e| format!("map {}x{}: {e}", m.info.width, m.info.height))
+}
+
+/// Poses in `frame_id` as a `nav_msgs/Path`, each stamped `t_s`.
+pub fn path_msg(poses: &[Pose2], frame_id: &str, t_s: f64) -> nav_msgs::Path {
+    nav_msgs::Path {
+        header: header(frame_id, t_s),
+        poses: poses
+            .iter()
+            .map(|p| geometry_msgs::PoseStamped {
+                header: header(frame_id, t_s),
+                pose: pose_msg(p),
+            })
+            .collect(),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn stamps_round_trip_to_the_nanosecond() {
+        for t in [0.0, 1.5, 1_700_000_000.123_456_789, 12.000_000_001] {
+            assert!((stamp_s(&time(t)) - t).abs() < 1e-6 * t.max(1.0), "{t}");
+        }
+        assert_eq!(
+            time(2.25),
+            Time {
+                secs: 2,
+                nsecs: 250_000_000
+            }
+        );
+    }
+
+    #[test]
+    fn poses_and_grids_survive_the_messages() {
+        let p = Pose2::new(1.0, -2.0, 3.0);
+        let q = pose_of(&pose_msg(&p));
+        assert!((q.x - p.x).abs() < 1e-12 && (q.yaw - p.yaw).abs() < 1e-12);
+        let cells = vec![
+            CellState::Free,
+            CellState::Occupied,
+            CellState::Unknown,
+            CellState::Free,
+        ];
+        let g = OccupancyGrid::from_cells(2, 2, 0.05, Pose2::new(-1.0, 2.0, 0.0), cells).unwrap();
+        let m = grid_msg(&g, "map", 3.0);
+        assert_eq!(m.data, vec![0, 100, -1, 0]);
+        let back = grid_of(&m, 65).unwrap();
+        assert_eq!(back.cells(), g.cells());
+        assert_eq!(back.origin(), g.origin());
+    }
+}

@@ -1,0 +1,164 @@
+//! Starting and stopping a node: the environment the ROS arguments stand
+//! for, connecting to the master (waiting while it is not up yet),
+//! checking that a topic is published with the type the node needs, and
+//! SIGINT/SIGTERM.
+
+use std::time::{Duration, Instant};
+
+use roslibrust::ros1::NodeHandle;
+use roslibrust::{GraphProvider, RosMessageType};
+
+use crate::args::NodeArgs;
+use crate::error::RosError;
+
+/// How often the master is tried again while it is not reachable.
+pub const MASTER_RETRY: Duration = Duration::from_secs(1);
+/// How often a waiting node says so again.
+pub const WAIT_REPORT: Duration = Duration::from_secs(10);
+
+/// Sets `ROS_IP` / `ROS_HOSTNAME` from `__ip:=` / `__hostname:=` (the
+/// client reads the environment). Call before any thread is started.
+pub fn apply_env(args: &NodeArgs) {
+    if let Some(ip) = &args.ip {
+        std::env::set_var("ROS_IP", ip);
+    }
+    if let Some(h) = &args.hostname {
+        std::env::set_var("ROS_HOSTNAME", h);
+    }
+}
+
+/// Forwards the ROS client's warnings and errors (a publisher refusing the
+/// connection, an md5sum mismatch) to stderr as `warning:` lines.
+struct StderrLog;
+
+impl log::Log for StderrLog {
+    fn enabled(&self, m: &log::Metadata<'_>) -> bool {
+        m.level() <= log::Level::Warn
+    }
+    fn log(&self, r: &log::Record<'_>) {
+        if self.enabled(r.metadata()) {
+            eprintln!("warning: ros: {}", r.args());
+        }
+    }
+    fn flush(&self) {}
+}
+
+static LOGGER: StderrLog = StderrLog;
+
+/// Installs the stderr forwarding of the client's warnings (once).
+pub fn init_logging() {
+    if log::set_logger(&LOGGER).is_ok() {
+        log::set_max_level(log::LevelFilter::Warn);
+    }
+}
+
+/// Connects to the master named by `args`, retrying every
+/// [`MASTER_RETRY`] while it is not reachable (saying so on stderr every
+/// [`WAIT_REPORT`]).
+pub async fn connect(args: &NodeArgs) -> Result<NodeHandle, RosError> {
+    let start = Instant::now();
+    let mut last_report: Option<Instant> = None;
+    loop {
+        match NodeHandle::new(&args.master_uri, &args.name).await {
+            Ok(nh) => {
+                if last_report.is_some() {
+                    eprintln!(
+                        "note: connected to the ROS master at {} after {:.0} s",
+                        args.master_uri,
+                        start.elapsed().as_secs_f64()
+                    );
+                }
+                return Ok(nh);
+            }
+            Err(e) => {
+                if last_report.is_none_or(|t| t.elapsed() >= WAIT_REPORT) {
+                    eprintln!(
+                        "note: waiting for the ROS master at {} ({e}); retrying every {} s",
+                        args.master_uri,
+                        MASTER_RETRY.as_secs()
+                    );
+                    last_report = Some(Instant::now());
+                }
+                tokio::time::sleep(MASTER_RETRY).await;
+            }
+        }
+    }
+}
+
+/// Fails when `topic` is known to the master with another type than `T`.
+pub async fn check_topic_type<T: RosMessageType>(
+    nh: &NodeHandle,
+    topic: &str,
+) -> Result<(), RosError> {
+    let topics = nh
+        .list_topics()
+        .await
+        .map_err(|e| RosError::middleware("listing topics", e))?;
+    let expected = T::DESCRIPTION.ros_type_name;
+    match topics.iter().find(|t| t.name == topic) {
+        Some(t) if t.type_name != expected && t.type_name != "*" => Err(RosError::TopicType {
+            topic: topic.to_string(),
+            found: t.type_name.clone(),
+            expected: expected.to_string(),
+        }),
+        _ => Ok(()),
+    }
+}
+
+/// The messages a subscriber's buffer overflowed by, when `e` says so
+/// (the client's error type is not exported, only its message).
+pub fn lagged_count(e: &impl std::fmt::Display) -> Option<u64> {
+    let s = e.to_string();
+    let rest = s.strip_prefix("you are too slow, ")?;
+    rest.split_whitespace().next()?.parse().ok()
+}
+
+/// Resolves when the process receives SIGINT or SIGTERM.
+pub async fn shutdown_signal() {
+    #[cfg(unix)]
+    {
+        use tokio::signal::unix::{signal, SignalKind};
+        match (
+            signal(SignalKind::interrupt()),
+            signal(SignalKind::terminate()),
+        ) {
+            (Ok(mut i), Ok(mut t)) => {
+                tokio::select! {
+                    _ = i.recv() => {}
+                    _ = t.recv() => {}
+                }
+            }
+            _ => {
+                let _ = tokio::signal::ctrl_c().await;
+            }
+        }
+    }
+    #[cfg(not(unix))]
+    {
+        let _ = tokio::signal::ctrl_c().await;
+    }
+}
+
+/// A multi-threaded runtime for the client (two workers: the node's I/O is
+/// light, the algorithms run on their own threads).
+pub fn runtime() -> Result<tokio::runtime::Runtime, RosError> {
+    tokio::runtime::Builder::new_multi_thread()
+        .worker_threads(2)
+        .enable_all()
+        .build()
+        .map_err(|e| RosError::middleware("starting the runtime", e))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_clients_overflow_message_gives_its_count() {
+        assert_eq!(
+            lagged_count(&"you are too slow, 12 messages were skipped"),
+            Some(12)
+        );
+        assert_eq!(lagged_count(&"serde_rosmsg Error: eof"), None);
+    }
+}

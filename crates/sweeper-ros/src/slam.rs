@@ -1,0 +1,755 @@
+//! `sweeper ros slam`: a drop-in for slam_gmapping (wiki.ros.org/gmapping)
+//! on sweeper's online SLAM ([`OnlineSlam`]).
+//!
+//! The interface is slam_gmapping's: scans on `scan`; odometry from tf
+//! (`~odom_frame` → `~base_frame`, and `~base_frame` → the scan's frame for
+//! the laser's mounting), or from `odom` (nav_msgs/Odometry) with
+//! `~odom_source:=topic`; the map on `map` (latched) and `map_metadata`
+//! every `~map_update_interval` seconds of scan time; `~map_frame` →
+//! `~odom_frame` on tf every `~transform_publish_period`; the map served as
+//! `dynamic_map`. slam_gmapping's private parameters set the filter through
+//! sweeper's parameter registry (the same names, [`sweeper_slam::params`]),
+//! so sweeper's own (loop closure, …) are set the same way.
+//!
+//! Each scan waits for the tf it needs, as slam_gmapping's tf message
+//! filter does; scans that arrive while the queue (`~scan_queue`) is full
+//! push out the oldest, and those drops are counted and reported. Every
+//! scan processed is fed exactly as `sweeper slam` feeds a log (its
+//! odometry, then the scan), so the same messages give the same map.
+
+use std::collections::VecDeque;
+use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
+use std::sync::{Arc, Condvar, Mutex, MutexGuard};
+use std::time::{Duration, Instant};
+
+use roslibrust::ros1::Publisher;
+use sweeper_map::Pose2;
+use sweeper_sense::LaserScan;
+use sweeper_slam::{OnlineSlam, SlamConfig};
+
+use crate::args::NodeArgs;
+use crate::clock::RosClock;
+use crate::convert;
+use crate::error::RosError;
+use crate::msgs::{nav_msgs, rosgraph_msgs, sensor_msgs, tf2_msgs};
+use crate::node;
+use crate::params::{ParamClient, ParamValue, Params};
+use crate::tf::{TfBuffer, TfError};
+
+/// The node's default name, slam_gmapping's.
+pub const NODE_NAME: &str = "slam_gmapping";
+
+/// slam_gmapping's parameters that sweeper's filter has no use for: read,
+/// reported once, and otherwise ignored.
+const UNUSED_GMAPPING: &[&str] = &[
+    "throttle_scans",
+    "temporalUpdate",
+    "minRange",
+    "xmin",
+    "ymin",
+    "xmax",
+    "ymax",
+    "lskip",
+    "llsamplerange",
+    "llsamplestep",
+    "lasamplerange",
+    "lasamplestep",
+    "occ_thresh",
+    "tf_delay",
+    "debug",
+];
+
+/// The node's own settings; the filter's are in `slam`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SlamNodeConfig {
+    /// `~base_frame` (slam_gmapping: `base_link`).
+    pub base_frame: String,
+    /// `~odom_frame` (slam_gmapping: `odom`).
+    pub odom_frame: String,
+    /// `~map_frame` (slam_gmapping: `map`).
+    pub map_frame: String,
+    /// `~map_update_interval`: seconds of scan time between map
+    /// publications (slam_gmapping: 5.0).
+    pub map_update_interval_s: f64,
+    /// `~transform_publish_period`: seconds between map → odom broadcasts,
+    /// 0 for none (slam_gmapping: 0.05).
+    pub transform_publish_period_s: f64,
+    /// `~scan_queue`: scans waiting for processing or tf before the oldest
+    /// is dropped (slam_gmapping's tf message filter holds 5).
+    pub scan_queue: usize,
+    /// `~idle_map`: wall seconds with no scan waiting after which the map
+    /// of every scan so far is published, if newer than the last one (so
+    /// the end of a bag or a robot at rest shows the whole map; sweeper's).
+    pub idle_map_s: f64,
+    /// `~odom_source`: odometry from `tf` (slam_gmapping) or the `odom`
+    /// topic (`topic`).
+    pub odom_from_topic: bool,
+    /// `~seed`: the particle filter's random seed (sweeper's; `sweeper slam
+    /// --seed`, default 1).
+    pub seed: u64,
+    pub slam: SlamConfig,
+}
+
+impl Default for SlamNodeConfig {
+    fn default() -> Self {
+        SlamNodeConfig {
+            base_frame: "base_link".into(),
+            odom_frame: "odom".into(),
+            map_frame: "map".into(),
+            map_update_interval_s: 5.0,
+            transform_publish_period_s: 0.05,
+            scan_queue: 5,
+            idle_map_s: 1.0,
+            odom_from_topic: false,
+            seed: 1,
+            slam: SlamConfig::default(),
+        }
+    }
+}
+
+impl SlamNodeConfig {
+    /// The configuration from the node's parameters; returns it with the
+    /// warnings about parameters it did not use.
+    pub fn from_params(p: &Params) -> Result<(SlamNodeConfig, Vec<String>), RosError> {
+        let d = SlamNodeConfig::default();
+        let mut warnings = Vec::new();
+        let bad = |name: &str, problem: String| RosError::Param {
+            name: format!("~{name}"),
+            problem,
+        };
+        let count = |name: &str, default: usize| -> Result<usize, RosError> {
+            match p.private.get(name) {
+                None => Ok(default),
+                Some(ParamValue::Int(i)) if *i >= 1 => Ok(*i as usize),
+                Some(v) => Err(bad(name, format!("expected a whole number ≥ 1, got {v}"))),
+            }
+        };
+        let non_negative = |name: &str, default: f64| -> Result<f64, RosError> {
+            let v = p.f64_or(name, default)?;
+            if v.is_finite() && v >= 0.0 {
+                Ok(v)
+            } else {
+                Err(bad(name, format!("expected a number ≥ 0, got {v}")))
+            }
+        };
+        let odom_source = p.str_or("odom_source", "tf")?;
+        let odom_from_topic = match odom_source.as_str() {
+            "tf" => false,
+            "topic" => true,
+            o => return Err(bad("odom_source", format!("expected tf or topic, got {o}"))),
+        };
+        let seed = match p.private.get("seed") {
+            None => d.seed,
+            Some(ParamValue::Int(i)) if *i >= 0 => *i as u64,
+            Some(v) => return Err(bad("seed", format!("expected a whole number ≥ 0, got {v}"))),
+        };
+        let node_keys = [
+            "base_frame",
+            "odom_frame",
+            "map_frame",
+            "map_update_interval",
+            "transform_publish_period",
+            "scan_queue",
+            "idle_map",
+            "odom_source",
+            "seed",
+        ];
+        let mut slam = SlamConfig::default();
+        for (k, v) in &p.private {
+            if node_keys.contains(&k.as_str()) {
+                continue;
+            }
+            if sweeper_slam::params::find(k).is_some() {
+                slam.set(k, &v.to_string())
+                    .map_err(|e| bad(k, e.to_string()))?;
+            } else if UNUSED_GMAPPING.contains(&k.as_str()) {
+                warnings.push(format!(
+                    "parameter ~{k} is slam_gmapping's but sweeper's filter does not use it; ignored"
+                ));
+            } else {
+                warnings.push(format!("unknown parameter ~{k}; ignored"));
+            }
+        }
+        let cfg = SlamNodeConfig {
+            base_frame: p.str_or("base_frame", &d.base_frame)?,
+            odom_frame: p.str_or("odom_frame", &d.odom_frame)?,
+            map_frame: p.str_or("map_frame", &d.map_frame)?,
+            map_update_interval_s: non_negative("map_update_interval", d.map_update_interval_s)?,
+            transform_publish_period_s: non_negative(
+                "transform_publish_period",
+                d.transform_publish_period_s,
+            )?,
+            scan_queue: count("scan_queue", d.scan_queue)?,
+            idle_map_s: non_negative("idle_map", d.idle_map_s)?,
+            odom_from_topic,
+            seed,
+            slam,
+        };
+        Ok((cfg, warnings))
+    }
+}
+
+/// A scan waiting for its turn.
+struct QueuedScan {
+    stamp_s: f64,
+    frame: String,
+    scan: LaserScan,
+}
+
+#[derive(Default)]
+struct ScanQueue {
+    items: VecDeque<QueuedScan>,
+    /// When the queue last became empty.
+    idle_since: Option<Instant>,
+}
+
+/// What the node counts; reported at the end and on drops.
+#[derive(Debug, Default)]
+pub struct SlamNodeStats {
+    pub received: AtomicU64,
+    pub processed: AtomicU64,
+    /// Pushed out of a full queue (or skipped by the client's own buffer).
+    pub dropped: AtomicU64,
+    /// Older than the tf cache, or out of time order.
+    pub skipped: AtomicU64,
+    pub map_updates: AtomicU64,
+}
+
+impl SlamNodeStats {
+    fn get(c: &AtomicU64) -> u64 {
+        c.load(Ordering::Relaxed)
+    }
+
+    /// One line: received, processed, dropped, skipped, map updates.
+    pub fn summary(&self) -> String {
+        format!(
+            "{} scans received, {} processed, {} dropped (queue full), {} skipped (no tf or out of order), {} map updates",
+            Self::get(&self.received),
+            Self::get(&self.processed),
+            Self::get(&self.dropped),
+            Self::get(&self.skipped),
+            Self::get(&self.map_updates),
+        )
+    }
+}
+
+struct Shared {
+    cfg: SlamNodeConfig,
+    queue: Mutex<ScanQueue>,
+    wake: Condvar,
+    tf: Mutex<TfBuffer>,
+    map_to_odom: Mutex<Option<Pose2>>,
+    map: Mutex<Option<nav_msgs::OccupancyGrid>>,
+    stop: AtomicBool,
+    stats: SlamNodeStats,
+}
+
+fn lock<T>(m: &Mutex<T>) -> MutexGuard<'_, T> {
+    m.lock().unwrap_or_else(|p| p.into_inner())
+}
+
+impl Shared {
+    fn push_scan(&self, s: QueuedScan) {
+        self.stats.received.fetch_add(1, Ordering::Relaxed);
+        let mut q = lock(&self.queue);
+        q.items.push_back(s);
+        while q.items.len() > self.cfg.scan_queue {
+            q.items.pop_front();
+            self.stats.dropped.fetch_add(1, Ordering::Relaxed);
+        }
+        q.idle_since = None;
+        self.wake.notify_one();
+    }
+}
+
+/// The publishers the worker thread uses.
+struct MapOut {
+    rt: tokio::runtime::Handle,
+    map: Publisher<nav_msgs::OccupancyGrid>,
+    metadata: Publisher<nav_msgs::MapMetaData>,
+}
+
+impl MapOut {
+    fn publish(&self, shared: &Shared, slam: &OnlineSlam, stamp_s: f64) -> Result<(), RosError> {
+        let Some(grid) = slam.map() else {
+            return Ok(());
+        };
+        let msg = convert::grid_msg(&grid, &shared.cfg.map_frame, stamp_s);
+        self.rt
+            .block_on(self.metadata.publish(&msg.info))
+            .map_err(|e| RosError::middleware("publishing map_metadata", e))?;
+        self.rt
+            .block_on(self.map.publish(&msg))
+            .map_err(|e| RosError::middleware("publishing map", e))?;
+        *lock(&shared.map) = Some(msg);
+        shared.stats.map_updates.fetch_add(1, Ordering::Relaxed);
+        Ok(())
+    }
+}
+
+/// The odometry and laser mounting a scan needs, from tf.
+fn scan_tf(shared: &Shared, s: &QueuedScan) -> Result<(Pose2, Pose2), TfError> {
+    let tf = lock(&shared.tf);
+    let c = &shared.cfg;
+    let odom = tf.lookup(&c.odom_frame, &c.base_frame, s.stamp_s)?;
+    let laser = if s.frame.is_empty() || s.frame.trim_start_matches('/') == c.base_frame {
+        Pose2::IDENTITY
+    } else {
+        tf.lookup(&c.base_frame, &s.frame, s.stamp_s)?
+    };
+    Ok((odom, laser))
+}
+
+/// Says something at most every [`node::WAIT_REPORT`].
+struct Throttle(Option<Instant>);
+
+impl Throttle {
+    fn say(&mut self, msg: impl FnOnce() -> String) {
+        if self.0.is_none_or(|t| t.elapsed() >= node::WAIT_REPORT) {
+            eprintln!("{}", msg());
+            self.0 = Some(Instant::now());
+        }
+    }
+}
+
+/// The SLAM thread: takes scans in order once their tf is there, runs the
+/// filter, keeps map → odom current and publishes the map.
+fn worker(shared: &Shared, out: &MapOut) -> Result<(), RosError> {
+    let cfg = &shared.cfg;
+    let mut slam = OnlineSlam::new(cfg.slam.clone(), cfg.seed);
+    let mut last_scan_s: Option<f64> = None;
+    let mut last_map_s: Option<f64> = None;
+    let mut tf_wait = Throttle(None);
+    let mut drop_report = Throttle(None);
+    let mut reported_drops = 0;
+    loop {
+        let mut q = lock(&shared.queue);
+        let next = loop {
+            if shared.stop.load(Ordering::Relaxed) {
+                return Ok(());
+            }
+            let Some(front) = q.items.front() else {
+                let idle = *q.idle_since.get_or_insert_with(Instant::now);
+                if let Some(t) = last_scan_s {
+                    if last_map_s != Some(t) && idle.elapsed().as_secs_f64() >= cfg.idle_map_s {
+                        drop(q);
+                        out.publish(shared, &slam, t)?;
+                        last_map_s = Some(t);
+                        q = lock(&shared.queue);
+                        continue;
+                    }
+                }
+                q = shared
+                    .wake
+                    .wait_timeout(q, Duration::from_millis(50))
+                    .unwrap_or_else(|p| p.into_inner())
+                    .0;
+                continue;
+            };
+            if last_scan_s.is_some_and(|t| front.stamp_s <= t) {
+                q.items.pop_front();
+                shared.stats.skipped.fetch_add(1, Ordering::Relaxed);
+                continue;
+            }
+            match scan_tf(shared, front) {
+                Ok(tfs) => break (q.items.pop_front(), tfs),
+                Err(TfError::TooOld { edge, oldest_s }) => {
+                    let s = q.items.pop_front();
+                    shared.stats.skipped.fetch_add(1, Ordering::Relaxed);
+                    eprintln!(
+                        "warning: scan at {:.3} s skipped: {edge} is kept only from {oldest_s:.3} s",
+                        s.map_or(0.0, |s| s.stamp_s)
+                    );
+                }
+                Err(e) => {
+                    let wait = if matches!(e, TfError::NotYet { .. }) {
+                        2
+                    } else {
+                        20
+                    };
+                    if !matches!(e, TfError::NotYet { .. }) {
+                        tf_wait.say(|| {
+                            format!(
+                                "warning: waiting for tf for the scan at {:.3} s: {e}",
+                                front.stamp_s
+                            )
+                        });
+                    }
+                    q = shared
+                        .wake
+                        .wait_timeout(q, Duration::from_millis(wait))
+                        .unwrap_or_else(|p| p.into_inner())
+                        .0;
+                }
+            }
+        };
+        drop(q);
+        let (Some(s), (odom, laser)) = next else {
+            continue;
+        };
+        slam.set_laser_offset(laser);
+        slam.push_odometry(s.stamp_s, odom)?;
+        let pose = slam.push_scan(s.stamp_s, &s.scan)?;
+        last_scan_s = Some(s.stamp_s);
+        shared.stats.processed.fetch_add(1, Ordering::Relaxed);
+        *lock(&shared.map_to_odom) = Some(pose.compose(&odom.inverse()));
+        let due = last_map_s.is_none_or(|t| s.stamp_s - t > cfg.map_update_interval_s);
+        if due {
+            out.publish(shared, &slam, s.stamp_s)?;
+            last_map_s = Some(s.stamp_s);
+        }
+        let dropped = SlamNodeStats::get(&shared.stats.dropped);
+        if dropped > reported_drops {
+            drop_report.say(|| {
+                format!("warning: {dropped} scans dropped so far (they arrive faster than they are processed)")
+            });
+            reported_drops = dropped;
+        }
+    }
+}
+
+/// Runs the node until SIGINT/SIGTERM; returns the final counts.
+pub fn run(args: &NodeArgs) -> Result<String, RosError> {
+    node::apply_env(args);
+    node::init_logging();
+    let rt = node::runtime()?;
+    rt.block_on(run_async(args))
+}
+
+fn fatal(tx: &tokio::sync::mpsc::UnboundedSender<RosError>, e: RosError) {
+    let _ = tx.send(e);
+}
+
+async fn run_async(args: &NodeArgs) -> Result<String, RosError> {
+    // One signal stream for the whole run, so a SIGINT is never missed.
+    let shutdown = node::shutdown_signal();
+    tokio::pin!(shutdown);
+    let nh = tokio::select! {
+        nh = node::connect(args) => nh?,
+        _ = &mut shutdown => return Ok("stopped before the master was reached".into()),
+    };
+    let params = ParamClient::new(&args.master_uri, &args.name)
+        .node_params(&args.name, &args.params)
+        .await?;
+    let (cfg, warnings) = SlamNodeConfig::from_params(&params)?;
+    for w in warnings {
+        eprintln!("warning: {}: {w}", args.name);
+    }
+    let clock = if params.use_sim_time {
+        RosClock::simulated()
+    } else {
+        RosClock::wall()
+    };
+    let shared = Arc::new(Shared {
+        cfg: cfg.clone(),
+        queue: Mutex::new(ScanQueue::default()),
+        wake: Condvar::new(),
+        tf: Mutex::new(TfBuffer::default()),
+        map_to_odom: Mutex::new(None),
+        map: Mutex::new(None),
+        stop: AtomicBool::new(false),
+        stats: SlamNodeStats::default(),
+    });
+    let (err_tx, mut err_rx) = tokio::sync::mpsc::unbounded_channel::<RosError>();
+    let mw = |what: &str, e: roslibrust::ros1::NodeError| RosError::middleware(what, e);
+
+    let map_topic = args.resolve("map");
+    let out = MapOut {
+        rt: tokio::runtime::Handle::current(),
+        map: nh
+            .advertise::<nav_msgs::OccupancyGrid>(&map_topic, 1, true)
+            .await
+            .map_err(|e| mw("advertising map", e))?,
+        metadata: nh
+            .advertise::<nav_msgs::MapMetaData>(&args.resolve("map_metadata"), 1, true)
+            .await
+            .map_err(|e| mw("advertising map_metadata", e))?,
+    };
+    let tf_pub = nh
+        .advertise::<tf2_msgs::TFMessage>(&args.resolve("/tf"), 100, false)
+        .await
+        .map_err(|e| mw("advertising /tf", e))?;
+    let served = shared.clone();
+    let _map_service = nh
+        .advertise_service::<nav_msgs::GetMap, _>(&args.resolve("dynamic_map"), move |_req| {
+            match lock(&served.map).clone() {
+                Some(map) => Ok(nav_msgs::GetMapResponse { map }),
+                None => Err(roslibrust::ServiceError::msg("no map has been built yet")),
+            }
+        })
+        .await
+        .map_err(|e| mw("serving dynamic_map", e))?;
+
+    let mut tasks = tokio::task::JoinSet::new();
+    for (topic, is_static) in [("/tf", false), ("/tf_static", true)] {
+        let topic = args.resolve(topic);
+        let mut sub = nh
+            .subscribe::<tf2_msgs::TFMessage>(&topic, 1000)
+            .await
+            .map_err(|e| mw("subscribing to tf", e))?;
+        let sh = shared.clone();
+        tasks.spawn(async move {
+            while let Some(m) = sub.next().await {
+                let Ok(m) = m else { continue };
+                let mut tf = lock(&sh.tf);
+                for t in &m.transforms {
+                    tf.insert(
+                        &t.header.frame_id,
+                        &t.child_frame_id,
+                        convert::stamp_s(&t.header.stamp),
+                        convert::transform_of(&t.transform),
+                        is_static,
+                    );
+                }
+                drop(tf);
+                sh.wake.notify_one();
+            }
+        });
+    }
+    if clock.is_simulated() {
+        let mut sub = nh
+            .subscribe::<rosgraph_msgs::Clock>(&args.resolve("/clock"), 10)
+            .await
+            .map_err(|e| mw("subscribing to /clock", e))?;
+        let c = clock.clone();
+        tasks.spawn(async move {
+            while let Some(m) = sub.next().await {
+                if let Ok(m) = m {
+                    c.set(convert::stamp_s(&m.clock));
+                }
+            }
+        });
+    }
+    let odom_topic = args.resolve("odom");
+    if cfg.odom_from_topic {
+        let mut sub = nh
+            .subscribe::<nav_msgs::Odometry>(&odom_topic, 1000)
+            .await
+            .map_err(|e| mw("subscribing to odom", e))?;
+        let sh = shared.clone();
+        tasks.spawn(async move {
+            while let Some(m) = sub.next().await {
+                let Ok(m) = m else { continue };
+                lock(&sh.tf).insert(
+                    &sh.cfg.odom_frame,
+                    &sh.cfg.base_frame,
+                    convert::stamp_s(&m.header.stamp),
+                    convert::pose_of(&m.pose.pose),
+                    false,
+                );
+                sh.wake.notify_one();
+            }
+        });
+    }
+    let scan_topic = args.resolve("scan");
+    let mut scans = nh
+        .subscribe::<sensor_msgs::LaserScan>(&scan_topic, 1000)
+        .await
+        .map_err(|e| mw("subscribing to scan", e))?;
+    {
+        let sh = shared.clone();
+        let tx = err_tx.clone();
+        tasks.spawn(async move {
+            while let Some(m) = scans.next().await {
+                match m {
+                    Ok(m) => sh.push_scan(QueuedScan {
+                        stamp_s: convert::stamp_s(&m.header.stamp),
+                        frame: m.header.frame_id.clone(),
+                        scan: convert::scan_of(&m),
+                    }),
+                    Err(e) => match node::lagged_count(&e) {
+                        Some(n) => {
+                            sh.stats.dropped.fetch_add(n, Ordering::Relaxed);
+                        }
+                        None => fatal(&tx, RosError::middleware("a scan message", e)),
+                    },
+                }
+            }
+        });
+    }
+    // A publisher of another type on the topics read is an error, not a wait.
+    {
+        let nh = nh.clone();
+        let tx = err_tx.clone();
+        let (scan_topic, odom_topic, from_topic) =
+            (scan_topic.clone(), odom_topic.clone(), cfg.odom_from_topic);
+        tasks.spawn(async move {
+            loop {
+                let mut r =
+                    node::check_topic_type::<sensor_msgs::LaserScan>(&nh, &scan_topic).await;
+                if r.is_ok() && from_topic {
+                    r = node::check_topic_type::<nav_msgs::Odometry>(&nh, &odom_topic).await;
+                }
+                if let Err(e) = r {
+                    fatal(&tx, e);
+                    return;
+                }
+                tokio::time::sleep(Duration::from_secs(2)).await;
+            }
+        });
+    }
+    if cfg.transform_publish_period_s > 0.0 {
+        let sh = shared.clone();
+        let c = clock.clone();
+        let tx = err_tx.clone();
+        let period = Duration::from_secs_f64(cfg.transform_publish_period_s);
+        tasks.spawn(async move {
+            let mut tick = tokio::time::interval(period);
+            loop {
+                tick.tick().await;
+                let (Some(m2o), Some(now)) = (*lock(&sh.map_to_odom), c.now_s()) else {
+                    continue;
+                };
+                // Stamped ahead by one period, as slam_gmapping's tf_delay.
+                let t = convert::transform_stamped(
+                    &sh.cfg.map_frame,
+                    &sh.cfg.odom_frame,
+                    now + sh.cfg.transform_publish_period_s,
+                    &m2o,
+                );
+                let msg = tf2_msgs::TFMessage {
+                    transforms: vec![t],
+                };
+                if let Err(e) = tf_pub.publish(&msg).await {
+                    fatal(&tx, RosError::middleware("publishing /tf", e));
+                    return;
+                }
+            }
+        });
+    }
+
+    let work = {
+        let sh = shared.clone();
+        let tx = err_tx.clone();
+        std::thread::Builder::new()
+            .name("slam".into())
+            .spawn(move || {
+                if let Err(e) = worker(&sh, &out) {
+                    fatal(&tx, e);
+                }
+            })
+            .map_err(|e| RosError::middleware("starting the SLAM thread", e))?
+    };
+    eprintln!(
+        "note: {} ready: scans on {scan_topic}, odometry from {}, map on {map_topic}{}",
+        args.name,
+        if cfg.odom_from_topic {
+            odom_topic.clone()
+        } else {
+            format!("tf {} -> {}", cfg.odom_frame, cfg.base_frame)
+        },
+        if clock.is_simulated() {
+            " (sim time)"
+        } else {
+            ""
+        }
+    );
+
+    let result = tokio::select! {
+        _ = &mut shutdown => Ok(()),
+        e = err_rx.recv() => e.map_or(Ok(()), Err),
+    };
+    shared.stop.store(true, Ordering::Relaxed);
+    shared.wake.notify_all();
+    tasks.abort_all();
+    let joined = tokio::task::spawn_blocking(move || work.join()).await;
+    if !matches!(joined, Ok(Ok(()))) {
+        return Err(RosError::Middleware("the SLAM thread panicked".into()));
+    }
+    // Errors the thread sent while stopping.
+    let result = result.and_then(|()| err_rx.try_recv().map_or(Ok(()), Err));
+    drop(nh);
+    result.map(|()| shared.stats.summary())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn params(kv: &[(&str, ParamValue)]) -> Params {
+        Params {
+            private: kv.iter().map(|(k, v)| (k.to_string(), v.clone())).collect(),
+            use_sim_time: false,
+        }
+    }
+
+    #[test]
+    fn slam_gmapping_parameter_names_reach_the_filter() {
+        let (c, w) = SlamNodeConfig::from_params(&params(&[
+            ("particles", ParamValue::Int(40)),
+            ("delta", ParamValue::Double(0.1)),
+            ("srr", ParamValue::Double(0.2)),
+            ("base_frame", ParamValue::Str("base_footprint".into())),
+            ("map_update_interval", ParamValue::Double(2.0)),
+            ("loopClosure", ParamValue::Bool(false)),
+            ("xmin", ParamValue::Double(-100.0)),
+            ("bogus", ParamValue::Int(1)),
+        ]))
+        .unwrap();
+        assert_eq!(c.slam.particles, 40);
+        assert_eq!(c.slam.resolution_m, 0.1);
+        assert!(!c.slam.loop_closure.enabled);
+        assert_eq!(c.base_frame, "base_footprint");
+        assert_eq!(c.map_update_interval_s, 2.0);
+        assert_eq!(c.odom_frame, "odom");
+        assert_eq!(w.len(), 2, "{w:?}");
+        assert!(w[0].contains("~bogus") && w[1].contains("~xmin"), "{w:?}");
+        let d = SlamNodeConfig::from_params(&Params::default()).unwrap().0;
+        assert_eq!(d, SlamNodeConfig::default());
+    }
+
+    #[test]
+    fn bad_parameter_values_name_the_parameter() {
+        for (k, v) in [
+            ("particles", ParamValue::Int(0)),
+            ("scan_queue", ParamValue::Int(0)),
+            ("odom_source", ParamValue::Str("wheels".into())),
+            ("map_update_interval", ParamValue::Str("often".into())),
+        ] {
+            let e = SlamNodeConfig::from_params(&params(&[(k, v)]))
+                .unwrap_err()
+                .to_string();
+            assert!(e.contains(&format!("~{k}")), "{e}");
+        }
+    }
+
+    #[test]
+    fn a_full_queue_drops_the_oldest_and_counts_it() {
+        let cfg = SlamNodeConfig {
+            scan_queue: 2,
+            ..SlamNodeConfig::default()
+        };
+        let sh = Shared {
+            cfg,
+            queue: Mutex::new(ScanQueue::default()),
+            wake: Condvar::new(),
+            tf: Mutex::new(TfBuffer::default()),
+            map_to_odom: Mutex::new(None),
+            map: Mutex::new(None),
+            stop: AtomicBool::new(false),
+            stats: SlamNodeStats::default(),
+        };
+        for t in 0..5 {
+            sh.push_scan(QueuedScan {
+                stamp_s: t as f64,
+                frame: "laser".into(),
+                scan: LaserScan {
+                    angle_min: -1.0,
+                    angle_max: 1.0,
+                    angle_increment: 1.0,
+                    range_min: 0.1,
+                    range_max: 10.0,
+                    ranges: vec![1.0; 3],
+                },
+            });
+        }
+        let q = lock(&sh.queue);
+        let kept: Vec<f64> = q.items.iter().map(|s| s.stamp_s).collect();
+        assert_eq!(kept, vec![3.0, 4.0]);
+        assert_eq!(SlamNodeStats::get(&sh.stats.dropped), 3);
+        assert!(sh
+            .stats
+            .summary()
+            .contains("5 scans received, 0 processed, 3 dropped"));
+    }
+}

@@ -1,0 +1,45 @@
+//! `sweeper ros …`: sweeper's ROS 1 nodes (sweeper-ros). Each takes the
+//! arguments `rosrun`/`roslaunch` pass a node (`from:=to`, `__name:=`,
+//! `_param:=value`) and reads ROS_MASTER_URI, ROS_IP/ROS_HOSTNAME and
+//! ROS_NAMESPACE from the environment.
+
+use anyhow::Context;
+use sweeper_ros::NodeArgs;
+
+/// The ROS arguments of a node (everything after the subcommand).
+#[derive(clap::Args)]
+pub struct RosNodeArgs {
+    /// ROS arguments: remappings `from:=to`, `__name:=NAME`, `__ns:=NS`,
+    /// `__master:=URI`, private parameters `_key:=value`
+    #[arg(
+        trailing_var_arg = true,
+        allow_hyphen_values = true,
+        value_name = "ROS_ARGS"
+    )]
+    pub args: Vec<String>,
+}
+
+impl RosNodeArgs {
+    fn parse(&self, default_name: &str) -> anyhow::Result<NodeArgs> {
+        NodeArgs::parse(default_name, &self.args, |k| std::env::var(k).ok())
+            .context("ROS arguments")
+    }
+}
+
+#[derive(clap::Subcommand)]
+pub enum RosCommand {
+    /// slam_gmapping: scan + odometry (tf) in; map, map_metadata, map -> odom
+    /// on tf and the dynamic_map service out
+    Slam(RosNodeArgs),
+}
+
+pub fn run(c: RosCommand) -> anyhow::Result<()> {
+    match c {
+        RosCommand::Slam(a) => {
+            let args = a.parse(sweeper_ros::slam::NODE_NAME)?;
+            let summary = sweeper_ros::slam::run(&args).with_context(|| args.name.clone())?;
+            println!("ros slam: {summary}");
+            Ok(())
+        }
+    }
+}

@@ -1,0 +1,61 @@
+#!/usr/bin/python3
+"""A rospy peer for the `sweeper ros` tests (run with Debian's /usr/bin/python3).
+
+    ros_listen.py map OUT.json LAST_STAMP TIMEOUT_S
+        Subscribes /map and /tf. Writes the first map whose header stamp is
+        LAST_STAMP (the last scan's), and whether map -> odom was seen on /tf,
+        to OUT.json; exits 0 then, 1 on timeout.
+"""
+import json
+import sys
+import threading
+
+import rospy
+from nav_msgs.msg import OccupancyGrid
+from tf2_msgs.msg import TFMessage
+
+
+def listen_map(out, last_stamp, timeout_s):
+    done = threading.Event()
+    state = {"map_to_odom": 0, "maps": 0}
+
+    def on_tf(m):
+        for t in m.transforms:
+            if t.header.frame_id.lstrip("/") == "map" and t.child_frame_id.lstrip("/") == "odom":
+                state["map_to_odom"] += 1
+
+    def on_map(m):
+        state["maps"] += 1
+        stamp = m.header.stamp.to_sec()
+        if abs(stamp - last_stamp) > 1e-4 or done.is_set():
+            return
+        with open(out, "w") as f:
+            json.dump(
+                {
+                    "frame_id": m.header.frame_id,
+                    "stamp": stamp,
+                    "width": m.info.width,
+                    "height": m.info.height,
+                    "resolution": m.info.resolution,
+                    "origin": [m.info.origin.position.x, m.info.origin.position.y],
+                    "data": list(m.data),
+                    "map_to_odom_seen": state["map_to_odom"],
+                    "maps_seen": state["maps"],
+                },
+                f,
+            )
+        done.set()
+
+    rospy.init_node("sweeper_test_listener", anonymous=True, disable_signals=True)
+    rospy.Subscriber("/tf", TFMessage, on_tf, queue_size=100)
+    rospy.Subscriber("/map", OccupancyGrid, on_map, queue_size=2)
+    print("ready", flush=True)
+    ok = done.wait(timeout_s)
+    rospy.signal_shutdown("done")
+    return 0 if ok else 1
+
+
+if __name__ == "__main__":
+    if len(sys.argv) == 5 and sys.argv[1] == "map":
+        sys.exit(listen_map(sys.argv[2], float(sys.argv[3]), float(sys.argv[4])))
+    sys.exit(__doc__)

@@ -213,6 +213,20 @@ pub struct SlamNodeStats {
     /// Older than the tf cache, or out of time order.
     pub skipped: AtomicU64,
     pub map_updates: AtomicU64,
+    /// Wall milliseconds per scan processed, and per map built.
+    pub scan_ms: Mutex<Vec<f64>>,
+    pub map_ms: Mutex<Vec<f64>>,
+}
+
+/// The median and the 99th percentile (nearest rank) of `v`.
+fn median_p99(v: &[f64]) -> Option<(f64, f64)> {
+    if v.is_empty() {
+        return None;
+    }
+    let mut s = v.to_vec();
+    s.sort_by(f64::total_cmp);
+    let rank = |q: f64| s[((q * s.len() as f64).ceil() as usize).clamp(1, s.len()) - 1];
+    Some((rank(0.5), rank(0.99)))
 }
 
 impl SlamNodeStats {
@@ -220,15 +234,23 @@ impl SlamNodeStats {
         c.load(Ordering::Relaxed)
     }
 
-    /// One line: received, processed, dropped, skipped, map updates.
+    /// One line: received, processed, dropped, skipped, map updates, and
+    /// the wall time per scan and per map.
     pub fn summary(&self) -> String {
+        let t = |v: &Mutex<Vec<f64>>| {
+            median_p99(&lock(v)).map_or("-".to_string(), |(m, p)| {
+                format!("median {m:.1} ms, p99 {p:.1} ms")
+            })
+        };
         format!(
-            "{} scans received, {} processed, {} dropped (queue full), {} skipped (no tf or out of order), {} map updates",
+            "{} scans received, {} processed, {} dropped (queue full), {} skipped (no tf or out of order), {} map updates; per scan {}; per map {}",
             Self::get(&self.received),
             Self::get(&self.processed),
             Self::get(&self.dropped),
             Self::get(&self.skipped),
             Self::get(&self.map_updates),
+            t(&self.scan_ms),
+            t(&self.map_ms),
         )
     }
 }
@@ -271,9 +293,11 @@ struct MapOut {
 
 impl MapOut {
     fn publish(&self, shared: &Shared, slam: &OnlineSlam, stamp_s: f64) -> Result<(), RosError> {
+        let t0 = Instant::now();
         let Some(grid) = slam.map() else {
             return Ok(());
         };
+        lock(&shared.stats.map_ms).push(1e3 * t0.elapsed().as_secs_f64());
         let msg = convert::grid_msg(&grid, &shared.cfg.map_frame, stamp_s);
         self.rt
             .block_on(self.metadata.publish(&msg.info))
@@ -351,6 +375,7 @@ fn worker(shared: &Shared, out: &MapOut) -> Result<(), RosError> {
                 shared.stats.skipped.fetch_add(1, Ordering::Relaxed);
                 continue;
             }
+            lock(&shared.tf).hold(Some(front.stamp_s));
             match scan_tf(shared, front) {
                 Ok(tfs) => break (q.items.pop_front(), tfs),
                 Err(TfError::TooOld { edge, oldest_s }) => {
@@ -383,13 +408,16 @@ fn worker(shared: &Shared, out: &MapOut) -> Result<(), RosError> {
                 }
             }
         };
+        lock(&shared.tf).hold(q.items.front().map(|s| s.stamp_s));
         drop(q);
         let (Some(s), (odom, laser)) = next else {
             continue;
         };
+        let t0 = Instant::now();
         slam.set_laser_offset(laser);
         slam.push_odometry(s.stamp_s, odom)?;
         let pose = slam.push_scan(s.stamp_s, &s.scan)?;
+        lock(&shared.stats.scan_ms).push(1e3 * t0.elapsed().as_secs_f64());
         last_scan_s = Some(s.stamp_s);
         shared.stats.processed.fetch_add(1, Ordering::Relaxed);
         *lock(&shared.map_to_odom) = Some(pose.compose(&odom.inverse()));

@@ -52,6 +52,9 @@ struct Edge {
 pub struct TfBuffer {
     edges: HashMap<String, Edge>,
     cache_s: f64,
+    /// A stamp still to be looked up (the oldest scan waiting): samples
+    /// needed to interpolate at it are kept beyond the cache length.
+    hold_s: Option<f64>,
 }
 
 impl Default for TfBuffer {
@@ -69,7 +72,15 @@ impl TfBuffer {
         TfBuffer {
             edges: HashMap::new(),
             cache_s,
+            hold_s: None,
         }
+    }
+
+    /// Keeps what a lookup at `t_s` needs however old it gets (None: the
+    /// cache length alone decides), as a queue of sensor data waiting for
+    /// its transforms needs.
+    pub fn hold(&mut self, t_s: Option<f64>) {
+        self.hold_s = t_s;
     }
 
     /// Adds `child`'s pose in `parent` at `t_s`. A child re-parented
@@ -101,11 +112,10 @@ impl TfBuffer {
             }
         }
         e.samples.push_back((t_s, pose));
-        while e
-            .samples
-            .front()
-            .is_some_and(|&(t, _)| t < t_s - self.cache_s)
-        {
+        // Drop a sample once the one after it is old enough to go: the
+        // newest sample at or before the cut stays for interpolation.
+        let cut = self.hold_s.map_or(t_s - self.cache_s, |h| h.min(t_s - self.cache_s));
+        while e.samples.len() > 1 && e.samples[1].0 <= cut {
             e.samples.pop_front();
         }
     }
@@ -241,7 +251,12 @@ mod tests {
             tf.lookup("odom", "laser", 1.0),
             Err(TfError::Unconnected { .. })
         ));
+        tf.hold(Some(1.0));
         tf.insert("odom", "base_link", 20.0, Pose2::IDENTITY, false);
+        assert!(tf.lookup("odom", "base_link", 1.0).is_ok(), "held for a waiting lookup");
+        tf.hold(None);
+        tf.insert("odom", "base_link", 21.0, Pose2::IDENTITY, false);
+        tf.insert("odom", "base_link", 22.0, Pose2::IDENTITY, false);
         assert!(matches!(
             tf.lookup("odom", "base_link", 1.0),
             Err(TfError::TooOld { .. })

@@ -77,6 +77,13 @@ pub struct SlamNodeConfig {
     /// `~scan_queue`: scans waiting for processing or tf before the oldest
     /// is dropped (slam_gmapping's tf message filter holds 5).
     pub scan_queue: usize,
+    /// `~map_time_share`: the largest share of wall time that building maps
+    /// may take. A map costs more as the map grows (slam_gmapping, too,
+    /// rebuilds it from the whole trajectory), so when scans come faster
+    /// than `~map_update_interval` allows at that cost (a bag played fast,
+    /// a big building) the next map waits until this share is respected
+    /// rather than scans being dropped (sweeper's; 0.25).
+    pub map_time_share: f64,
     /// `~idle_map`: wall seconds with no scan waiting after which the map
     /// of every scan so far is published, if newer than the last one (so
     /// the end of a bag or a robot at rest shows the whole map; sweeper's).
@@ -99,6 +106,7 @@ impl Default for SlamNodeConfig {
             map_update_interval_s: 5.0,
             transform_publish_period_s: 0.05,
             scan_queue: 5,
+            map_time_share: 0.25,
             idle_map_s: 1.0,
             odom_from_topic: false,
             seed: 1,
@@ -151,6 +159,7 @@ impl SlamNodeConfig {
             "transform_publish_period",
             "scan_queue",
             "idle_map",
+            "map_time_share",
             "odom_source",
             "seed",
         ];
@@ -180,6 +189,16 @@ impl SlamNodeConfig {
                 d.transform_publish_period_s,
             )?,
             scan_queue: count("scan_queue", d.scan_queue)?,
+            map_time_share: {
+                let v = p.f64_or("map_time_share", d.map_time_share)?;
+                if !(v > 0.0 && v <= 1.0) {
+                    return Err(bad(
+                        "map_time_share",
+                        format!("expected a share in (0, 1], got {v}"),
+                    ));
+                }
+                v
+            },
             idle_map_s: non_negative("idle_map", d.idle_map_s)?,
             odom_from_topic,
             seed,
@@ -279,6 +298,8 @@ impl Shared {
             q.items.pop_front();
             self.stats.dropped.fetch_add(1, Ordering::Relaxed);
         }
+        // The oldest scan waiting keeps the tf it needs.
+        lock(&self.tf).hold(q.items.front().map(|s| s.stamp_s));
         q.idle_since = None;
         self.wake.notify_one();
     }
@@ -292,12 +313,19 @@ struct MapOut {
 }
 
 impl MapOut {
-    fn publish(&self, shared: &Shared, slam: &OnlineSlam, stamp_s: f64) -> Result<(), RosError> {
+    /// Builds and publishes the map; returns the wall time it took.
+    fn publish(
+        &self,
+        shared: &Shared,
+        slam: &OnlineSlam,
+        stamp_s: f64,
+    ) -> Result<Duration, RosError> {
         let t0 = Instant::now();
         let Some(grid) = slam.map() else {
-            return Ok(());
+            return Ok(t0.elapsed());
         };
-        lock(&shared.stats.map_ms).push(1e3 * t0.elapsed().as_secs_f64());
+        let took = t0.elapsed();
+        lock(&shared.stats.map_ms).push(1e3 * took.as_secs_f64());
         let msg = convert::grid_msg(&grid, &shared.cfg.map_frame, stamp_s);
         self.rt
             .block_on(self.metadata.publish(&msg.info))
@@ -307,7 +335,7 @@ impl MapOut {
             .map_err(|e| RosError::middleware("publishing map", e))?;
         *lock(&shared.map) = Some(msg);
         shared.stats.map_updates.fetch_add(1, Ordering::Relaxed);
-        Ok(())
+        Ok(took)
     }
 }
 
@@ -343,6 +371,8 @@ fn worker(shared: &Shared, out: &MapOut) -> Result<(), RosError> {
     let mut slam = OnlineSlam::new(cfg.slam.clone(), cfg.seed);
     let mut last_scan_s: Option<f64> = None;
     let mut last_map_s: Option<f64> = None;
+    // When the next map may be built at the earliest (`~map_time_share`).
+    let mut next_map_at = Instant::now();
     let mut tf_wait = Throttle(None);
     let mut drop_report = Throttle(None);
     let mut reported_drops = 0;
@@ -422,8 +452,9 @@ fn worker(shared: &Shared, out: &MapOut) -> Result<(), RosError> {
         shared.stats.processed.fetch_add(1, Ordering::Relaxed);
         *lock(&shared.map_to_odom) = Some(pose.compose(&odom.inverse()));
         let due = last_map_s.is_none_or(|t| s.stamp_s - t > cfg.map_update_interval_s);
-        if due {
-            out.publish(shared, &slam, s.stamp_s)?;
+        if due && Instant::now() >= next_map_at {
+            let took = out.publish(shared, &slam, s.stamp_s)?;
+            next_map_at = Instant::now() + took.mul_f64(1.0 / cfg.map_time_share - 1.0);
             last_map_s = Some(s.stamp_s);
         }
         let dropped = SlamNodeStats::get(&shared.stats.dropped);

@@ -114,7 +114,9 @@ impl TfBuffer {
         e.samples.push_back((t_s, pose));
         // Drop a sample once the one after it is old enough to go: the
         // newest sample at or before the cut stays for interpolation.
-        let cut = self.hold_s.map_or(t_s - self.cache_s, |h| h.min(t_s - self.cache_s));
+        let cut = self
+            .hold_s
+            .map_or(t_s - self.cache_s, |h| h.min(t_s - self.cache_s));
         while e.samples.len() > 1 && e.samples[1].0 <= cut {
             e.samples.pop_front();
         }
@@ -253,7 +255,10 @@ mod tests {
         ));
         tf.hold(Some(1.0));
         tf.insert("odom", "base_link", 20.0, Pose2::IDENTITY, false);
-        assert!(tf.lookup("odom", "base_link", 1.0).is_ok(), "held for a waiting lookup");
+        assert!(
+            tf.lookup("odom", "base_link", 1.0).is_ok(),
+            "held for a waiting lookup"
+        );
         tf.hold(None);
         tf.insert("odom", "base_link", 21.0, Pose2::IDENTITY, false);
         tf.insert("odom", "base_link", 22.0, Pose2::IDENTITY, false);

@@ -241,8 +241,9 @@ fn wire<'b>(flavor: Flavor, data: &'b [u8]) -> Result<WireReader<'b>, WireError>
     }
 }
 
-/// The simplest p·π/q (q ≤ 720) whose float32 rounding is `v`, else `v`.
-fn angle_from_f32(v: f32, cache: &mut HashMap<u32, f64>) -> f64 {
+/// The simplest p·π/q (q ≤ 720) whose float32 rounding is `v`, else `v`
+/// (the angle a float32 field on the wire stands for; `cache` remembers them).
+pub fn angle_from_f32(v: f32, cache: &mut HashMap<u32, f64>) -> f64 {
     if let Some(&a) = cache.get(&v.to_bits()) {
         return a;
     }
@@ -264,7 +265,7 @@ fn angle_from_f32(v: f32, cache: &mut HashMap<u32, f64>) -> f64 {
 }
 
 /// The shortest decimal that rounds to `v` (0.45 rather than 0.449999988).
-fn decimal_from_f32(v: f32) -> f64 {
+pub fn decimal_from_f32(v: f32) -> f64 {
     if !v.is_finite() {
         return v as f64;
     }

@@ -2,15 +2,22 @@
 //! types: stamps in seconds, [`LaserScan`], [`OccupancyGrid`], [`Pose2`]
 //! (a pose in the plane: rotation about z only, REP 103).
 
+use std::collections::HashMap;
+
 use roslibrust::codegen::integral_types::Time;
 use sweeper_map::{CellState, OccupancyGrid, Pose2};
 use sweeper_sense::LaserScan;
 
 use crate::msgs::{geometry_msgs, nav_msgs, sensor_msgs, std_msgs};
 
-/// A ROS time in seconds.
+/// A ROS time in seconds, rounded as sweeper's recording readers round
+/// it (so a message live and the same message in a bag carry one stamp).
 pub fn stamp_s(t: &Time) -> f64 {
-    f64::from(t.secs) + 1e-9 * f64::from(t.nsecs)
+    sweeper_log::msg::Stamp {
+        sec: i64::from(t.secs),
+        nsec: t.nsecs.max(0) as u32,
+    }
+    .secs()
 }
 
 /// Seconds as a ROS time (rounded to the nanosecond; negative and
@@ -86,15 +93,21 @@ pub fn transform_stamped(
     }
 }
 
-/// A `sensor_msgs/LaserScan` as sweeper's scan (ranges as sent; beams
-/// outside [range_min, range_max) count as no return downstream).
-pub fn scan_of(m: &sensor_msgs::LaserScan) -> LaserScan {
+/// A `sensor_msgs/LaserScan` as sweeper's scan, its float32 fields read
+/// as sweeper's bag reader reads them (angles as the p·π/q they round,
+/// range limits as the shortest decimal; `angle_max` from the beam count),
+/// so a scan live and the same scan in a bag are one scan. Ranges as sent;
+/// beams outside [range_min, range_max) count as no return downstream.
+pub fn scan_of(m: &sensor_msgs::LaserScan, angles: &mut HashMap<u32, f64>) -> LaserScan {
+    use sweeper_log::read::{angle_from_f32, decimal_from_f32};
+    let angle_min = angle_from_f32(m.angle_min, angles);
+    let inc = angle_from_f32(m.angle_increment, angles);
     LaserScan {
-        angle_min: f64::from(m.angle_min),
-        angle_max: f64::from(m.angle_max),
-        angle_increment: f64::from(m.angle_increment),
-        range_min: f64::from(m.range_min),
-        range_max: f64::from(m.range_max),
+        angle_min,
+        angle_max: angle_min + inc * m.ranges.len().saturating_sub(1) as f64,
+        angle_increment: inc,
+        range_min: decimal_from_f32(m.range_min),
+        range_max: decimal_from_f32(m.range_max),
         ranges: m.ranges.clone(),
     }
 }

@@ -609,12 +609,13 @@ async fn run_async(args: &NodeArgs) -> Result<String, RosError> {
         let sh = shared.clone();
         let tx = err_tx.clone();
         tasks.spawn(async move {
+            let mut angles = std::collections::HashMap::new();
             while let Some(m) = scans.next().await {
                 match m {
                     Ok(m) => sh.push_scan(QueuedScan {
                         stamp_s: convert::stamp_s(&m.header.stamp),
                         frame: m.header.frame_id.clone(),
-                        scan: convert::scan_of(&m),
+                        scan: convert::scan_of(&m, &mut angles),
                     }),
                     Err(e) => match node::lagged_count(&e) {
                         Some(n) => {

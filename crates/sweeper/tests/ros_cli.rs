@@ -270,7 +270,7 @@ fn ros_slam_on_a_played_bag_publishes_the_offline_map() {
         prefix.to_str().unwrap(),
     ]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    let offline = sweeper_map::io::load_map_server(&dir.path().join("offline.yaml")).unwrap();
+    let offline = sweeper_map::io::read_map_server(&dir.path().join("offline.yaml")).unwrap();
     let (rec, _) = sweeper_log::read_log(&bag, &Default::default()).unwrap();
     let last_stamp = rec.scans().last().unwrap().time_s;
 

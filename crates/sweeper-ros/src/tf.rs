@@ -260,8 +260,7 @@ mod tests {
             "held for a waiting lookup"
         );
         tf.hold(None);
-        tf.insert("odom", "base_link", 21.0, Pose2::IDENTITY, false);
-        tf.insert("odom", "base_link", 22.0, Pose2::IDENTITY, false);
+        tf.insert("odom", "base_link", 40.0, Pose2::IDENTITY, false);
         assert!(matches!(
             tf.lookup("odom", "base_link", 1.0),
             Err(TfError::TooOld { .. })

@@ -7,8 +7,9 @@
 //! The saved map is map_server's trinary PGM (254 free, 205 unknown, 0
 //! occupied), so "> 250" keeps exactly the cells the map calls free. A
 //! pixel that is blocked on this map (or outside it, or in a pocket apart
-//! from the main free space) is replaced by the nearest free cell of the
-//! inflated map's largest free region.
+//! from the main free space) is replaced by the nearest cell of the
+//! inflated map's largest free region that keeps [`SNAP_CLEARANCE_M`] more
+//! than the radius from obstacles.
 
 use crate::MissionError;
 use std::time::Instant;
@@ -22,6 +23,10 @@ use sweeper_sim::{Command, SimConfig, Simulator, World};
 /// as the thesis gives them.
 pub const THESIS_FROM_PX: (i64, i64) = (100, 50);
 pub const THESIS_TO_PX: (i64, i64) = (200, 150);
+
+/// Clearance beyond the robot radius kept by an end that had to be moved,
+/// m: 0.1, two map cells.
+pub const SNAP_CLEARANCE_M: f64 = 0.1;
 
 /// Gray level above which a saved pixel is free (the thesis's threshold).
 pub const FREE_ABOVE: u8 = 250;
@@ -92,13 +97,14 @@ pub fn plan_leg(
     radius_m: f64,
     to: Option<(f64, f64)>,
 ) -> Result<AstarLeg, MissionError> {
-    let costmap = Costmap::from_grid(
-        &binarized(map),
-        &CostmapConfig {
-            robot_radius_m: radius_m,
-            ..CostmapConfig::default()
-        },
-    )?;
+    let cm_cfg = CostmapConfig {
+        robot_radius_m: radius_m,
+        ..CostmapConfig::default()
+    };
+    let costmap = Costmap::from_grid(&binarized(map), &cm_cfg)?;
+    // A snapped end keeps [`SNAP_CLEARANCE_M`] beyond the radius, so the
+    // robot does not stop pressed against the wall the pixel fell into.
+    let clear_cost = cm_cfg.cost_at_distance(radius_m + SNAP_CLEARANCE_M);
     let mut planner = GridPlanner::from_costmap(&costmap, PlannerConfig::default())?;
     // Both ends go to the largest free region of the inflated map (where
     // the robot is; a pixel may fall into a pocket of its own).
@@ -124,9 +130,24 @@ pub fn plan_leg(
             let (dx, dy) = (c.col as i64 - cell.0, c.row as i64 - cell.1);
             dx * dx + dy * dy
         };
+        let inside = cell.0 >= 0 && cell.1 >= 0 && (cell.0 as usize) < w && (cell.1 as usize) < h;
+        let here = GridCell {
+            col: cell.0.max(0) as usize,
+            row: cell.1.max(0) as usize,
+        };
+        if inside && main.is_some() && planner.component(here) == main {
+            return Ok(here);
+        }
+        let clear = |c: &GridCell| costmap.get(*c).is_some_and(|k| k <= clear_cost);
+        let in_main = |c: &GridCell| main.is_some() && planner.component(*c) == main;
         cells()
-            .filter(|c| main.is_some() && planner.component(*c) == main)
+            .filter(|c| in_main(c) && clear(c))
             .min_by_key(|c| (d2(c), c.row, c.col))
+            .or_else(|| {
+                cells()
+                    .filter(in_main)
+                    .min_by_key(|c| (d2(c), c.row, c.col))
+            })
             .ok_or(MissionError::NoFreeCell {
                 what,
                 x: cell.0 as f64,
@@ -338,6 +359,7 @@ mod tests {
         let leg = plan_leg(&m, 0.2, Some((7.5, 5.0))).unwrap();
         let (x, y) = m.cell_center(leg.to);
         let d = (x - 7.5).hypot(y - 5.0);
-        assert!(d > 0.5 && d < 1.0, "{d}");
+        // The pillar's half width (0.5 m) plus radius and clearance (0.3 m).
+        assert!(d > 0.8 - 0.05 && d < 1.0, "{d}");
     }
 }

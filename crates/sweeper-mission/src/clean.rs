@@ -287,7 +287,13 @@ impl Loop<'_> {
     }
 
     /// The record of a piece that just ended.
-    fn record(&self, index: usize, piece: &Piece, revisit: bool, r: (NavStatus, bool)) -> PieceRecord {
+    fn record(
+        &self,
+        index: usize,
+        piece: &Piece,
+        revisit: bool,
+        r: (NavStatus, bool),
+    ) -> PieceRecord {
         let (t, truth) = self.truth.last().copied().unwrap_or_default();
         let e = self.nav.pose();
         PieceRecord {

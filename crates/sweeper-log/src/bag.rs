@@ -10,8 +10,11 @@
 //! The reader walks the records from the start and does not need the index,
 //! so a bag whose recording was cut short (index missing) still reads up to
 //! the last whole chunk; a record that runs past the end of the file is an
-//! error naming its offset. It reads from a byte slice, so it never panics on
-//! bad input (it is fuzzed: `fuzz/`). The `rosbag` crate was considered; it
+//! error naming its offset. It streams: one top-level record (a chunk, at
+//! most) is in memory at a time, so a recording with the depth image stream
+//! reads in a few megabytes; every length is checked against the bytes left
+//! before anything is allocated, so it never panics or over-allocates on bad
+//! input (it is fuzzed: `fuzz/`). The `rosbag` crate was considered; it
 //! maps the file with `unsafe` and indexes slices with offsets read from the
 //! file, which panics on truncated bags.
 //!
@@ -44,6 +47,8 @@ pub enum BagError {
     Record { at: usize, message: String },
     #[error("chunk at byte {at}: {message}")]
     Chunk { at: usize, message: String },
+    #[error("reading: {0}")]
+    Io(String),
 }
 
 /// One connection: a topic and its message type.
@@ -177,23 +182,108 @@ pub struct BagStats {
     pub unindexed: bool,
 }
 
+/// Fills `buf` from `src`; the number of bytes read (short only at the end).
+fn fill(src: &mut impl Read, buf: &mut [u8]) -> Result<usize, BagError> {
+    let mut n = 0;
+    while n < buf.len() {
+        match src.read(&mut buf[n..]) {
+            Ok(0) => break,
+            Ok(k) => n += k,
+            Err(e) if e.kind() == std::io::ErrorKind::Interrupted => {}
+            Err(e) => return Err(BagError::Io(e.to_string())),
+        }
+    }
+    Ok(n)
+}
+
+/// Reads the top-level records of a bag one at a time, into buffers that
+/// are reused, so memory is bounded by the largest record (a chunk).
+struct RecordStream<R> {
+    src: R,
+    pos: usize,
+    len: usize,
+    header: Vec<u8>,
+    data: Vec<u8>,
+}
+
+impl<R: Read> RecordStream<R> {
+    /// A length field of the record at `at`, checked against the bytes left.
+    fn length(&mut self, at: usize, need_before: usize) -> Result<usize, BagError> {
+        let mut b = [0u8; 4];
+        let got = fill(&mut self.src, &mut b)?;
+        self.pos += got;
+        let trunc = |need| BagError::Truncated {
+            at,
+            need,
+            len: self.len,
+        };
+        if got < 4 {
+            return Err(trunc(need_before + 4));
+        }
+        let n = u32::from_le_bytes(b) as usize;
+        if n > self.len.saturating_sub(self.pos) {
+            return Err(trunc(need_before + 4 + n));
+        }
+        Ok(n)
+    }
+
+    fn body(buf: &mut Vec<u8>, src: &mut R, pos: &mut usize, n: usize) -> Result<usize, BagError> {
+        buf.clear();
+        buf.resize(n, 0);
+        let got = fill(src, buf)?;
+        *pos += got;
+        Ok(got)
+    }
+
+    /// The next record, or `None` at the end of the file.
+    fn next(&mut self) -> Result<Option<Record<'_>>, BagError> {
+        let at = self.pos;
+        if at >= self.len {
+            return Ok(None);
+        }
+        let trunc = |need, len| BagError::Truncated { at, need, len };
+        let hlen = self.length(at, 0)?;
+        if Self::body(&mut self.header, &mut self.src, &mut self.pos, hlen)? < hlen {
+            return Err(trunc(4 + hlen, self.pos));
+        }
+        let dlen = self.length(at, 4 + hlen)?;
+        if Self::body(&mut self.data, &mut self.src, &mut self.pos, dlen)? < dlen {
+            return Err(trunc(8 + hlen + dlen, self.pos));
+        }
+        Ok(Some(Record {
+            at,
+            fields: parse_fields(at, &self.header)?,
+            data: &self.data,
+        }))
+    }
+}
+
 /// Calls `on_connection` for each new connection and `on_message` for every
-/// message (connection id, record time, serialized body), in file order.
+/// message (connection id, record time, serialized body), in file order,
+/// reading `src` (`len` bytes long) front to back.
 pub fn read_bag(
-    bytes: &[u8],
+    src: impl Read,
+    len: u64,
     mut on_connection: impl FnMut(&Connection) -> Result<(), BagError>,
     mut on_message: impl FnMut(u32, Stamp, &[u8]) -> Result<(), BagError>,
 ) -> Result<BagStats, BagError> {
-    if !bytes.starts_with(MAGIC) {
+    let mut records = RecordStream {
+        src,
+        pos: 0,
+        len: usize::try_from(len).unwrap_or(usize::MAX),
+        header: Vec::new(),
+        data: Vec::new(),
+    };
+    let mut magic = [0u8; MAGIC.len()];
+    if fill(&mut records.src, &mut magic)? < MAGIC.len() || magic[..] != *MAGIC {
         return Err(BagError::NotABag);
     }
+    records.pos = MAGIC.len();
     let mut stats = BagStats::default();
     let mut seen = std::collections::HashSet::new();
-    let mut pos = MAGIC.len();
     let mut chunk_buf = Vec::new();
     let mut index_pos = None;
-    while pos < bytes.len() {
-        let (rec, next) = record(bytes, pos, 0)?;
+    while let Some(rec) = records.next()? {
         match rec.op() {
             Some(OP_BAG_HEADER) => {
                 if let Some(v) = rec.field("index_pos").filter(|v| v.len() == 8) {
@@ -262,7 +352,6 @@ pub fn read_bag(
             Some(op) => return Err(rec.err(format!("unknown record op {op:#04x}"))),
             None => return Err(rec.err("record without `op`")),
         }
-        pos = next;
     }
     stats.unindexed = matches!(index_pos, None | Some(0));
     Ok(stats)
@@ -539,6 +628,7 @@ mod tests {
         let mut msgs = Vec::new();
         read_bag(
             bytes,
+            bytes.len() as u64,
             |c| {
                 conns.push(c.clone());
                 Ok(())

@@ -2,33 +2,54 @@
 //! and `ros2msg` schemas, the way rosbag2's MCAP storage plugin writes them and
 //! Foxglove reads them with no configuration.
 //!
-//! Reading validates chunk CRCs; the file must end with the MCAP magic (a
-//! truncated recording is an error). Only uncompressed chunks are read and
-//! written (the crate is built without its zstd/lz4 features to keep CI's
-//! cold build short); a compressed file is reported as such.
+//! Reading streams: records come from any `Read` one at a time, and a chunk
+//! is held (and decompressed) only while its messages are handed on, so
+//! memory is bounded by the largest chunk, not the file — a recording with
+//! the depth image stream reads in a few megabytes. Chunks may be
+//! uncompressed or compressed with `zstd` or `lz4` (rosbag2's MCAP storage
+//! plugin and the `mcap` CLI write both); they are decoded with the pure-Rust
+//! `ruzstd` and `lz4_flex` crates, and each chunk's CRC is checked. The file
+//! must end with the MCAP magic (a truncated recording is an error). The
+//! writer writes uncompressed chunks.
 
 use crate::msg::{MsgKind, Stamp};
+use mcap::records::{ChunkHeader, Record};
+use mcap::sans_io::{LinearReadEvent, LinearReader, LinearReaderOptions};
 use std::collections::{BTreeMap, HashMap};
-use std::io::{Seek, Write};
+use std::io::{Read, Seek, Write};
 
 /// Why an MCAP file could not be read or written.
 #[derive(Debug, thiserror::Error)]
 pub enum McapFileError {
     #[error("{0}")]
     Mcap(String),
-    #[error("chunk compressed with `{0}`, which this build of sweeper does not read (re-record uncompressed, or `mcap convert --compression none`)")]
+    #[error("chunk compressed with `{0}`, which sweeper does not read (zstd, lz4 or none are read; `mcap convert --compression none` rewrites it)")]
     Compressed(String),
+    #[error("reading: {0}")]
+    Io(#[from] std::io::Error),
 }
 
 fn mcap_err(e: mcap::McapError) -> McapFileError {
     match e {
         mcap::McapError::UnsupportedCompression(c) => McapFileError::Compressed(c),
-        mcap::McapError::BadChunkCrc { saved, calculated } => McapFileError::Mcap(format!(
-            "chunk CRC mismatch (stored {saved:08x}, computed {calculated:08x}): the file is corrupt"
-        )),
+        mcap::McapError::BadChunkCrc { saved, calculated } => bad_crc(saved, calculated),
+        mcap::McapError::UnexpectedEof => McapFileError::Mcap(
+            "truncated: the file ends inside a record, before the end magic".into(),
+        ),
         e => McapFileError::Mcap(e.to_string()),
     }
 }
+
+fn bad_crc(saved: u32, calculated: u32) -> McapFileError {
+    McapFileError::Mcap(format!(
+        "chunk CRC mismatch (stored {saved:08x}, computed {calculated:08x}): the file is corrupt"
+    ))
+}
+
+/// A chunk claiming to decompress to more than this is refused (rosbag2
+/// writes 768 KiB chunks, the `mcap` CLI 4 MiB; one message larger than the
+/// chunk size gets a chunk of its own).
+const MAX_CHUNK_BYTES: u64 = 1 << 30;
 
 /// A channel as the reader sees it.
 #[derive(Debug, Clone, PartialEq, Eq)]
@@ -40,33 +61,150 @@ pub struct McapChannel {
     pub message_encoding: String,
 }
 
+/// The uncompressed records of a chunk, in `buf` unless stored uncompressed.
+fn chunk_content<'a>(
+    h: &ChunkHeader,
+    data: &'a [u8],
+    buf: &'a mut Vec<u8>,
+) -> Result<&'a [u8], McapFileError> {
+    if h.uncompressed_size > MAX_CHUNK_BYTES {
+        return Err(McapFileError::Mcap(format!(
+            "a chunk claims {} bytes uncompressed (more than {MAX_CHUNK_BYTES} is refused)",
+            h.uncompressed_size
+        )));
+    }
+    let size = h.uncompressed_size as usize;
+    let content: &[u8] = match h.compression.as_str() {
+        "" => data,
+        kind @ ("zstd" | "lz4") => {
+            buf.clear();
+            buf.reserve(size);
+            let limit = size as u64 + 1;
+            let r = if kind == "zstd" {
+                ruzstd::decoding::StreamingDecoder::new(data)
+                    .map_err(|e| McapFileError::Mcap(format!("zstd chunk is corrupt: {e}")))?
+                    .take(limit)
+                    .read_to_end(buf)
+            } else {
+                lz4_flex::frame::FrameDecoder::new(data)
+                    .take(limit)
+                    .read_to_end(buf)
+            };
+            r.map_err(|e| McapFileError::Mcap(format!("{kind} chunk is corrupt: {e}")))?;
+            buf
+        }
+        other => return Err(McapFileError::Compressed(other.to_string())),
+    };
+    if content.len() != size {
+        return Err(McapFileError::Mcap(format!(
+            "a chunk holds {} bytes uncompressed, its header says {size}",
+            content.len()
+        )));
+    }
+    if h.uncompressed_crc != 0 {
+        let crc = crc32fast::hash(content);
+        if crc != h.uncompressed_crc {
+            return Err(bad_crc(h.uncompressed_crc, crc));
+        }
+    }
+    Ok(content)
+}
+
+/// Schemas and channels seen so far, and the channels already announced.
+#[derive(Default)]
+struct Channels {
+    schemas: HashMap<u16, String>,
+    channels: HashMap<u16, mcap::records::Channel>,
+    announced: HashMap<u16, ()>,
+}
+
+impl Channels {
+    /// One record of the data section (or of a chunk).
+    fn record(
+        &mut self,
+        rec: Record<'_>,
+        on_channel: &mut dyn FnMut(&McapChannel) -> Result<(), McapFileError>,
+        on_message: &mut dyn FnMut(u16, Stamp, &[u8]) -> Result<(), McapFileError>,
+    ) -> Result<(), McapFileError> {
+        match rec {
+            Record::Schema { header, .. } => {
+                self.schemas.insert(header.id, header.name);
+            }
+            Record::Channel(c) => {
+                self.channels.insert(c.id, c);
+            }
+            Record::Message { header, data } => {
+                let id = header.channel_id;
+                if self.announced.insert(id, ()).is_none() {
+                    let c = self.channels.get(&id).ok_or_else(|| {
+                        McapFileError::Mcap(format!(
+                            "message on channel {id}, which no channel record declares"
+                        ))
+                    })?;
+                    on_channel(&McapChannel {
+                        id,
+                        topic: c.topic.clone(),
+                        msg_type: self.schemas.get(&c.schema_id).cloned().unwrap_or_default(),
+                        message_encoding: c.message_encoding.clone(),
+                    })?;
+                }
+                on_message(id, Stamp::from_nanos(header.log_time), &data)?;
+            }
+            _ => {}
+        }
+        Ok(())
+    }
+}
+
 /// Calls `on_channel` once per channel (before its first message) and
-/// `on_message` for every message (channel id, log time, data), in file order.
+/// `on_message` for every message (channel id, log time, data), in file
+/// order, reading `src` (`len` bytes long) front to back.
 pub fn read_mcap(
-    bytes: &[u8],
+    mut src: impl Read,
+    len: u64,
     mut on_channel: impl FnMut(&McapChannel) -> Result<(), McapFileError>,
     mut on_message: impl FnMut(u16, Stamp, &[u8]) -> Result<(), McapFileError>,
 ) -> Result<(), McapFileError> {
-    let stream =
-        mcap::MessageStream::new_with_options(bytes, mcap::read::Options::ValidateChunkCrcs.into())
-            .map_err(mcap_err)?;
-    let mut seen: HashMap<u16, ()> = HashMap::new();
-    for m in stream {
-        let m = m.map_err(mcap_err)?;
-        let ch = &m.channel;
-        if seen.insert(ch.id, ()).is_none() {
-            on_channel(&McapChannel {
-                id: ch.id,
-                topic: ch.topic.clone(),
-                msg_type: ch
-                    .schema
-                    .as_ref()
-                    .map(|s| s.name.clone())
-                    .unwrap_or_default(),
-                message_encoding: ch.message_encoding.clone(),
-            })?;
+    // No record is longer than the file: a corrupt length is refused before
+    // anything is allocated for it.
+    let limit = usize::try_from(len).unwrap_or(usize::MAX);
+    let mut reader = LinearReader::new_with_options(
+        LinearReaderOptions::default()
+            .with_emit_chunks(true)
+            .with_record_length_limit(limit),
+    );
+    let mut chans = Channels::default();
+    let mut chunk_buf = Vec::new();
+    while let Some(event) = reader.next_event() {
+        match event.map_err(mcap_err)? {
+            LinearReadEvent::ReadRequest(need) => {
+                // Read what arrives, at most 1 MiB at a time, so a record's
+                // claimed length is never allocated ahead of its bytes.
+                let buf = reader.insert(need.min(1 << 20));
+                let n = loop {
+                    match src.read(buf) {
+                        Err(e) if e.kind() == std::io::ErrorKind::Interrupted => continue,
+                        r => break r?,
+                    }
+                };
+                reader.notify_read(n);
+            }
+            LinearReadEvent::Record { data, opcode } => {
+                match mcap::parse_record(opcode, data).map_err(mcap_err)? {
+                    Record::Chunk { header, data } => {
+                        let content = chunk_content(&header, &data, &mut chunk_buf)?;
+                        for rec in mcap::read::LinearReader::sans_magic(content) {
+                            chans.record(
+                                rec.map_err(mcap_err)?,
+                                &mut on_channel,
+                                &mut on_message,
+                            )?;
+                        }
+                    }
+                    rec => chans.record(rec, &mut on_channel, &mut on_message)?,
+                }
+            }
         }
-        on_message(ch.id, Stamp::from_nanos(m.log_time), &m.data)?;
     }
     Ok(())
 }
@@ -185,7 +323,8 @@ mod tests {
         let mut chans = Vec::new();
         let mut n = 0;
         read_mcap(
-            &bytes,
+            &bytes[..],
+            bytes.len() as u64,
             |c| {
                 chans.push(c.clone());
                 Ok(())
@@ -201,7 +340,8 @@ mod tests {
         assert_eq!(chans[0].msg_type, "nav_msgs/msg/Odometry");
         assert_eq!(chans[0].message_encoding, "cdr");
         for cut in [10, bytes.len() / 2, bytes.len() - 3] {
-            assert!(read_mcap(&bytes[..cut], |_| Ok(()), |_, _, _| Ok(())).is_err());
+            let b = &bytes[..cut];
+            assert!(read_mcap(b, cut as u64, |_| Ok(()), |_, _, _| Ok(())).is_err());
         }
     }
 }

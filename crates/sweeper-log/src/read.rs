@@ -174,7 +174,7 @@ pub fn read_bag_bytes(
 ) -> Result<(Recording, ReadSummary), LogError> {
     let path = Path::new("<bytes>");
     let mut c = Collector::new(path, cfg, Format::Bag);
-    crate::source::visit_bag(path, bytes, &mut c)?;
+    crate::source::visit_bag(path, bytes, bytes.len() as u64, &mut c)?;
     c.finish()
 }
 
@@ -185,7 +185,7 @@ pub fn read_mcap_bytes(
 ) -> Result<(Recording, ReadSummary), LogError> {
     let path = Path::new("<bytes>");
     let mut c = Collector::new(path, cfg, Format::Mcap);
-    crate::source::visit_mcap(path, bytes, &mut HashMap::new(), &mut c)?;
+    crate::source::visit_mcap(path, bytes, bytes.len() as u64, &mut HashMap::new(), &mut c)?;
     c.finish()
 }
 

@@ -8,6 +8,7 @@ use crate::msg::Stamp;
 use crate::recording::LogError;
 use crate::wire::Flavor;
 use std::collections::HashMap;
+use std::io::Read;
 use std::path::{Path, PathBuf};
 
 /// The kinds of recording sweeper reads.
@@ -158,22 +159,30 @@ pub fn visit(path: &Path, format: Format, v: &mut dyn Visitor) -> Result<(), Log
     match format {
         Format::Carmen => Err(LogError::invalid(path, "a CARMEN log has no ROS topics")),
         Format::Bag => {
-            let bytes = std::fs::read(path).map_err(|e| LogError::io(path, e))?;
-            visit_bag(path, &bytes, v)
+            let (file, len) = open(path)?;
+            visit_bag(path, file, len, v)
         }
         Format::Mcap => {
-            let bytes = std::fs::read(path).map_err(|e| LogError::io(path, e))?;
-            visit_mcap(path, &bytes, &mut HashMap::new(), v)
+            let (file, len) = open(path)?;
+            visit_mcap(path, file, len, &mut HashMap::new(), v)
         }
         Format::Rosbag2 => {
             let mut ids = HashMap::new();
             for f in rosbag2_files(path)? {
-                let bytes = std::fs::read(&f).map_err(|e| LogError::io(&f, e))?;
-                visit_mcap(&f, &bytes, &mut ids, v)?;
+                let (file, len) = open(&f)?;
+                visit_mcap(&f, file, len, &mut ids, v)?;
             }
             Ok(())
         }
     }
+}
+
+/// A recording opened for one front-to-back pass, and its length. The
+/// readers stream, so the file is never held whole in memory.
+fn open(path: &Path) -> Result<(std::io::BufReader<std::fs::File>, u64), LogError> {
+    let file = std::fs::File::open(path).map_err(|e| LogError::io(path, e))?;
+    let len = file.metadata().map_err(|e| LogError::io(path, e))?.len();
+    Ok((std::io::BufReader::with_capacity(1 << 16, file), len))
 }
 
 struct Walk<'v> {
@@ -227,7 +236,13 @@ impl Walk<'_> {
     }
 }
 
-pub fn visit_bag(path: &Path, bytes: &[u8], v: &mut dyn Visitor) -> Result<(), LogError> {
+/// Walks a ROS 1 bag read from `src` (`len` bytes).
+pub fn visit_bag(
+    path: &Path,
+    src: impl Read,
+    len: u64,
+    v: &mut dyn Visitor,
+) -> Result<(), LogError> {
     use crate::bag::BagError;
     let mut by_topic = HashMap::new();
     let walk = std::cell::RefCell::new(Walk {
@@ -240,7 +255,8 @@ pub fn visit_bag(path: &Path, bytes: &[u8], v: &mut dyn Visitor) -> Result<(), L
         message: String::new(),
     };
     let r = read_bag(
-        bytes,
+        src,
+        len,
         |c| {
             if walk
                 .borrow_mut()
@@ -269,9 +285,12 @@ pub fn visit_bag(path: &Path, bytes: &[u8], v: &mut dyn Visitor) -> Result<(), L
         .map_err(|e| LogError::invalid(path, format!("ROS 1 bag: {e}")))
 }
 
+/// Walks an MCAP file read from `src` (`len` bytes); `by_topic` carries topic
+/// ids across the files of a rosbag2 folder.
 pub fn visit_mcap(
     path: &Path,
-    bytes: &[u8],
+    src: impl Read,
+    len: u64,
     by_topic: &mut HashMap<String, usize>,
     v: &mut dyn Visitor,
 ) -> Result<(), LogError> {
@@ -283,7 +302,8 @@ pub fn visit_mcap(
     });
     let stopped = || McapFileError::Mcap(String::new());
     let r = read_mcap(
-        bytes,
+        src,
+        len,
         |c| {
             let ros = c.message_encoding == "cdr";
             if walk

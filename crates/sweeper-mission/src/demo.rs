@@ -57,6 +57,9 @@ pub struct DemoConfig {
     pub clean: bool,
     /// How it is executed.
     pub clean_cfg: CleanConfig,
+    /// Keep the SLAM map every this many seconds of log time for
+    /// `demo.mcap` ([`crate::recording::MAP_UPDATE_INTERVAL_S`]); None: not.
+    pub map_update_interval_s: Option<f64>,
 }
 
 impl Default for DemoConfig {
@@ -70,6 +73,7 @@ impl Default for DemoConfig {
             slam: SlamConfig::turtlebot_kinect(),
             clean: false,
             clean_cfg: CleanConfig::default(),
+            map_update_interval_s: Some(crate::recording::MAP_UPDATE_INTERVAL_S),
         }
     }
 }
@@ -105,6 +109,9 @@ pub struct DemoRun {
     pub slam_recording: Recording,
     /// The SLAM map (world frame).
     pub map: OccupancyGrid,
+    /// The map as it grew: (log time, map), every
+    /// [`DemoConfig::map_update_interval_s`].
+    pub map_updates: Vec<(f64, OccupancyGrid)>,
     /// The SLAM trajectory, one (time, pose) per scan it was given.
     pub estimate: Vec<(f64, Pose2)>,
     /// Particle-filter statistics.
@@ -335,10 +342,13 @@ pub fn run(
     };
     let total = slam_recording.scan_count() as u64;
     progress(Stage::Mapping, 0, total);
-    let slam =
-        sweeper_slam::driver::run_recording(&slam_recording, &cfg.slam, cfg.seed, |done, _, _| {
-            progress(Stage::Mapping, done as u64, total)
-        })?;
+    let (slam, map_updates) = crate::recording::slam_with_map_updates(
+        &slam_recording,
+        &cfg.slam,
+        cfg.seed,
+        cfg.map_update_interval_s,
+        |done, _| progress(Stage::Mapping, done as u64, total),
+    )?;
     progress(Stage::Mapping, total, total);
     let map = slam.map.ok_or(MissionError::NoMap)?;
     let truth_at_scans: Vec<Pose2> = slam_recording
@@ -411,6 +421,7 @@ pub fn run(
         lap,
         slam_recording,
         map,
+        map_updates,
         estimate,
         slam_stats: slam.stats,
         trajectory,

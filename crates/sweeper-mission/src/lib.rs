@@ -8,6 +8,8 @@
 //! - [`clean`]: the cleaning run — the robot's navigator executes the
 //!   coverage plan in the simulator, lane by lane, and is scored on the
 //!   true floor it cleaned.
+//! - [`recording`]: the demo as a ROS 2 recording (`demo.mcap`), the map
+//!   kept as it grows.
 //! - [`eval`]: evaluation against a true world, used by commands and tests:
 //!   map agreement cell by cell, trajectory RMSE, path samples that collide.
 //!
@@ -20,5 +22,6 @@ pub mod clean;
 pub mod demo;
 pub mod error;
 pub mod eval;
+pub mod recording;
 
 pub use error::MissionError;

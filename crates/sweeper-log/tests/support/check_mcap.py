@@ -91,7 +91,9 @@ def main():
             f = parents[f]
         if f != "map":
             sys.exit(f"tf frame {frame} does not reach map (stops at {f})")
+    per_topic = " ".join(f"{t}={n}" for t, n in sorted(counts.items()))
     print(f"ok: {total} messages on {len(counts)} topics, map {w}x{h}, tf frames {sorted(parents)}")
+    print(f"counts: {per_topic}")
 
 
 if __name__ == "__main__":

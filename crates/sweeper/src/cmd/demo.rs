@@ -47,6 +47,11 @@ pub struct DemoArgs {
     /// (issue 15), so it is off by default.
     #[arg(long)]
     clean: bool,
+    /// Do not write demo.mcap (the run as a ROS 2 recording: the lap's
+    /// /scan, /odom and /tf, /map as it grows, /coverage_plan, /plan and the
+    /// cleaning run's /trajectory).
+    #[arg(long)]
+    no_mcap: bool,
 }
 
 pub fn run(a: DemoArgs) -> anyhow::Result<()> {
@@ -62,6 +67,8 @@ pub fn run(a: DemoArgs) -> anyhow::Result<()> {
         margin_m: a.margin,
         disparity_steps: a.disparity_steps,
         clean: a.clean,
+        map_update_interval_s: (!a.no_mcap)
+            .then_some(sweeper_mission::recording::MAP_UPDATE_INTERVAL_S),
         ..DemoConfig::default()
     };
     for p in &a.params {
@@ -178,13 +185,17 @@ pub fn run(a: DemoArgs) -> anyhow::Result<()> {
         sweeper_map::atomic::write_bytes_atomic(&out(name), json.as_bytes())
             .with_context(|| format!("{}", out(name).display()))?;
     }
+    if !a.no_mcap {
+        sweeper_mission::recording::write_demo_mcap(&out("demo.mcap"), &run)?;
+    }
+    let mcap_file = if a.no_mcap { "" } else { " demo.mcap" };
     let clean_files = if run.clean.is_some() {
         " clean_truth.tum clean_estimate.tum"
     } else {
         ""
     };
     println!(
-        "wrote      {}: run.clf truth.tum slam.tum map.yaml/.pgm slam.png cover.png cover.csv{clean_files} report.json summary.json",
+        "wrote      {}: run.clf truth.tum slam.tum map.yaml/.pgm slam.png cover.png cover.csv{clean_files}{mcap_file} report.json summary.json",
         a.out.display()
     );
     Ok(())

@@ -1,0 +1,181 @@
+//! The demo as a ROS 2 recording (`demo.mcap`), so a whole run can be
+//! scrubbed through in Foxglove or replayed with `ros2 bag play`.
+//!
+//! SLAM runs through the online API ([`slam_with_map_updates`]) so the map
+//! can be kept as it grows, every [`MAP_UPDATE_INTERVAL_S`] of log time, as
+//! slam_gmapping republishes it. [`write_demo_mcap`] writes, through
+//! [`RosWriter`], on the conventional topics and with the simulator's stamps:
+//!
+//! - the mapping lap: `/odom` for every odometry frame, `/scan` for every
+//!   Kinect scan (in `camera_depth_frame`), `/tf` map → odom → base_link at
+//!   each scan (map → odom is the SLAM correction at the last scan SLAM was
+//!   given), and base_link → camera_depth_frame once on `/tf_static`;
+//! - `/map` at each map update, and the final SLAM map (the saved PGM) at
+//!   the lap's last scan;
+//! - `/coverage_plan` (the coverage path) and `/plan` (the A* way home),
+//!   stamped when they are planned, at the end of the lap;
+//! - with a cleaning run, `/trajectory`: the robot's own pose estimate so
+//!   far, republished every [`TRAJECTORY_INTERVAL_S`]; the cleaning run's
+//!   clock starts at 0 in its own simulator, so its stamps are shifted to
+//!   follow the lap's end.
+
+use crate::demo::DemoRun;
+use std::path::Path;
+use sweeper_log::write::RosWriter;
+use sweeper_log::{LogError, Recording};
+use sweeper_map::{OccupancyGrid, Pose2};
+use sweeper_slam::{OnlineSlam, SlamConfig, SlamError, SlamResult};
+
+/// slam_gmapping's `map_update_interval` default (5 s): how often the map
+/// is republished while it grows.
+pub const MAP_UPDATE_INTERVAL_S: f64 = 5.0;
+
+/// How often the cleaning run's `/trajectory` is republished (as the map,
+/// every 5 s of sim time), and the spacing of the poses it holds: the path
+/// is the whole run so far, so it is thinned to one pose per 0.5 s to keep
+/// the file small.
+pub const TRAJECTORY_INTERVAL_S: f64 = MAP_UPDATE_INTERVAL_S;
+const TRAJECTORY_POSE_SPACING_S: f64 = 0.5;
+
+/// SLAM on `rec` (as [`sweeper_slam::driver::run_recording`]), also keeping
+/// the map every `map_update_interval_s` of log time when it is `Some`
+/// (never at the last scan: the final map is the result's).
+pub fn slam_with_map_updates(
+    rec: &Recording,
+    cfg: &SlamConfig,
+    seed: u64,
+    map_update_interval_s: Option<f64>,
+    mut progress: impl FnMut(usize, usize),
+) -> Result<(SlamResult, Vec<(f64, OccupancyGrid)>), SlamError> {
+    let total = rec.scan_count();
+    let mut slam = OnlineSlam::new(cfg.clone(), seed);
+    let mut updates = Vec::new();
+    let mut last_update: Option<f64> = None;
+    let mut done = 0;
+    for f in rec.scans() {
+        let Some(scan) = f.scan.as_ref() else {
+            continue;
+        };
+        slam.set_laser_offset(f.laser_offset);
+        slam.push_odometry(f.time_s, f.odom)?;
+        slam.push_scan(f.time_s, scan)?;
+        done += 1;
+        if let Some(every) = map_update_interval_s {
+            let due = last_update.is_none_or(|t| f.time_s - t >= every);
+            if due && done < total {
+                if let Some(m) = slam.map() {
+                    updates.push((f.time_s, m));
+                    last_update = Some(f.time_s);
+                }
+            }
+        }
+        progress(done, total);
+    }
+    Ok((slam.finish(), updates))
+}
+
+/// Headings along a polyline (each point faces the next; the last keeps the
+/// one before).
+fn poses_along(points: &[(f64, f64)]) -> Vec<Pose2> {
+    let mut yaw = 0.0;
+    (0..points.len())
+        .map(|i| {
+            let (x, y) = points[i];
+            if let Some(&(nx, ny)) = points.get(i + 1) {
+                if (nx, ny) != (x, y) {
+                    yaw = (ny - y).atan2(nx - x);
+                }
+            }
+            Pose2::new(x, y, yaw)
+        })
+        .collect()
+}
+
+/// Writes `run` as an MCAP file at `path` (see the module docs).
+pub fn write_demo_mcap(path: &Path, run: &DemoRun) -> Result<(), LogError> {
+    let mut w = RosWriter::create(path)?;
+    let fr = w.frames.clone();
+    let lap = &run.lap.recording;
+    let sensor = &fr.camera;
+    if let Some(f) = lap.scans().next() {
+        w.tf_static(
+            lap.frames.first().map_or(f.time_s, |g| g.time_s),
+            &[(&fr.base, sensor, f.laser_offset)],
+        )?;
+    }
+    // The SLAM estimate at the scans it was given, in time order.
+    let mut est = run.estimate.iter().peekable();
+    let mut map_to_odom: Option<Pose2> = None;
+    let mut t_end = lap.frames.last().map_or(0.0, |f| f.time_s);
+    for f in &lap.frames {
+        w.odometry("/odom", f.time_s, &f.odom)?;
+        let Some(scan) = &f.scan else {
+            continue;
+        };
+        while let Some(&&(t, pose)) = est.peek() {
+            if t > f.time_s {
+                break;
+            }
+            map_to_odom = Some(pose.compose(&f.odom.inverse()));
+            est.next();
+        }
+        let m2o = map_to_odom.unwrap_or(Pose2::IDENTITY);
+        w.tf(
+            f.time_s,
+            &[(&fr.map, &fr.odom, m2o), (&fr.odom, &fr.base, f.odom)],
+        )?;
+        w.scan("/scan", f.time_s, sensor, scan)?;
+        t_end = f.time_s;
+    }
+    for (t, grid) in &run.map_updates {
+        w.map("/map", *t, grid)?;
+    }
+    // Map updates are never taken at the last scan: the final map follows.
+    let t_plan = t_end;
+    w.map("/map", t_plan, &run.map)?;
+    let stamped = |poses: Vec<Pose2>| -> Vec<(f64, Pose2)> {
+        poses.into_iter().map(|p| (t_plan, p)).collect()
+    };
+    w.path(
+        "/coverage_plan",
+        t_plan,
+        &fr.map,
+        &stamped(run.plan.poses.clone()),
+    )?;
+    w.path("/plan", t_plan, &fr.map, &stamped(poses_along(&run.home)))?;
+    if let Some(clean) = &run.clean {
+        let shift = t_plan - clean.estimate.first().map_or(0.0, |p| p.0);
+        let mut kept: Vec<(f64, Pose2)> = Vec::new();
+        let mut last_pub = f64::NEG_INFINITY;
+        let n = clean.estimate.len();
+        for (i, &(t, p)) in clean.estimate.iter().enumerate() {
+            let t = t + shift;
+            if kept
+                .last()
+                .is_none_or(|k| t - k.0 >= TRAJECTORY_POSE_SPACING_S)
+                || i + 1 == n
+            {
+                kept.push((t, p));
+            }
+            if t - last_pub >= TRAJECTORY_INTERVAL_S || i + 1 == n {
+                last_pub = t;
+                w.path("/trajectory", t, &fr.map, &kept)?;
+            }
+        }
+    }
+    w.finish()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn poses_along_a_path_face_the_next_point() {
+        let p = poses_along(&[(0.0, 0.0), (1.0, 0.0), (1.0, 1.0), (1.0, 1.0)]);
+        assert_eq!(p.len(), 4);
+        assert_eq!(p[0].yaw, 0.0);
+        assert!((p[1].yaw - std::f64::consts::FRAC_PI_2).abs() < 1e-12);
+        assert_eq!(p[3].yaw, p[2].yaw);
+    }
+}

@@ -225,6 +225,8 @@ struct Collector<'a> {
     tf_odom: Vec<(Stamp, usize, Pose2)>,
     /// (stamp, arrival index, frame, scan).
     scans: Vec<(Stamp, usize, (String, LaserScan))>,
+    /// The same, made from depth images (used only without a scan topic).
+    depth_scans: Vec<(Stamp, usize, (String, LaserScan))>,
     /// Static frame tree: child -> parent edge.
     edges: HashMap<String, Edge>,
     camera: Option<(CameraIntrinsics, DepthToScan)>,
@@ -285,6 +287,7 @@ impl<'a> Collector<'a> {
             odom: Vec::new(),
             tf_odom: Vec::new(),
             scans: Vec::new(),
+            depth_scans: Vec::new(),
             edges: HashMap::new(),
             camera: None,
             pending_depth: 0,
@@ -389,14 +392,17 @@ impl<'a> Collector<'a> {
                 }
             }
             Role::Depth => {
+                // Scans come from the scan topic when there is one.
+                if self.topics.iter().any(|t| t.role == Role::Scan) {
+                    return Ok(());
+                }
                 let m = ImageMsg::decode(&mut r)?;
                 let Some((_, conv)) = &self.camera else {
                     self.pending_depth += 1;
                     return Ok(());
                 };
                 let scan = depth_scan(&m, conv)?;
-                self.summary.depth_frames += 1;
-                self.scans
+                self.depth_scans
                     .push((m.header.stamp, arrival, (m.header.frame_id, scan)));
             }
             Role::Other => {}
@@ -442,7 +448,7 @@ impl<'a> Collector<'a> {
                 ),
             ));
         }
-        if self.pending_depth > 0 && self.camera.is_none() {
+        if self.pending_depth > 0 && self.camera.is_none() && !has(Role::Scan) {
             return Err(LogError::invalid(
                 self.path,
                 format!(
@@ -479,7 +485,13 @@ impl<'a> Collector<'a> {
             cfg.depth_image.clone()
         };
         let (out_o, dup_o) = sort_dedup(&mut odom, |a, b| a.2 == b.2);
-        let mut scans = std::mem::take(&mut self.scans);
+        let mut scans = if has(Role::Scan) {
+            std::mem::take(&mut self.scans)
+        } else {
+            let d = std::mem::take(&mut self.depth_scans);
+            self.summary.depth_frames = d.len();
+            d
+        };
         let (out_s, dup_s) = sort_dedup(&mut scans, |_, _| true);
         self.summary.out_of_order += out_o + out_s;
         self.summary.duplicates += dup_o + dup_s;

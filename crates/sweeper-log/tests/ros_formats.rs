@@ -219,3 +219,36 @@ proptest! {
         let _ = parse_carmen(text.as_bytes(), Path::new("p"), &ReadOptions::default());
     }
 }
+
+/// `sim record --depth-images` writes both /scan and the depth stream: the
+/// scans come from /scan alone, with nothing reported as duplicated.
+#[test]
+fn a_scan_topic_wins_over_the_depth_stream() {
+    let cam = KinectV1::intrinsics(KinectResolution::Qvga);
+    let dir = tempfile::tempdir().unwrap();
+    let scan = sweeper_sense::LaserScan {
+        angle_min: -0.5,
+        angle_max: 0.5,
+        angle_increment: 0.5,
+        range_min: 0.45,
+        range_max: 6.0,
+        ranges: vec![1.0, 2.0, 3.0],
+    };
+    for ext in ["bag", "mcap"] {
+        let p = dir.path().join(format!("both.{ext}"));
+        let mut w = RosWriter::create(&p).unwrap();
+        for i in 0..6 {
+            let t = 10.0 + i as f64 * 0.1;
+            w.odometry("/odom", t, &Pose2::new(0.1 * i as f64, 0.0, 0.0))
+                .unwrap();
+            w.scan("/scan", t, "camera_depth_frame", &scan).unwrap();
+            w.camera_info("/camera/depth/camera_info", t, &cam).unwrap();
+            let img = DepthImageMm::filled(cam.width, cam.height, 1500);
+            w.depth_image("/camera/depth/image_raw", t, &img).unwrap();
+        }
+        w.finish().unwrap();
+        let (rec, s) = read_log(&p, &ReadConfig::default()).unwrap();
+        assert_eq!((s.scans, s.depth_frames, s.duplicates), (6, 0, 0), "{s}");
+        assert!(rec.scans().all(|f| f.scan.as_ref() == Some(&scan)));
+    }
+}

@@ -158,7 +158,7 @@ pub fn convert(input: &Path, output: &Path, cfg: &ReadConfig) -> Result<ReadSumm
             };
             write_carmen(output, &rec, &opts)?;
         }
-        Some(Format::Bag) | Some(Format::Mcap) => {
+        Some(Format::Bag) | Some(Format::Mcap) | Some(Format::Rosbag2) => {
             let mut w = RosWriter::create(output)?;
             w.recording(&rec)?;
             w.finish()?;
@@ -166,7 +166,7 @@ pub fn convert(input: &Path, output: &Path, cfg: &ReadConfig) -> Result<ReadSumm
         _ => {
             return Err(LogError::invalid(
                 output,
-                "output kind unknown: name it .clf, .bag or .mcap",
+                "output kind unknown: name it .clf, .bag or .mcap, or give a folder name (no extension) for rosbag2",
             ))
         }
     }

@@ -209,6 +209,20 @@ pub fn read_mcap(
     Ok(())
 }
 
+/// The QoS rosbag2 records for a topic (its `offered_qos_profiles` YAML):
+/// reliable, keep-all; `/tf_static` and `/map` latched (transient local), as
+/// `ros2 bag play` needs to republish them, the rest volatile.
+pub(crate) fn offered_qos(topic: &str) -> String {
+    let durability = if topic == "/tf_static" || topic == "/map" {
+        1
+    } else {
+        2
+    };
+    format!(
+        "- history: 3\n  depth: 0\n  reliability: 1\n  durability: {durability}\n  deadline:\n    sec: 9223372036\n    nsec: 854775807\n  lifespan:\n    sec: 9223372036\n    nsec: 854775807\n  liveliness: 1\n  liveliness_lease_duration:\n    sec: 9223372036\n    nsec: 854775807\n  avoid_ros_namespace_conventions: false\n"
+    )
+}
+
 /// Writes ROS 2 messages (already CDR-encoded) to an MCAP file.
 pub struct McapWriter<W: Write + Seek> {
     inner: mcap::Writer<W>,
@@ -248,21 +262,8 @@ impl<W: Write + Seek> McapWriter<W> {
                 s
             }
         };
-        // rosbag2 records the QoS of each topic; /tf_static is latched
-        // (transient local), as ros2 bag play needs to republish it.
         let mut meta = BTreeMap::new();
-        let durability = if topic == "/tf_static" || topic == "/map" {
-            "transient_local"
-        } else {
-            "volatile"
-        };
-        meta.insert(
-            "offered_qos_profiles".to_string(),
-            format!(
-                "- history: 3\n  depth: 0\n  reliability: 1\n  durability: {}\n  deadline:\n    sec: 9223372036\n    nsec: 854775807\n  lifespan:\n    sec: 9223372036\n    nsec: 854775807\n  liveliness: 1\n  liveliness_lease_duration:\n    sec: 9223372036\n    nsec: 854775807\n  avoid_ros_namespace_conventions: false\n",
-                if durability == "transient_local" { 1 } else { 2 }
-            ),
-        );
+        meta.insert("offered_qos_profiles".to_string(), offered_qos(topic));
         let id = self
             .inner
             .add_channel(schema, topic, "cdr", &meta)

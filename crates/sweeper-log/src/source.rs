@@ -71,7 +71,8 @@ impl Format {
         })
     }
 
-    /// The format an output path asks for, by its extension.
+    /// The format an output path asks for, by its extension (none: a
+    /// rosbag2 folder).
     pub fn from_output_path(path: &Path) -> Option<Format> {
         let name = path.file_name()?.to_str()?.to_ascii_lowercase();
         if name.ends_with(".bag") {
@@ -80,6 +81,9 @@ impl Format {
             Some(Format::Mcap)
         } else if name.ends_with(".clf") || name.ends_with(".log") || name.ends_with(".clf.gz") {
             Some(Format::Carmen)
+        } else if !name.contains('.') {
+            // A name without extension is a folder, as `ros2 bag record -o`.
+            Some(Format::Rosbag2)
         } else {
             None
         }

@@ -66,6 +66,54 @@ pub struct RosWriter {
     path: PathBuf,
     pub frames: Frames,
     seq: u32,
+    /// For a rosbag2 folder: what its metadata.yaml lists.
+    rosbag2: Option<Rosbag2Meta>,
+}
+
+/// What a rosbag2 folder's `metadata.yaml` says about its one MCAP file.
+struct Rosbag2Meta {
+    dir: PathBuf,
+    file_name: String,
+    /// (topic, type, messages), in order of first message.
+    topics: Vec<(String, MsgKind, u64)>,
+    first_ns: u64,
+    last_ns: u64,
+}
+
+impl Rosbag2Meta {
+    fn count(&mut self, topic: &str, kind: MsgKind, ns: u64) {
+        match self.topics.iter_mut().find(|t| t.0 == topic) {
+            Some(t) => t.2 += 1,
+            None => self.topics.push((topic.to_string(), kind, 1)),
+        }
+        self.first_ns = self.first_ns.min(ns);
+        self.last_ns = self.last_ns.max(ns);
+    }
+
+    /// `metadata.yaml` as rosbag2 (Humble, version 5) writes it.
+    fn yaml(&self) -> String {
+        let total: u64 = self.topics.iter().map(|t| t.2).sum();
+        let (start, dur) = if total == 0 {
+            (0, 0)
+        } else {
+            (self.first_ns, self.last_ns - self.first_ns)
+        };
+        let mut y = format!(
+            "rosbag2_bagfile_information:\n  version: 5\n  storage_identifier: mcap\n  duration:\n    nanoseconds: {dur}\n  starting_time:\n    nanoseconds_since_epoch: {start}\n  message_count: {total}\n  topics_with_message_count:\n"
+        );
+        for (topic, kind, n) in &self.topics {
+            let qos = crate::mcap_file::offered_qos(topic).replace('\n', "\\n");
+            y += &format!(
+                "    - topic_metadata:\n        name: {topic}\n        type: {}\n        serialization_format: cdr\n        offered_qos_profiles: \"{qos}\"\n      message_count: {n}\n",
+                kind.ros2_name()
+            );
+        }
+        y += &format!(
+            "  compression_format: \"\"\n  compression_mode: \"\"\n  relative_file_paths:\n    - {f}\n  files:\n    - path: {f}\n      starting_time:\n        nanoseconds_since_epoch: {start}\n      duration:\n        nanoseconds: {dur}\n      message_count: {total}\n",
+            f = self.file_name
+        );
+        y
+    }
 }
 
 fn header(stamp: Stamp, frame: &str, seq: u32) -> Header {
@@ -81,9 +129,33 @@ fn pose_msg(p: &Pose2) -> PoseMsg {
 }
 
 impl RosWriter {
-    /// A bag (`.bag`) or MCAP (`.mcap`) file, by extension.
+    /// A bag (`.bag`) or MCAP (`.mcap`) file, by extension; a path without
+    /// extension is a rosbag2 folder (as `ros2 bag record -o NAME` makes:
+    /// `NAME/NAME_0.mcap` and `NAME/metadata.yaml`).
     pub fn create(path: &Path) -> Result<RosWriter, LogError> {
         let format = Format::from_output_path(path);
+        let mut rosbag2 = None;
+        if format == Some(Format::Rosbag2) {
+            std::fs::create_dir_all(path).map_err(|e| LogError::io(path, e))?;
+            let stem = path
+                .file_name()
+                .and_then(|n| n.to_str())
+                .unwrap_or("rosbag2");
+            let file_name = format!("{stem}_0.mcap");
+            let mcap = path.join(&file_name);
+            let mut w = RosWriter::create(&mcap)?;
+            w.rosbag2 = Some(Rosbag2Meta {
+                dir: path.to_path_buf(),
+                file_name,
+                topics: Vec::new(),
+                first_ns: u64::MAX,
+                last_ns: 0,
+            });
+            rosbag2 = Some(w);
+        }
+        if let Some(w) = rosbag2 {
+            return Ok(w);
+        }
         let file = || AtomicFile::create(path).map_err(|e| LogError::io(path, e));
         let sink = match format {
             Some(Format::Bag) => Sink::Bag(Box::new(
@@ -95,7 +167,7 @@ impl RosWriter {
             _ => {
                 return Err(LogError::invalid(
                     path,
-                    "a ROS recording is written as .bag (ROS 1) or .mcap (ROS 2)",
+                    "a ROS recording is written as .bag (ROS 1), .mcap (ROS 2) or a rosbag2 folder (a name without extension)",
                 ))
             }
         };
@@ -104,6 +176,7 @@ impl RosWriter {
             path: path.to_path_buf(),
             frames: Frames::default(),
             seq: 0,
+            rosbag2: None,
         })
     }
 
@@ -116,6 +189,9 @@ impl RosWriter {
     ) -> Result<(), LogError> {
         self.seq = self.seq.wrapping_add(1);
         let stamp = Stamp::from_secs(t_s);
+        if let Some(m) = &mut self.rosbag2 {
+            m.count(topic, kind, stamp.nanos());
+        }
         match &mut self.sink {
             Sink::Bag(b) => {
                 let mut w = WireWriter::ros1();
@@ -390,7 +466,13 @@ impl RosWriter {
                 .map_err(|e| LogError::io(&path, e)),
             Sink::Mcap(m) => {
                 let f = (*m).finish().map_err(|e| LogError::invalid(&path, e))?;
-                f.commit().map_err(|e| LogError::io(&path, e))
+                f.commit().map_err(|e| LogError::io(&path, e))?;
+                if let Some(meta) = &self.rosbag2 {
+                    let p = meta.dir.join("metadata.yaml");
+                    sweeper_map::atomic::write_bytes_atomic(&p, meta.yaml().as_bytes())
+                        .map_err(|e| LogError::io(&p, e))?;
+                }
+                Ok(())
             }
         }
     }

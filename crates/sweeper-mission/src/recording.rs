@@ -12,12 +12,12 @@
 //!   given), and base_link → camera_depth_frame once on `/tf_static`;
 //! - `/map` at each map update, and the final SLAM map (the saved PGM) at
 //!   the lap's last scan;
-//! - `/coverage_plan` (the coverage path) and `/plan` (the A* way home),
-//!   stamped when they are planned, at the end of the lap;
-//! - with a cleaning run, `/trajectory`: the robot's own pose estimate so
-//!   far, republished every [`TRAJECTORY_INTERVAL_S`]; the cleaning run's
-//!   clock starts at 0 in its own simulator, so its stamps are shifted to
-//!   follow the lap's end.
+//! - `/plan`: the A* leg's path at the end of the lap, then the A* way home
+//!   when the coverage plan is made; `/coverage_plan` then too;
+//! - `/trajectory`: the robot's own pose estimate while it drives the A* leg
+//!   and the cleaning run, republished every [`TRAJECTORY_INTERVAL_S`]. Each
+//!   drive runs in a simulator of its own whose clock starts again, so their
+//!   stamps are laid end to end after the lap's.
 
 use crate::demo::DemoRun;
 use std::path::Path;
@@ -91,6 +91,52 @@ fn poses_along(points: &[(f64, f64)]) -> Vec<Pose2> {
         .collect()
 }
 
+/// The robot's estimated path after the lap, republished on `/trajectory`.
+#[derive(Default)]
+struct DrivenPath {
+    kept: Vec<(f64, Pose2)>,
+    last_published: Option<f64>,
+}
+
+impl DrivenPath {
+    /// Appends a drive (`poses` on its own clock) starting at `t0`; returns
+    /// when it ended.
+    fn drive(
+        &mut self,
+        w: &mut RosWriter,
+        frame: &str,
+        poses: &[(f64, Pose2)],
+        t0: f64,
+    ) -> Result<f64, LogError> {
+        let Some(&(first, _)) = poses.first() else {
+            return Ok(t0);
+        };
+        let n = poses.len();
+        let mut t_end = t0;
+        for (i, &(t, p)) in poses.iter().enumerate() {
+            let t = t0 + (t - first);
+            let last = i + 1 == n;
+            let spaced = self
+                .kept
+                .last()
+                .is_none_or(|k| t - k.0 >= TRAJECTORY_POSE_SPACING_S);
+            if spaced || last {
+                self.kept.push((t, p));
+            }
+            if last
+                || self
+                    .last_published
+                    .is_none_or(|l| t - l >= TRAJECTORY_INTERVAL_S)
+            {
+                self.last_published = Some(t);
+                w.path("/trajectory", t, frame, &self.kept)?;
+            }
+            t_end = t;
+        }
+        Ok(t_end)
+    }
+}
+
 /// Writes `run` as an MCAP file at `path` (see the module docs).
 pub fn write_demo_mcap(path: &Path, run: &DemoRun) -> Result<(), LogError> {
     let mut w = RosWriter::create(path)?;
@@ -131,37 +177,24 @@ pub fn write_demo_mcap(path: &Path, run: &DemoRun) -> Result<(), LogError> {
         w.map("/map", *t, grid)?;
     }
     // Map updates are never taken at the last scan: the final map follows.
-    let t_plan = t_end;
-    w.map("/map", t_plan, &run.map)?;
-    let stamped = |poses: Vec<Pose2>| -> Vec<(f64, Pose2)> {
-        poses.into_iter().map(|p| (t_plan, p)).collect()
+    let t_lap = t_end;
+    w.map("/map", t_lap, &run.map)?;
+    let at = |t: f64, poses: Vec<Pose2>| -> Vec<(f64, Pose2)> {
+        poses.into_iter().map(|p| (t, p)).collect()
     };
-    w.path(
-        "/coverage_plan",
-        t_plan,
-        &fr.map,
-        &stamped(run.plan.poses.clone()),
-    )?;
-    w.path("/plan", t_plan, &fr.map, &stamped(poses_along(&run.home)))?;
+    // After the lap the robot drives: the A* leg, then the cleaning run, each
+    // in a simulator of its own whose clock starts again; their stamps are
+    // laid end to end after the lap.
+    let mut path = DrivenPath::default();
+    let mut t = t_lap;
+    if !run.astar.path.is_empty() {
+        w.path("/plan", t, &fr.map, &at(t, poses_along(&run.astar.path)))?;
+    }
+    t = path.drive(&mut w, &fr.map, &run.astar.estimate, t)?;
+    w.path("/coverage_plan", t, &fr.map, &at(t, run.plan.poses.clone()))?;
+    w.path("/plan", t, &fr.map, &at(t, poses_along(&run.home)))?;
     if let Some(clean) = &run.clean {
-        let shift = t_plan - clean.estimate.first().map_or(0.0, |p| p.0);
-        let mut kept: Vec<(f64, Pose2)> = Vec::new();
-        let mut last_pub = f64::NEG_INFINITY;
-        let n = clean.estimate.len();
-        for (i, &(t, p)) in clean.estimate.iter().enumerate() {
-            let t = t + shift;
-            if kept
-                .last()
-                .is_none_or(|k| t - k.0 >= TRAJECTORY_POSE_SPACING_S)
-                || i + 1 == n
-            {
-                kept.push((t, p));
-            }
-            if t - last_pub >= TRAJECTORY_INTERVAL_S || i + 1 == n {
-                last_pub = t;
-                w.path("/trajectory", t, &fr.map, &kept)?;
-            }
-        }
+        path.drive(&mut w, &fr.map, &clean.estimate, t)?;
     }
     w.finish()
 }

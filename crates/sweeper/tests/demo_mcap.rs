@@ -34,14 +34,14 @@ fn number_after(text: &str, key: &str) -> f64 {
 }
 
 #[test]
-fn demo_mcap_holds_the_lap_the_growing_map_the_plans_and_the_cleaning_run() {
+fn demo_mcap_holds_the_lap_the_growing_map_the_plans_and_the_drives() {
     if !have_python_tools() {
         return;
     }
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("demo");
     let res = Command::new(env!("CARGO_BIN_EXE_sweeper"))
-        .args(["demo", "--clean", "-o"])
+        .args(["demo", "-o"])
         .arg(&out)
         .output()
         .unwrap();
@@ -88,8 +88,9 @@ fn demo_mcap_holds_the_lap_the_growing_map_the_plans_and_the_cleaning_run() {
         n("/map") >= updates && n("/map") <= updates + 2,
         "{checked}"
     );
-    assert_eq!((n("/coverage_plan"), n("/plan")), (1, 1), "{checked}");
-    // The cleaning run follows the lap in time.
+    // The A* leg's path, then the way home with the coverage plan.
+    assert_eq!((n("/coverage_plan"), n("/plan")), (1, 2), "{checked}");
+    // The A* leg and the cleaning run follow the lap in time.
     assert!(n("/trajectory") >= 2, "{checked}");
     let info = Command::new(env!("CARGO_BIN_EXE_sweeper"))
         .args(["log", "info"])

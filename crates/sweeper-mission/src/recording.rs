@@ -30,12 +30,17 @@ use sweeper_slam::{OnlineSlam, SlamConfig, SlamError, SlamResult};
 /// is republished while it grows.
 pub const MAP_UPDATE_INTERVAL_S: f64 = 5.0;
 
-/// How often the cleaning run's `/trajectory` is republished (as the map,
-/// every 5 s of sim time), and the spacing of the poses it holds: the path
-/// is the whole run so far, so it is thinned to one pose per 0.5 s to keep
-/// the file small.
+/// The longest the robot's `/trajectory` goes unpublished while it moves
+/// (as the map, 5 s of sim time). The path is the whole drive so far, so
+/// it is thinned: a pose is kept when the robot has moved
+/// [`TRAJECTORY_STEP_M`] or turned [`TRAJECTORY_STEP_RAD`] since the last
+/// one kept, and a path that has not changed is not republished; the file
+/// then grows with the distance driven, not with the time spent.
 pub const TRAJECTORY_INTERVAL_S: f64 = MAP_UPDATE_INTERVAL_S;
-const TRAJECTORY_POSE_SPACING_S: f64 = 0.5;
+/// 0.1 m, two map cells at the SLAM map's 5 cm.
+pub const TRAJECTORY_STEP_M: f64 = 0.1;
+/// 0.2 rad (about 11°).
+pub const TRAJECTORY_STEP_RAD: f64 = 0.2;
 
 /// SLAM on `rec` (as [`sweeper_slam::driver::run_recording`]), also keeping
 /// the map every `map_update_interval_s` of log time when it is `Some`
@@ -96,6 +101,8 @@ fn poses_along(points: &[(f64, f64)]) -> Vec<Pose2> {
 struct DrivenPath {
     kept: Vec<(f64, Pose2)>,
     last_published: Option<f64>,
+    /// A pose was kept since the last publication.
+    changed: bool,
 }
 
 impl DrivenPath {
@@ -116,19 +123,20 @@ impl DrivenPath {
         for (i, &(t, p)) in poses.iter().enumerate() {
             let t = t0 + (t - first);
             let last = i + 1 == n;
-            let spaced = self
-                .kept
-                .last()
-                .is_none_or(|k| t - k.0 >= TRAJECTORY_POSE_SPACING_S);
-            if spaced || last {
+            let moved = self.kept.last().is_none_or(|k| {
+                (p.x - k.1.x).hypot(p.y - k.1.y) >= TRAJECTORY_STEP_M
+                    || sweeper_map::normalize_angle(p.yaw - k.1.yaw).abs() >= TRAJECTORY_STEP_RAD
+            });
+            if moved || (last && self.kept.last().is_some_and(|k| k.1 != p)) {
                 self.kept.push((t, p));
+                self.changed = true;
             }
-            if last
-                || self
-                    .last_published
-                    .is_none_or(|l| t - l >= TRAJECTORY_INTERVAL_S)
-            {
+            let due = self
+                .last_published
+                .is_none_or(|l| t - l >= TRAJECTORY_INTERVAL_S);
+            if self.changed && (due || last) {
                 self.last_published = Some(t);
+                self.changed = false;
                 w.path("/trajectory", t, frame, &self.kept)?;
             }
             t_end = t;
@@ -202,6 +210,52 @@ pub fn write_demo_mcap(path: &Path, run: &DemoRun) -> Result<(), LogError> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use sweeper_log::msg::Stamp;
+    use sweeper_log::source::{visit, Format, Topic, Visitor};
+    use sweeper_log::wire::Flavor;
+
+    /// Messages per topic name.
+    #[derive(Default)]
+    struct Count(Vec<(String, usize)>);
+
+    impl Visitor for Count {
+        fn topic(&mut self, _: usize, t: &Topic) -> Result<(), LogError> {
+            self.0.push((t.name.clone(), 0));
+            Ok(())
+        }
+        fn message(&mut self, id: usize, _: Stamp, _: Flavor, _: &[u8]) -> Result<(), LogError> {
+            self.0[id].1 += 1;
+            Ok(())
+        }
+    }
+
+    #[test]
+    fn a_robot_standing_still_republishes_nothing() {
+        let dir = tempfile::tempdir().unwrap();
+        let p = dir.path().join("t.mcap");
+        let mut w = RosWriter::create(&p).unwrap();
+        // 100 s standing, then 10 s driving 1 m, at 10 Hz.
+        let mut poses: Vec<(f64, Pose2)> = (0..1000)
+            .map(|i| (i as f64 * 0.1, Pose2::new(0.0, 0.0, 0.0)))
+            .collect();
+        poses.extend((1..=100).map(|i| {
+            (
+                100.0 + i as f64 * 0.1,
+                Pose2::new(0.01 * i as f64, 0.0, 0.0),
+            )
+        }));
+        let mut path = DrivenPath::default();
+        let end = path.drive(&mut w, "map", &poses, 50.0).unwrap();
+        assert_eq!(end, 50.0 + 110.0);
+        // The first pose, then one per 0.1 m.
+        assert_eq!(path.kept.len(), 11);
+        w.finish().unwrap();
+        let mut c = Count::default();
+        visit(&p, Format::Mcap, &mut c).unwrap();
+        // At the start (50 s), nothing while standing, then on the first
+        // 0.1 m (151 s), 5 s later (156 s) and at the end (160 s).
+        assert_eq!(c.0, vec![("/trajectory".to_string(), 4)]);
+    }
 
     #[test]
     fn poses_along_a_path_face_the_next_point() {

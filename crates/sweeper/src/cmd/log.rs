@@ -46,8 +46,9 @@ pub enum LogCommand {
         /// A .clf/.clf.gz, .bag, .mcap or rosbag2 folder
         file: PathBuf,
     },
-    /// Convert scans and odometry between CARMEN (.clf), ROS 1 bag (.bag)
-    /// and MCAP (.mcap); the output kind follows its extension
+    /// Convert scans and odometry between CARMEN (.clf), ROS 1 bag (.bag),
+    /// MCAP (.mcap) and rosbag2 folders; the output kind follows its
+    /// extension (none: a rosbag2 folder, as `ros2 bag record -o NAME`)
     Convert {
         input: PathBuf,
         output: PathBuf,

@@ -110,6 +110,10 @@ fn chunk_content<'a>(
     Ok(content)
 }
 
+/// The callbacks of [`read_mcap`], as [`Channels::record`] takes them.
+type OnChannel<'a> = &'a mut dyn FnMut(&McapChannel) -> Result<(), McapFileError>;
+type OnMessage<'a> = &'a mut dyn FnMut(u16, Stamp, &[u8]) -> Result<(), McapFileError>;
+
 /// Schemas and channels seen so far, and the channels already announced.
 #[derive(Default)]
 struct Channels {
@@ -123,8 +127,8 @@ impl Channels {
     fn record(
         &mut self,
         rec: Record<'_>,
-        on_channel: &mut dyn FnMut(&McapChannel) -> Result<(), McapFileError>,
-        on_message: &mut dyn FnMut(u16, Stamp, &[u8]) -> Result<(), McapFileError>,
+        on_channel: OnChannel<'_>,
+        on_message: OnMessage<'_>,
     ) -> Result<(), McapFileError> {
         match rec {
             Record::Schema { header, .. } => {

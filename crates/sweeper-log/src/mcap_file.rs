@@ -110,6 +110,72 @@ fn chunk_content<'a>(
     Ok(content)
 }
 
+/// Whether every length-prefixed string of a record sweeper parses fits in
+/// its body. The `mcap` crate's parser reserves a string's stated length
+/// before it reads it, so a corrupt length would otherwise allocate up to
+/// 4 GiB (found by fuzzing, `fuzz/`). Records sweeper does not use are
+/// never parsed.
+fn strings_fit(op: u8, body: &[u8]) -> bool {
+    let u32_at = |at: usize| -> Option<usize> {
+        Some(u32::from_le_bytes(body.get(at..at.checked_add(4)?)?.try_into().ok()?) as usize)
+    };
+    let string = |at: usize| -> Option<usize> {
+        let end = at.checked_add(4)?.checked_add(u32_at(at)?)?;
+        (end <= body.len()).then_some(end)
+    };
+    let channel = || -> Option<()> {
+        let at = string(string(4)?)?;
+        let end = (at + 4).checked_add(u32_at(at)?)?;
+        let mut p = at + 4;
+        while p < end.min(body.len()) {
+            p = string(string(p)?)?;
+        }
+        Some(())
+    };
+    use mcap::records::op;
+    match op {
+        op::SCHEMA => string(2).and_then(string).is_some(),
+        op::CHANNEL => channel().is_some(),
+        op::CHUNK => string(28).is_some(),
+        _ => true,
+    }
+}
+
+/// The records of a chunk's content (no magic): (opcode, body).
+fn chunk_records(
+    mut content: &[u8],
+    mut f: impl FnMut(u8, &[u8]) -> Result<(), McapFileError>,
+) -> Result<(), McapFileError> {
+    let bad = || McapFileError::Mcap("a record inside a chunk runs past the chunk's end".into());
+    while !content.is_empty() {
+        let head = content.get(..9).ok_or_else(bad)?;
+        let len = u64::from_le_bytes(head[1..9].try_into().map_err(|_| bad())?);
+        let end = usize::try_from(len)
+            .ok()
+            .and_then(|n| n.checked_add(9))
+            .ok_or_else(bad)?;
+        let body = content.get(9..end).ok_or_else(bad)?;
+        f(head[0], body)?;
+        content = &content[end..];
+    }
+    Ok(())
+}
+
+/// Parses a record sweeper reads (schema, channel, message, chunk); None for
+/// the others, which are skipped unparsed.
+fn parse(op: u8, body: &[u8]) -> Result<Option<Record<'_>>, McapFileError> {
+    use mcap::records::op;
+    if !matches!(op, op::SCHEMA | op::CHANNEL | op::MESSAGE | op::CHUNK) {
+        return Ok(None);
+    }
+    if !strings_fit(op, body) {
+        return Err(McapFileError::Mcap(format!(
+            "record (opcode {op:#04x}) has a string longer than the record"
+        )));
+    }
+    mcap::parse_record(op, body).map(Some).map_err(mcap_err)
+}
+
 /// The callbacks of [`read_mcap`], as [`Channels::record`] takes them.
 type OnChannel<'a> = &'a mut dyn FnMut(&McapChannel) -> Result<(), McapFileError>;
 type OnMessage<'a> = &'a mut dyn FnMut(u16, Stamp, &[u8]) -> Result<(), McapFileError>;
@@ -193,21 +259,20 @@ pub fn read_mcap(
                 };
                 reader.notify_read(n);
             }
-            LinearReadEvent::Record { data, opcode } => {
-                match mcap::parse_record(opcode, data).map_err(mcap_err)? {
-                    Record::Chunk { header, data } => {
-                        let content = chunk_content(&header, &data, &mut chunk_buf)?;
-                        for rec in mcap::read::LinearReader::sans_magic(content) {
-                            chans.record(
-                                rec.map_err(mcap_err)?,
-                                &mut on_channel,
-                                &mut on_message,
-                            )?;
+            LinearReadEvent::Record { data, opcode } => match parse(opcode, data)? {
+                Some(Record::Chunk { header, data }) => {
+                    let content = chunk_content(&header, &data, &mut chunk_buf)?;
+                    chunk_records(content, |op, body| match parse(op, body)? {
+                        Some(Record::Chunk { .. }) => {
+                            Err(McapFileError::Mcap("a chunk inside a chunk".into()))
                         }
-                    }
-                    rec => chans.record(rec, &mut on_channel, &mut on_message)?,
+                        Some(rec) => chans.record(rec, &mut on_channel, &mut on_message),
+                        None => Ok(()),
+                    })?;
                 }
-            }
+                Some(rec) => chans.record(rec, &mut on_channel, &mut on_message)?,
+                None => {}
+            },
         }
     }
     Ok(())

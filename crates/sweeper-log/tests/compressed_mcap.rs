@@ -15,21 +15,10 @@ fn support(name: &str) -> PathBuf {
         .join(name)
 }
 
-/// Python with `rosbags` and `mcap`: required under CI (.ci/run installs
-/// them), elsewhere the test says it is skipped.
+mod common;
+
 fn have_python_tools() -> bool {
-    let ok = Command::new("python3")
-        .args(["-c", "import rosbags, mcap"])
-        .output()
-        .is_ok_and(|o| o.status.success());
-    if !ok {
-        assert!(
-            !sweeper_testkit::in_ci(),
-            "python3 with rosbags and mcap is required under CI"
-        );
-        eprintln!("SKIP: pip install rosbags==0.11.9 mcap==1.6.0");
-    }
-    ok
+    common::have_python("rosbags, mcap", "rosbags==0.11.9 mcap==1.6.0")
 }
 
 /// The rosbag2 recording of the first `n` Intel scans, and its MCAP file.

@@ -9,6 +9,8 @@ use std::process::Command;
 use sweeper_log::carmen::read_carmen;
 use sweeper_log::{read_log, Format, ReadConfig};
 
+mod common;
+
 #[test]
 fn a_rosbag2_folder_reads_back_and_rosbags_opens_it() {
     let Some(clf) = sweeper_testkit::shared_data("slam/intel910_odom.clf") else {
@@ -31,16 +33,7 @@ fn a_rosbag2_folder_reads_back_and_rosbags_opens_it() {
         assert_eq!(a.scan, b.scan);
     }
 
-    let python = Command::new("python3")
-        .args(["-c", "import rosbags"])
-        .output()
-        .is_ok_and(|o| o.status.success());
-    if !python {
-        assert!(
-            !sweeper_testkit::in_ci(),
-            "python3 with rosbags is required under CI"
-        );
-        eprintln!("SKIP: pip install rosbags==0.11.9");
+    if !common::have_python("rosbags", "rosbags==0.11.9") {
         return;
     }
     let o = Command::new("python3")

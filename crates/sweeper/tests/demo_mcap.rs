@@ -9,19 +9,14 @@ use std::collections::HashMap;
 use std::path::Path;
 use std::process::Command;
 
+#[path = "../../sweeper-log/tests/common/mod.rs"]
+mod common;
+
 fn have_python_tools() -> bool {
-    let ok = Command::new("python3")
-        .args(["-c", "import rosbags, mcap, mcap_ros2"])
-        .output()
-        .is_ok_and(|o| o.status.success());
-    if !ok {
-        assert!(
-            !sweeper_testkit::in_ci(),
-            "python3 with rosbags, mcap and mcap-ros2-support is required under CI"
-        );
-        eprintln!("SKIP: pip install rosbags==0.11.9 mcap==1.6.0 mcap-ros2-support==0.6.0");
-    }
-    ok
+    common::have_python(
+        "rosbags, mcap, mcap_ros2",
+        "rosbags==0.11.9 mcap==1.6.0 mcap-ros2-support==0.6.0",
+    )
 }
 
 /// The number after `key` in `text` (`"137.4 s"` after `"Kinect scans, "`).

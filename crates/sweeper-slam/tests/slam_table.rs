@@ -3,15 +3,16 @@
 //! against their complete relation files, with bounds on the mean
 //! translation and rotation errors and on the tail (the worst relation and
 //! the count off by more than 0.5 m). Each bound sits near the value
-//! measured when it was set (mean ≤ measured × 1.25, worst ≤ measured ×
-//! 1.25, count over 0.5 m ≤ measured + 25 %); the README's accuracy table
-//! ("SLAM accuracy", rows "…, this test") gives the same figures. The
+//! measured when it was set (mean ≤ measured × 1.1, worst ≤ measured ×
+//! 1.25, count over 0.5 m ≤ measured + 25 %); BENCHMARKS.md's accuracy
+//! table ("SLAM accuracy", rows "… (test `slam_table`)") gives the same
+//! figures. The
 //! library's metric is checked against the testkit's independent oracle on
 //! every log. About 100 s of CPU in all; the three logs run in parallel.
 //! Data: ../shared/data/slam (see its README).
 
 use sweeper_slam::driver::{laser_trajectory, run_recording};
-use sweeper_slam::{evaluate, read_relations, SlamConfig};
+use sweeper_slam::{evaluate, read_relations, ScanGeometry, SlamConfig};
 use sweeper_testkit::oracle::relations::relation_errors;
 use sweeper_testkit::shared_data;
 
@@ -37,7 +38,11 @@ fn check(m: &Measured) {
         m.name,
     )
     .unwrap();
-    let out = run_recording(&rec, &SlamConfig::default(), 1, |_, _, _| {}).unwrap();
+    // One default for every input: the log's laser changes none of it
+    // (`sweeper slam` adapts the default to the scans' geometry).
+    let cfg = SlamConfig::default().adapted_to(&ScanGeometry::of_recording(&rec).unwrap());
+    assert_eq!(cfg, SlamConfig::default(), "{}", m.name);
+    let out = run_recording(&rec, &cfg, 1, |_, _, _| {}).unwrap();
     assert_eq!(out.trajectory.len(), rec.scan_count());
     // Kümmerle's relations describe the laser pose (the first FLASER triple).
     let laser = laser_trajectory(&rec, &out.trajectory);
@@ -74,14 +79,14 @@ fn check(m: &Measured) {
     );
 
     assert!(
-        r.trans_m.mean <= m.trans_mean_m * 1.25,
+        r.trans_m.mean <= m.trans_mean_m * 1.1,
         "{}: mean translation error {:.4} m, measured {:.4} m",
         m.name,
         r.trans_m.mean,
         m.trans_mean_m
     );
     assert!(
-        r.rot_deg.mean <= m.rot_mean_deg * 1.25,
+        r.rot_deg.mean <= m.rot_mean_deg * 1.1,
         "{}: mean rotation error {:.3}°, measured {:.3}°",
         m.name,
         r.rot_deg.mean,
@@ -105,10 +110,10 @@ fn check(m: &Measured) {
 fn intel_full_log_at_the_defaults() {
     check(&Measured {
         name: "intel",
-        trans_mean_m: 0.0339,
-        rot_mean_deg: 0.455,
-        worst_m: 0.793,
-        over_half_m: 18,
+        trans_mean_m: 0.0324,
+        rot_mean_deg: 0.469,
+        worst_m: 0.715,
+        over_half_m: 6,
     });
 }
 
@@ -116,8 +121,8 @@ fn intel_full_log_at_the_defaults() {
 fn fr079_full_log_at_the_defaults() {
     check(&Measured {
         name: "fr079",
-        trans_mean_m: 0.0509,
-        rot_mean_deg: 0.629,
+        trans_mean_m: 0.0491,
+        rot_mean_deg: 0.615,
         worst_m: 0.522,
         over_half_m: 1,
     });
@@ -127,9 +132,9 @@ fn fr079_full_log_at_the_defaults() {
 fn mit_csail_full_log_at_the_defaults() {
     check(&Measured {
         name: "mit-csail",
-        trans_mean_m: 0.0417,
-        rot_mean_deg: 0.484,
-        worst_m: 1.81,
-        over_half_m: 11,
+        trans_mean_m: 0.0308,
+        rot_mean_deg: 0.493,
+        worst_m: 0.522,
+        over_half_m: 1,
     });
 }

@@ -174,7 +174,7 @@ pub fn read_bag_bytes(
 ) -> Result<(Recording, ReadSummary), LogError> {
     let path = Path::new("<bytes>");
     let mut c = Collector::new(path, cfg, Format::Bag);
-    crate::source::visit_bag(path, bytes, &mut c)?;
+    crate::source::visit_bag(path, bytes, bytes.len() as u64, &mut c)?;
     c.finish()
 }
 
@@ -185,7 +185,7 @@ pub fn read_mcap_bytes(
 ) -> Result<(Recording, ReadSummary), LogError> {
     let path = Path::new("<bytes>");
     let mut c = Collector::new(path, cfg, Format::Mcap);
-    crate::source::visit_mcap(path, bytes, &mut HashMap::new(), &mut c)?;
+    crate::source::visit_mcap(path, bytes, bytes.len() as u64, &mut HashMap::new(), &mut c)?;
     c.finish()
 }
 
@@ -225,6 +225,8 @@ struct Collector<'a> {
     tf_odom: Vec<(Stamp, usize, Pose2)>,
     /// (stamp, arrival index, frame, scan).
     scans: Vec<(Stamp, usize, (String, LaserScan))>,
+    /// The same, made from depth images (used only without a scan topic).
+    depth_scans: Vec<(Stamp, usize, (String, LaserScan))>,
     /// Static frame tree: child -> parent edge.
     edges: HashMap<String, Edge>,
     camera: Option<(CameraIntrinsics, DepthToScan)>,
@@ -286,6 +288,7 @@ impl<'a> Collector<'a> {
             odom: Vec::new(),
             tf_odom: Vec::new(),
             scans: Vec::new(),
+            depth_scans: Vec::new(),
             edges: HashMap::new(),
             camera: None,
             pending_depth: 0,
@@ -390,14 +393,17 @@ impl<'a> Collector<'a> {
                 }
             }
             Role::Depth => {
+                // Scans come from the scan topic when there is one.
+                if self.topics.iter().any(|t| t.role == Role::Scan) {
+                    return Ok(());
+                }
                 let m = ImageMsg::decode(&mut r)?;
                 let Some((_, conv)) = &self.camera else {
                     self.pending_depth += 1;
                     return Ok(());
                 };
                 let scan = depth_scan(&m, conv)?;
-                self.summary.depth_frames += 1;
-                self.scans
+                self.depth_scans
                     .push((m.header.stamp, arrival, (m.header.frame_id, scan)));
             }
             Role::Other => {}
@@ -443,7 +449,7 @@ impl<'a> Collector<'a> {
                 ),
             ));
         }
-        if self.pending_depth > 0 && self.camera.is_none() {
+        if self.pending_depth > 0 && self.camera.is_none() && !has(Role::Scan) {
             return Err(LogError::invalid(
                 self.path,
                 format!(
@@ -480,7 +486,13 @@ impl<'a> Collector<'a> {
             cfg.depth_image.clone()
         };
         let (out_o, dup_o) = sort_dedup(&mut odom, |a, b| a.2 == b.2);
-        let mut scans = std::mem::take(&mut self.scans);
+        let mut scans = if has(Role::Scan) {
+            std::mem::take(&mut self.scans)
+        } else {
+            let d = std::mem::take(&mut self.depth_scans);
+            self.summary.depth_frames = d.len();
+            d
+        };
         let (out_s, dup_s) = sort_dedup(&mut scans, |_, _| true);
         self.summary.out_of_order += out_o + out_s;
         self.summary.duplicates += dup_o + dup_s;

@@ -71,6 +71,9 @@ pub struct DemoConfig {
     pub clean: bool,
     /// How the coverage plan is executed.
     pub clean_cfg: CleanConfig,
+    /// Keep the SLAM map every this many seconds of log time for
+    /// `demo.mcap` ([`crate::recording::MAP_UPDATE_INTERVAL_S`]); None: not.
+    pub map_update_interval_s: Option<f64>,
     /// How the A* leg is driven.
     pub drive: DriveConfig,
     /// The A* leg's goal in the world frame (None: the thesis's pixel
@@ -93,6 +96,7 @@ impl Default for DemoConfig {
             slam_params: Vec::new(),
             clean: true,
             clean_cfg: CleanConfig::default(),
+            map_update_interval_s: Some(crate::recording::MAP_UPDATE_INTERVAL_S),
             drive: DriveConfig::default(),
             astar_goal: None,
             hidden: HiddenConfig::default(),
@@ -155,6 +159,9 @@ pub struct DemoRun {
     pub slam_recording: Recording,
     /// The SLAM map (world frame).
     pub map: OccupancyGrid,
+    /// The map as it grew: (log time, map), every
+    /// [`DemoConfig::map_update_interval_s`].
+    pub map_updates: Vec<(f64, OccupancyGrid)>,
     /// The SLAM trajectory, one (time, pose) per scan it was given.
     pub estimate: Vec<(f64, Pose2)>,
     /// Particle-filter statistics.
@@ -281,10 +288,13 @@ pub fn run(
     for p in &cfg.slam_params {
         slam_cfg.set_pair(p)?;
     }
-    let slam =
-        sweeper_slam::driver::run_recording(&slam_recording, &slam_cfg, cfg.seed, |done, _, _| {
-            progress(Stage::Mapping, done as u64, total)
-        })?;
+    let (slam, map_updates) = crate::recording::slam_with_map_updates(
+        &slam_recording,
+        &slam_cfg,
+        cfg.seed,
+        cfg.map_update_interval_s,
+        |done, _| progress(Stage::Mapping, done as u64, total),
+    )?;
     progress(Stage::Mapping, total, total);
     let map = slam.map.ok_or(MissionError::NoMap)?;
     let truth_at_scans: Vec<Pose2> = slam_recording
@@ -426,6 +436,7 @@ pub fn run(
         lap,
         slam_recording,
         map,
+        map_updates,
         estimate,
         slam_stats: slam.stats,
         trajectory,

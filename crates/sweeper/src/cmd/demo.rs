@@ -78,6 +78,11 @@ pub struct DemoArgs {
     /// Kept for earlier scripts: cleaning is on by default now.
     #[arg(long, hide = true, conflicts_with = "no_clean")]
     clean: bool,
+    /// Do not write demo.mcap (the run as a ROS 2 recording: the lap's
+    /// /scan, /odom and /tf, /map as it grows, /plan, /coverage_plan and the
+    /// robot's /trajectory).
+    #[arg(long)]
+    no_mcap: bool,
 }
 
 fn parse_xy(s: &str) -> Result<(f64, f64), String> {
@@ -107,6 +112,8 @@ pub fn run(a: DemoArgs) -> anyhow::Result<()> {
         margin_m: a.margin,
         disparity_steps: a.disparity_steps,
         clean: !a.no_clean,
+        map_update_interval_s: (!a.no_mcap)
+            .then_some(sweeper_mission::recording::MAP_UPDATE_INTERVAL_S),
         astar_goal: a.goal,
         ..DemoConfig::default()
     };
@@ -220,6 +227,10 @@ fn mission(
     }
     let report = DemoReport::new(&run, name, cfg, cpu_s);
     write_files(&run, &report, out)?;
+    // demo.mcap needs the map as it grew, which is kept unless --no-mcap.
+    if cfg.map_update_interval_s.is_some() {
+        sweeper_mission::recording::write_demo_mcap(&out.join("demo.mcap"), &run)?;
+    }
     if verbose {
         print_summary(&run, &report);
     }

@@ -40,6 +40,7 @@ fn mission(seed: u64) -> Row {
     };
     let world = random_indoor(&cfg, seed).unwrap();
     let demo = DemoConfig {
+        clean: true,
         seed,
         ..DemoConfig::default()
     };

@@ -159,7 +159,7 @@ fn demo_seeds_1_to_5_stay_in_the_stated_range() {
 #[test]
 fn demo_mission_hides_obstacles_cleans_and_never_collides() {
     let dir = tempfile::tempdir().unwrap();
-    let (out, s) = run_demo(dir.path(), &["--low-obstacles"]);
+    let (out, s) = run_demo(dir.path(), &["--clean", "--low-obstacles"]);
     for f in [
         "clean_truth.tum",
         "clean_estimate.tum",
@@ -251,6 +251,18 @@ fn demo_mission_hides_obstacles_cleans_and_never_collides() {
             "hidden obstacle at ({x}, {y}) is not in world.yaml"
         );
     }
+    // demo.mcap carries the drives as /trajectory after the lap.
+    let info = Command::new(env!("CARGO_BIN_EXE_sweeper"))
+        .args(["log", "info"])
+        .arg(out.join("demo.mcap"))
+        .output()
+        .unwrap();
+    let info = String::from_utf8_lossy(&info.stdout);
+    let line = info
+        .lines()
+        .find(|l| l.contains("/trajectory"))
+        .unwrap_or_else(|| panic!("no /trajectory in demo.mcap: {info}"));
+    assert!(line.contains("nav_msgs/msg/Path"), "{line}");
 }
 
 /// Runs `sweeper demo ARGS -o DIR/out` expecting a refusal: exit code 2,

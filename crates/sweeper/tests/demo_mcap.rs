@@ -29,7 +29,7 @@ fn number_after(text: &str, key: &str) -> f64 {
 }
 
 #[test]
-fn demo_mcap_holds_the_lap_the_growing_map_the_plans_and_the_drives() {
+fn demo_mcap_holds_the_lap_the_growing_map_and_the_plans() {
     if !have_python_tools() {
         return;
     }
@@ -85,13 +85,14 @@ fn demo_mcap_holds_the_lap_the_growing_map_the_plans_and_the_drives() {
     );
     // The A* leg's path, then the way home with the coverage plan.
     assert_eq!((n("/coverage_plan"), n("/plan")), (1, 2), "{checked}");
-    // The A* leg and the cleaning run follow the lap in time.
-    assert!(n("/trajectory") >= 2, "{checked}");
+    // The demo's default maps and plans only: no drive, so no /trajectory
+    // (the `--clean` run's drives are checked in demo_cli).
+    assert_eq!(n("/trajectory"), 0, "{checked}");
     let info = Command::new(env!("CARGO_BIN_EXE_sweeper"))
         .args(["log", "info"])
         .arg(&mcap)
         .output()
         .unwrap();
     let info = String::from_utf8_lossy(&info.stdout);
-    assert!(number_after(&info, "duration:") > lap_s + 10.0, "{info}");
+    assert!(number_after(&info, "duration:") >= lap_s - 0.5, "{info}");
 }

@@ -67,7 +67,8 @@ pub struct DemoConfig {
     /// slam --param`).
     pub slam_params: Vec<String>,
     /// Drive the A* leg and execute the coverage plan in the simulator
-    /// (true; false maps and plans only).
+    /// (false: map and plan only, the default until the cleaning run meets
+    /// issue 15's targets; `sweeper demo --clean`).
     pub clean: bool,
     /// How the coverage plan is executed.
     pub clean_cfg: CleanConfig,
@@ -94,7 +95,7 @@ impl Default for DemoConfig {
             robot: RobotParams::KOBUKI,
             slam: SlamConfig::default(),
             slam_params: Vec::new(),
-            clean: true,
+            clean: false,
             clean_cfg: CleanConfig::default(),
             map_update_interval_s: Some(crate::recording::MAP_UPDATE_INTERVAL_S),
             drive: DriveConfig::default(),

@@ -66,15 +66,16 @@ pub struct DemoReport {
     // Hidden obstacles.
     pub hidden_obstacles: Vec<HiddenEntry>,
     // The cleaning run.
-    /// The true trajectory's tool discs over the true world's coverable
-    /// floor where the saved map is known
-    /// ([`crate::eval::executed_coverage`]).
+    /// The true trajectory's tool discs over all the true world's reachable
+    /// coverable floor, mapped or not (issue 15's definition;
+    /// [`crate::clean::CleanRun::coverage_executed`]).
     pub coverage_executed: Option<f64>,
-    /// Share of that covered floor cleaned twice or more.
+    /// Share of the covered mapped floor cleaned twice or more.
     pub repeat_fraction: Option<f64>,
-    /// The same over all the true world's reachable coverable floor, mapped
-    /// or not ([`crate::clean::CleanRun::coverage_executed`]).
-    pub coverage_executed_whole_world: Option<f64>,
+    /// The same over only the coverable floor the saved map knows
+    /// ([`crate::eval::executed_coverage`]): what the robot could have
+    /// planned for.
+    pub coverage_executed_mapped_floor: Option<f64>,
     pub driven_m: Option<f64>,
     pub cleaning_time_s: Option<f64>,
     /// Control steps with an obstacle (on the map or at the scan's height)
@@ -154,9 +155,9 @@ impl DemoReport {
                     height_m: o.height_m,
                 })
                 .collect(),
-            coverage_executed: run.executed.as_ref().map(|e| e.coverage),
+            coverage_executed: c.map(|c| c.coverage_executed),
+            coverage_executed_mapped_floor: run.executed.as_ref().map(|e| e.coverage),
             repeat_fraction: run.executed.as_ref().map(|e| e.repeat_fraction),
-            coverage_executed_whole_world: c.map(|c| c.coverage_executed),
             driven_m: c.map(|c| c.driven_m),
             cleaning_time_s: c.map(|c| c.cleaning_time_s),
             collisions: c.map(|_| run.collisions),
@@ -248,9 +249,9 @@ impl DemoReport {
         );
         let _ = writeln!(
             s,
-            "| cleaning | {} of the true coverable floor the map knows ({} of all the reachable floor), repeat {}, {} m driven in {} s simulated; {} collisions, {} bumps (low objects), {} bumper contacts |",
+            "| cleaning | {} of the true reachable coverable floor ({} of the part the map knows), repeat {}, {} m driven in {} s simulated; {} collisions, {} bumps (low objects), {} bumper contacts |",
             pct(self.coverage_executed),
-            pct(self.coverage_executed_whole_world),
+            pct(self.coverage_executed_mapped_floor),
             pct(self.repeat_fraction),
             opt(self.driven_m, 1),
             opt(self.cleaning_time_s, 0),

@@ -54,9 +54,12 @@ pub struct DemoArgs {
     /// thesis's pixel (200, 150) of the saved map). Must be free.
     #[arg(long, value_name = "X,Y", value_parser = parse_xy, allow_hyphen_values = true)]
     goal: Option<(f64, f64)>,
-    /// Map and plan only: no A* drive, no cleaning run.
+    /// Also drive the A* leg and execute the coverage plan with the robot's
+    /// own software (localisation, controller, costmaps, bumper), scored on
+    /// the true floor. Off by default: it does not yet reach issue 15's
+    /// targets and takes minutes (BENCHMARKS.md, The demo).
     #[arg(long)]
-    no_clean: bool,
+    clean: bool,
     /// Map with every N-th Kinect frame (1: all of them; the filter updates
     /// only after `linearUpdate` / `angularUpdate` of travel, so more frames
     /// cost little).
@@ -75,9 +78,9 @@ pub struct DemoArgs {
     /// adapted to the Kinect's scans.
     #[arg(long = "param", value_name = "KEY=VALUE")]
     params: Vec<String>,
-    /// Kept for earlier scripts: cleaning is on by default now.
-    #[arg(long, hide = true, conflicts_with = "no_clean")]
-    clean: bool,
+    /// Map and plan only (the default; kept for scripts that pass it).
+    #[arg(long, hide = true, conflicts_with = "clean")]
+    no_clean: bool,
     /// Do not write demo.mcap (the run as a ROS 2 recording: the lap's
     /// /scan, /odom and /tf, /map as it grows, /plan, /coverage_plan and the
     /// robot's /trajectory).
@@ -111,7 +114,7 @@ pub fn run(a: DemoArgs) -> anyhow::Result<()> {
         slam_every: a.slam_every,
         margin_m: a.margin,
         disparity_steps: a.disparity_steps,
-        clean: !a.no_clean,
+        clean: a.clean && !a.no_clean,
         map_update_interval_s: (!a.no_mcap)
             .then_some(sweeper_mission::recording::MAP_UPDATE_INTERVAL_S),
         astar_goal: a.goal,

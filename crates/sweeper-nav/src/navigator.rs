@@ -92,10 +92,8 @@ pub struct NavigatorConfig {
     /// 0.1–0.3 m, and a path follower that sees its pose jump back behind
     /// the carrot turns round, loses the lane and circles. Spreading a step
     /// over a second keeps every command continuous; the estimate still
-    /// converges (0.5 m in under 4 s at 0.15 m/s and 0.3 rad/s). Default
-    /// `f64::INFINITY` (off: the pose follows the filter exactly, as amcl
-    /// publishes it) until the demo shows the limits help; no other
-    /// setting depends on it.
+    /// converges (0.5 m in under 4 s). Defaults 0.15 m/s (half the lane
+    /// speed) and 0.3 rad/s; `f64::INFINITY` follows the filter exactly.
     pub correction_rate_mps: f64,
     pub correction_rate_radps: f64,
 }
@@ -122,8 +120,8 @@ impl Default for NavigatorConfig {
             recovery_timeout_s: 10.0,
             snap_radius_m: 0.2,
             start_snap_radius_m: 0.5,
-            correction_rate_mps: f64::INFINITY,
-            correction_rate_radps: f64::INFINITY,
+            correction_rate_mps: 0.15,
+            correction_rate_radps: 0.3,
         }
     }
 }
@@ -143,20 +141,8 @@ impl NavigatorConfig {
         positive("recovery_timeout_s", self.recovery_timeout_s)?;
         non_negative("snap_radius_m", self.snap_radius_m)?;
         non_negative("start_snap_radius_m", self.start_snap_radius_m)?;
-        for (name, v) in [
-            ("correction_rate_mps", self.correction_rate_mps),
-            ("correction_rate_radps", self.correction_rate_radps),
-        ] {
-            // > 0, and +∞ (no limit) is allowed.
-            if v.is_nan() || v <= 0.0 {
-                return Err(NavError::BadParameter {
-                    name,
-                    expected: "a number > 0 (inf: no limit)",
-                    value: v,
-                });
-            }
-        }
-        Ok(())
+        positive("correction_rate_mps", self.correction_rate_mps)?;
+        positive("correction_rate_radps", self.correction_rate_radps)
     }
 }
 
@@ -438,17 +424,10 @@ impl Navigator {
     fn follow_correction(&self, carried: Pose2, target: Pose2, dt: f64) -> Pose2 {
         let (dx, dy) = (target.x - carried.x, target.y - carried.y);
         let d = dx.hypot(dy);
-        let limit = |rate: f64| {
-            if rate.is_finite() {
-                rate * dt
-            } else {
-                f64::INFINITY
-            }
-        };
-        let max_d = limit(self.cfg.correction_rate_mps);
+        let max_d = self.cfg.correction_rate_mps * dt;
         let k = if d > max_d { max_d / d } else { 1.0 };
         let dyaw = normalize_angle(target.yaw - carried.yaw);
-        let max_a = limit(self.cfg.correction_rate_radps);
+        let max_a = self.cfg.correction_rate_radps * dt;
         Pose2::new(
             carried.x + k * dx,
             carried.y + k * dy,

@@ -6,6 +6,7 @@ use std::collections::HashMap;
 
 use roslibrust::codegen::integral_types::Time;
 use sweeper_map::{CellState, OccupancyGrid, Pose2};
+use sweeper_sense::depth::{CameraIntrinsics, DepthImage, DepthImageMm};
 use sweeper_sense::LaserScan;
 
 use crate::msgs::{geometry_msgs, nav_msgs, sensor_msgs, std_msgs};
@@ -203,6 +204,90 @@ pub fn path_msg(poses: &[Pose2], frame_id: &str, t_s: f64) -> nav_msgs::Path {
     }
 }
 
+/// A depth image as received: ROS `16UC1` millimetres or `32FC1` metres,
+/// the two encodings depthimage_to_laserscan converts.
+#[derive(Debug, Clone, PartialEq)]
+pub enum DepthFrame {
+    Millimetres(DepthImageMm),
+    Metres(DepthImage),
+}
+
+/// A `sensor_msgs/Image` as a depth frame: the row stride (`step`) and
+/// byte order (`is_bigendian`) honoured; any other encoding, or data
+/// shorter than `step · height`, is refused with the reason.
+pub fn depth_frame_of(m: &sensor_msgs::Image) -> Result<DepthFrame, String> {
+    let bytes_per_px = match m.encoding.as_str() {
+        "16UC1" => 2,
+        "32FC1" => 4,
+        e => {
+            return Err(format!(
+                "depth image encoding {e:?} is not supported (16UC1 millimetres or 32FC1 metres)"
+            ))
+        }
+    };
+    let (w, h, step) = (m.width as usize, m.height as usize, m.step as usize);
+    if w == 0 || h == 0 {
+        return Err(format!("depth image is {w}x{h}"));
+    }
+    if step < w * bytes_per_px || m.data.len() < step * h {
+        return Err(format!(
+            "depth image {w}x{h} {}: step {step} and {} data bytes are too short",
+            m.encoding,
+            m.data.len()
+        ));
+    }
+    let big = m.is_bigendian != 0;
+    let rows = (0..h).map(|r| &m.data[r * step..r * step + w * bytes_per_px]);
+    let bad = |e: sweeper_sense::depth::DepthError| e.to_string();
+    if bytes_per_px == 2 {
+        let mut px = Vec::with_capacity(w * h);
+        for row in rows {
+            px.extend(row.chunks_exact(2).map(|b| {
+                let b = [b[0], b[1]];
+                if big {
+                    u16::from_be_bytes(b)
+                } else {
+                    u16::from_le_bytes(b)
+                }
+            }));
+        }
+        Ok(DepthFrame::Millimetres(
+            DepthImageMm::new(m.width, m.height, px).map_err(bad)?,
+        ))
+    } else {
+        let mut px = Vec::with_capacity(w * h);
+        for row in rows {
+            px.extend(row.chunks_exact(4).map(|b| {
+                let b = [b[0], b[1], b[2], b[3]];
+                if big {
+                    f32::from_be_bytes(b)
+                } else {
+                    f32::from_le_bytes(b)
+                }
+            }));
+        }
+        Ok(DepthFrame::Metres(
+            DepthImage::new(m.width, m.height, px).map_err(bad)?,
+        ))
+    }
+}
+
+/// The pinhole intrinsics of a `sensor_msgs/CameraInfo`, read as
+/// image_geometry's PinholeCameraModel reads them for
+/// depthimage_to_laserscan: fx, fy, cx, cy from the projection matrix P
+/// (the rectified image's), or from K when P is unset (all zero, an
+/// uncalibrated camera). Distortion is ignored, as in
+/// [`sweeper_sense::depth::camera`].
+pub fn camera_of(m: &sensor_msgs::CameraInfo) -> Result<CameraIntrinsics, String> {
+    let p = &m.P;
+    let (fx, fy, cx, cy) = if p[0] != 0.0 && p[5] != 0.0 {
+        (p[0], p[5], p[2], p[6])
+    } else {
+        (m.K[0], m.K[4], m.K[2], m.K[5])
+    };
+    CameraIntrinsics::new(m.width, m.height, fx, fy, cx, cy).map_err(|e| e.to_string())
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -238,5 +323,90 @@ mod tests {
         let back = grid_of(&m, 65).unwrap();
         assert_eq!(back.cells(), g.cells());
         assert_eq!(back.origin(), g.origin());
+    }
+
+    fn image(
+        encoding: &str,
+        w: u32,
+        h: u32,
+        step: u32,
+        big: bool,
+        data: Vec<u8>,
+    ) -> sensor_msgs::Image {
+        sensor_msgs::Image {
+            header: header("camera_depth_optical_frame", 1.0),
+            height: h,
+            width: w,
+            encoding: encoding.into(),
+            is_bigendian: u8::from(big),
+            step,
+            data,
+        }
+    }
+
+    #[test]
+    fn depth_images_honour_stride_and_byte_order() {
+        // 2x2 millimetres, rows padded to 6 bytes, little and big endian.
+        let le = image(
+            "16UC1",
+            2,
+            2,
+            6,
+            false,
+            vec![1, 0, 2, 0, 9, 9, 3, 0, 0, 1, 9, 9],
+        );
+        assert_eq!(
+            depth_frame_of(&le).unwrap(),
+            DepthFrame::Millimetres(DepthImageMm::new(2, 2, vec![1, 2, 3, 256]).unwrap())
+        );
+        let be = image("16UC1", 2, 1, 4, true, vec![0, 1, 1, 0]);
+        assert_eq!(
+            depth_frame_of(&be).unwrap(),
+            DepthFrame::Millimetres(DepthImageMm::new(2, 1, vec![1, 256]).unwrap())
+        );
+        let mut f = Vec::new();
+        f.extend_from_slice(&1.5f32.to_le_bytes());
+        f.extend_from_slice(&f32::NAN.to_le_bytes());
+        let DepthFrame::Metres(m) = depth_frame_of(&image("32FC1", 2, 1, 8, false, f)).unwrap()
+        else {
+            panic!("32FC1 is metres")
+        };
+        assert_eq!(m.data()[0], 1.5);
+        assert!(m.data()[1].is_nan());
+        for (bad, why) in [
+            (image("rgb8", 1, 1, 3, false, vec![0; 3]), "rgb8"),
+            (image("16UC1", 2, 2, 4, false, vec![0; 7]), "too short"),
+            (image("16UC1", 2, 1, 3, false, vec![0; 4]), "too short"),
+        ] {
+            let e = depth_frame_of(&bad).unwrap_err();
+            assert!(e.contains(why), "{e}");
+        }
+    }
+
+    #[test]
+    fn camera_info_reads_p_then_k() {
+        let mut info = sensor_msgs::CameraInfo {
+            header: header("camera", 0.0),
+            height: 480,
+            width: 640,
+            distortion_model: "plumb_bob".into(),
+            D: vec![0.0; 5],
+            K: [520.0, 0.0, 325.0, 0.0, 521.0, 249.0, 0.0, 0.0, 1.0],
+            R: [1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0],
+            P: [0.0; 12],
+            binning_x: 0,
+            binning_y: 0,
+            roi: Default::default(),
+        };
+        let k = camera_of(&info).unwrap();
+        assert_eq!((k.fx, k.fy, k.cx, k.cy), (520.0, 521.0, 325.0, 249.0));
+        info.P = [
+            500.0, 0.0, 320.0, 0.0, 0.0, 501.0, 240.0, 0.0, 0.0, 0.0, 1.0, 0.0,
+        ];
+        let p = camera_of(&info).unwrap();
+        assert_eq!((p.fx, p.fy, p.cx, p.cy), (500.0, 501.0, 320.0, 240.0));
+        info.K = [0.0; 9];
+        info.P = [0.0; 12];
+        assert!(camera_of(&info).is_err());
     }
 }

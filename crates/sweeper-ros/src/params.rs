@@ -115,6 +115,54 @@ impl Params {
     }
 }
 
+impl Params {
+    /// A whole-number parameter ≥ `min`, or `default` when it is not set.
+    pub fn int_or(&self, key: &str, default: i64, min: i64) -> Result<i64, RosError> {
+        match self.private.get(key) {
+            None => Ok(default),
+            Some(ParamValue::Int(i)) if *i >= min => Ok(*i),
+            Some(v) => Err(RosError::Param {
+                name: format!("~{key}"),
+                problem: format!("expected a whole number ≥ {min}, got {v}"),
+            }),
+        }
+    }
+
+    /// A true/false parameter, or `default` when it is not set.
+    pub fn bool_or(&self, key: &str, default: bool) -> Result<bool, RosError> {
+        match self.private.get(key) {
+            None => Ok(default),
+            Some(ParamValue::Bool(b)) => Ok(*b),
+            Some(v) => Err(RosError::Param {
+                name: format!("~{key}"),
+                problem: format!("expected true or false, got {v}"),
+            }),
+        }
+    }
+
+    /// A finite number parameter ≥ 0, or `default` when it is not set.
+    pub fn non_negative_or(&self, key: &str, default: f64) -> Result<f64, RosError> {
+        let v = self.f64_or(key, default)?;
+        if v.is_finite() && v >= 0.0 {
+            Ok(v)
+        } else {
+            Err(RosError::Param {
+                name: format!("~{key}"),
+                problem: format!("expected a number ≥ 0, got {v}"),
+            })
+        }
+    }
+
+    /// The keys set that are not in `known` (to warn about: a misspelt
+    /// parameter is otherwise silently the default).
+    pub fn unknown_keys<'a>(&'a self, known: &'a [&str]) -> impl Iterator<Item = &'a str> + 'a {
+        self.private
+            .keys()
+            .map(String::as_str)
+            .filter(move |k| !known.contains(k))
+    }
+}
+
 /// A client for the master's parameter API.
 pub struct ParamClient {
     http: reqwest::Client,

@@ -431,3 +431,160 @@ fn ros_arguments_that_are_not_ros_arguments_are_refused() {
         "{err}"
     );
 }
+
+/// The TUM Freiburg 2 intrinsics (../shared/README.md).
+const TUM_K: [&str; 4] = ["520.908620", "521.007327", "325.141442", "249.701764"];
+
+/// `sweeper depth2scan --json` of `depth` (scale `units_per_m`) with the
+/// TUM intrinsics and `extra` options.
+fn cli_scan(depth: &Path, units_per_m: &str, extra: &[&str]) -> serde_json::Value {
+    let mut args = vec![
+        "depth2scan",
+        depth.to_str().unwrap(),
+        "--depth-scale",
+        units_per_m,
+        "--json",
+    ];
+    for (k, v) in ["--fx", "--fy", "--cx", "--cy"].iter().zip(TUM_K) {
+        args.extend([*k, v]);
+    }
+    args.extend(extra);
+    let o = sweeper(&args);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    serde_json::from_slice(&o.stdout).unwrap()
+}
+
+#[test]
+fn ros_depth2scan_gives_the_scan_of_sweeper_depth2scan() {
+    let (Some(f1), Some(f2)) = (
+        sweeper_testkit::shared_data("depth/tum_fr2_1_depth.png"),
+        sweeper_testkit::shared_data("depth/tum_fr2_2_depth.png"),
+    ) else {
+        return;
+    };
+    if !have_ros() {
+        return;
+    }
+    use sweeper_sense::depth::file::decode_png16;
+    let dir = tempfile::tempdir().unwrap();
+    // Frame 1 as a Kinect driver publishes it: 16UC1 millimetres (TUM
+    // counts 1/5000 m, so mm = raw / 5 rounded); the CLI reads the same
+    // millimetres from a 16-bit PGM.
+    let (w, h, raw1) = decode_png16(&std::fs::read(&f1).unwrap()).unwrap();
+    let mm: Vec<u16> = raw1.iter().map(|&r| (r + 2) / 5).collect();
+    let mm_raw = dir.path().join("f1_mm.raw");
+    std::fs::write(
+        &mm_raw,
+        mm.iter().flat_map(|v| v.to_le_bytes()).collect::<Vec<u8>>(),
+    )
+    .unwrap();
+    let mm_pgm = dir.path().join("f1_mm.pgm");
+    let mut pgm = format!("P5\n{w} {h}\n65535\n").into_bytes();
+    pgm.extend(mm.iter().flat_map(|v| v.to_be_bytes()));
+    std::fs::write(&mm_pgm, pgm).unwrap();
+    // Frame 2 as 32FC1 metres: raw / 5000 in float, as the CLI scales it.
+    let (w2, h2, raw2) = decode_png16(&std::fs::read(&f2).unwrap()).unwrap();
+    assert_eq!((w2, h2), (w, h));
+    let m_raw = dir.path().join("f2_m.raw");
+    std::fs::write(
+        &m_raw,
+        raw2.iter()
+            .flat_map(|&v| (f32::from(v) / 5000.0).to_le_bytes())
+            .collect::<Vec<u8>>(),
+    )
+    .unwrap();
+    let scan_height = "10";
+    let expected = [
+        cli_scan(&mm_pgm, "1000", &["--scan-height", scan_height]),
+        cli_scan(&f2, "5000", &["--scan-height", scan_height]),
+    ];
+
+    let ros = Ros::start();
+    // The camera's topics as the TurtleBot's Kinect launch names them: the
+    // camera info is found beside the remapped image topic.
+    let mut node_cmd = ros.cmd(env!("CARGO_BIN_EXE_sweeper"));
+    node_cmd.args([
+        "ros",
+        "depth2scan",
+        "image:=/camera/depth/image_raw",
+        &format!("_scan_height:={scan_height}"),
+        "_output_frame_id:=kinect_depth",
+    ]);
+    let (mut node, node_err) = spawn_lines("sweeper ros depth2scan", &mut node_cmd, false);
+    let ready = wait_line(&node_err, "ready", Duration::from_secs(60));
+    assert!(ready.contains("/camera/depth/camera_info"), "{ready}");
+    let out_json = dir.path().join("scans.json");
+    let mut cam = ros.cmd(PY);
+    cam.arg(support("ros_depth.py"))
+        .args(["/camera/depth/image_raw", "/camera/depth/camera_info"])
+        .args([w.to_string(), h.to_string()])
+        .args(TUM_K)
+        .arg(&out_json)
+        .arg("60")
+        .arg(format!("16UC1:{}", mm_raw.display()))
+        .arg(format!("32FC1:{}", m_raw.display()));
+    let (mut cam, _cam_out) = spawn_lines("ros_depth.py", &mut cam, true);
+    let heard = cam
+        .wait_for(Duration::from_secs(90))
+        .expect("the camera peer did not finish");
+    assert!(heard.success(), "no scan came back for each frame");
+    let status = node
+        .stop(Duration::from_secs(20))
+        .expect("the node did not stop on SIGINT");
+    assert!(
+        status.success(),
+        "sweeper ros depth2scan exited with {status}"
+    );
+    let summary = read_stdout(&mut node);
+    assert!(summary.contains("0 images not converted"), "{summary}");
+
+    let got: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&out_json).unwrap()).unwrap();
+    let got = got["scans"].as_array().unwrap();
+    assert_eq!(got.len(), 2);
+    for (k, (live, cli)) in got.iter().zip(&expected).enumerate() {
+        assert_eq!(live["frame_id"], "kinect_depth");
+        assert!((live["scan_time"].as_f64().unwrap() - 1.0 / 30.0).abs() < 1e-7);
+        for key in [
+            "angle_min",
+            "angle_max",
+            "angle_increment",
+            "range_min",
+            "range_max",
+        ] {
+            let (a, b) = (live[key].as_f64().unwrap(), cli[key].as_f64().unwrap());
+            assert!(
+                (a - b).abs() <= 1e-6 * b.abs().max(1.0),
+                "frame {k} {key}: {a} live, {b} sweeper depth2scan"
+            );
+        }
+        let (lr, cr) = (
+            live["ranges"].as_array().unwrap(),
+            cli["ranges"].as_array().unwrap(),
+        );
+        assert_eq!(lr.len(), cr.len(), "frame {k}: beam count");
+        assert_eq!(lr.len(), w as usize);
+        let mut returns = 0;
+        for (i, (a, b)) in lr.iter().zip(cr).enumerate() {
+            match (a.as_f64(), b.as_f64()) {
+                (None, None) => {}
+                (Some(a), Some(b)) => {
+                    returns += 1;
+                    assert!(
+                        (a - b).abs() <= 1e-6 * b,
+                        "frame {k} beam {i}: {a} live, {b} sweeper depth2scan"
+                    );
+                }
+                _ => panic!("frame {k} beam {i}: {a} live, {b} sweeper depth2scan"),
+            }
+        }
+        assert!(
+            returns > 100,
+            "frame {k}: only {returns} beams with a return"
+        );
+        eprintln!(
+            "frame {k}: {returns} of {} beams with a return, equal",
+            lr.len()
+        );
+    }
+}

@@ -31,6 +31,9 @@ pub enum RosCommand {
     /// slam_gmapping: scan + odometry (tf) in; map, map_metadata, map -> odom
     /// on tf and the dynamic_map service out
     Slam(RosNodeArgs),
+    /// depthimage_to_laserscan: image (16UC1 mm or 32FC1 m) + camera_info in,
+    /// scan out
+    Depth2scan(RosNodeArgs),
 }
 
 pub fn run(c: RosCommand) -> anyhow::Result<()> {
@@ -39,6 +42,12 @@ pub fn run(c: RosCommand) -> anyhow::Result<()> {
             let args = a.parse(sweeper_ros::slam::NODE_NAME)?;
             let summary = sweeper_ros::slam::run(&args).with_context(|| args.name.clone())?;
             println!("ros slam: {summary}");
+            Ok(())
+        }
+        RosCommand::Depth2scan(a) => {
+            let args = a.parse(sweeper_ros::depth2scan::NODE_NAME)?;
+            let summary = sweeper_ros::depth2scan::run(&args).with_context(|| args.name.clone())?;
+            println!("ros depth2scan: {summary}");
             Ok(())
         }
     }

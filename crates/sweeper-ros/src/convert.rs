@@ -166,6 +166,7 @@ pub fn map_info(g: &OccupancyGrid, t_s: f64) -> nav_msgs::MapMetaData {
 /// A received map as sweeper's grid: values ≥ `occupied_min` occupied,
 /// 0 ≤ v < `occupied_min` free, negative unknown (as map_server's trinary
 /// reading; `occupied_min` 65 is its `occupied_thresh` 0.65 in percent).
+/// The resolution is read as the shortest decimal of its float32.
 pub fn grid_of(m: &nav_msgs::OccupancyGrid, occupied_min: i8) -> Result<OccupancyGrid, String> {
     let cells = m
         .data
@@ -183,7 +184,10 @@ pub fn grid_of(m: &nav_msgs::OccupancyGrid, occupied_min: i8) -> Result<Occupanc
     OccupancyGrid::from_cells(
         m.info.width as usize,
         m.info.height as usize,
-        f64::from(m.info.resolution),
+        // The float32 resolution as the decimal it was written as (0.05,
+        // not 0.0500000007), so world points fall in the cells they fall
+        // in on the map file.
+        sweeper_log::read::decimal_from_f32(m.info.resolution),
         pose_of(&m.info.origin),
         cells,
     )
@@ -408,5 +412,15 @@ mod tests {
         info.K = [0.0; 9];
         info.P = [0.0; 12];
         assert!(camera_of(&info).is_err());
+    }
+
+    #[test]
+    fn a_received_maps_resolution_is_its_decimal() {
+        let g =
+            OccupancyGrid::from_cells(1, 1, 0.05, Pose2::new(0.0, 0.0, 0.0), vec![CellState::Free])
+                .unwrap();
+        let m = grid_msg(&g, "map", 0.0);
+        assert_ne!(f64::from(m.info.resolution), 0.05);
+        assert_eq!(grid_of(&m, 100).unwrap().resolution_m(), 0.05);
     }
 }

@@ -1,7 +1,7 @@
 //! ROS 1 nodes over sweeper's libraries, speaking the interfaces of the
 //! packages they replace on a TurtleBot: `slam_gmapping` ([`slam`]),
-//! `depthimage_to_laserscan` ([`depth2scan`]), and a global planner and
-//! coverage planner.
+//! `depthimage_to_laserscan` ([`depth2scan`]), move_base's global planner
+//! ([`planner`]) and a coverage planner.
 //!
 //! The middleware is roslibrust's native ROS 1 client (XML-RPC to the
 //! master, TCPROS between nodes); the message types are generated at build
@@ -22,6 +22,7 @@ pub mod error;
 pub mod lifecycle;
 pub mod node;
 pub mod params;
+pub mod planner;
 pub mod slam;
 pub mod tf;
 

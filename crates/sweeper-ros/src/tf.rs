@@ -181,9 +181,14 @@ impl TfBuffer {
         Ok(p)
     }
 
-    /// The pose of `source` in `target` at `t_s` (so a point in `source`
-    /// maps into `target` through it).
-    pub fn lookup(&self, target: &str, source: &str, t_s: f64) -> Result<Pose2, TfError> {
+    /// The chains of `source` and `target` up to the root, and how many
+    /// edges of each lead to their nearest common frame.
+    #[allow(clippy::type_complexity)]
+    fn paths<'a>(
+        &'a self,
+        target: &'a str,
+        source: &'a str,
+    ) -> Result<(Vec<&'a str>, usize, Vec<&'a str>, usize), TfError> {
         let (target, source) = (strip(target), strip(source));
         let cs = self.chain(source);
         let ct = self.chain(target);
@@ -197,9 +202,46 @@ impl TfBuffer {
                 source: source.to_string(),
             });
         };
+        Ok((cs, i, ct, j))
+    }
+
+    /// The pose of `source` in `target` at `t_s` (so a point in `source`
+    /// maps into `target` through it).
+    pub fn lookup(&self, target: &str, source: &str, t_s: f64) -> Result<Pose2, TfError> {
+        let (cs, i, ct, j) = self.paths(target, source)?;
         let source_in_common = self.up(&cs, i, t_s)?;
         let target_in_common = self.up(&ct, j, t_s)?;
         Ok(target_in_common.inverse().compose(&source_in_common))
+    }
+
+    /// The pose of `source` in `target` at the latest time every edge
+    /// between them has a sample for (tf2's lookup at time 0), with that
+    /// time (0 when only static edges join them).
+    pub fn lookup_latest(&self, target: &str, source: &str) -> Result<(f64, Pose2), TfError> {
+        let (cs, i, ct, j) = self.paths(target, source)?;
+        let t = cs[..i]
+            .iter()
+            .chain(&ct[..j])
+            .filter_map(|c| self.edges.get(*c))
+            .filter(|e| !e.is_static)
+            .filter_map(|e| e.samples.back().map(|&(t, _)| t))
+            .fold(f64::INFINITY, f64::min);
+        let t = if t.is_finite() { t } else { 0.0 };
+        Ok((t, self.lookup(target, source, t)?))
+    }
+
+    /// Adds every transform of a `/tf` (or, `is_static`, `/tf_static`)
+    /// message.
+    pub fn insert_message(&mut self, m: &crate::msgs::tf2_msgs::TFMessage, is_static: bool) {
+        for t in &m.transforms {
+            self.insert(
+                &t.header.frame_id,
+                &t.child_frame_id,
+                crate::convert::stamp_s(&t.header.stamp),
+                crate::convert::transform_of(&t.transform),
+                is_static,
+            );
+        }
     }
 
     /// Whether `frame` has been seen (as a child or a parent).
@@ -266,5 +308,24 @@ mod tests {
             Err(TfError::TooOld { .. })
         ));
         assert!(tf.knows("odom") && tf.knows("base_link") && !tf.knows("laser"));
+    }
+
+    #[test]
+    fn latest_lookups_use_the_newest_time_all_edges_share() {
+        let mut tf = TfBuffer::default();
+        assert!(matches!(
+            tf.lookup_latest("map", "base_link"),
+            Err(TfError::Unconnected { .. })
+        ));
+        tf.insert("map", "odom", 5.0, Pose2::new(1.0, 0.0, 0.0), false);
+        tf.insert("odom", "base_link", 4.0, Pose2::new(0.0, 0.0, 0.0), false);
+        tf.insert("odom", "base_link", 6.0, Pose2::new(2.0, 0.0, 0.0), false);
+        let (t, p) = tf.lookup_latest("map", "base_link").unwrap();
+        assert_eq!(t, 5.0);
+        assert!(close(p, Pose2::new(2.0, 0.0, 0.0)));
+        tf.insert("base_link", "laser", 0.0, Pose2::new(0.1, 0.0, 0.0), true);
+        let (t, p) = tf.lookup_latest("base_link", "laser").unwrap();
+        assert_eq!(t, 0.0);
+        assert!(close(p, Pose2::new(0.1, 0.0, 0.0)));
     }
 }

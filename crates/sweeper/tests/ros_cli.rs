@@ -588,3 +588,159 @@ fn ros_depth2scan_gives_the_scan_of_sweeper_depth2scan() {
         );
     }
 }
+
+/// `sweeper plan MAP --from --to --robot-radius 0.177 --json`'s path (x, y).
+fn cli_plan(map: &Path, from: (f64, f64), to: (f64, f64)) -> (Vec<[f64; 2]>, f64) {
+    let o = sweeper(&[
+        "plan",
+        map.to_str().unwrap(),
+        "--from",
+        &format!("{},{}", from.0, from.1),
+        "--to",
+        &format!("{},{}", to.0, to.1),
+        "--robot-radius",
+        "0.177",
+        "--json",
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    let path = v["path_m"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|p| [p[0].as_f64().unwrap(), p[1].as_f64().unwrap()])
+        .collect();
+    (path, v["length_m"].as_f64().unwrap())
+}
+
+/// Asserts a live plan (x, y, yaw per pose) is the CLI's path, pose by
+/// pose (the map's resolution travels as float32, hence 1e-4 m).
+fn assert_same_path(what: &str, live: &serde_json::Value, cli: &[[f64; 2]], cli_len_m: f64) {
+    let live: Vec<[f64; 2]> = live
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|p| [p[0].as_f64().unwrap(), p[1].as_f64().unwrap()])
+        .collect();
+    assert_eq!(live.len(), cli.len(), "{what}: pose count");
+    for (i, (a, b)) in live.iter().zip(cli).enumerate() {
+        assert!(
+            (a[0] - b[0]).abs() < 1e-4 && (a[1] - b[1]).abs() < 1e-4,
+            "{what} pose {i}: {a:?} live, {b:?} sweeper plan"
+        );
+    }
+    let len: f64 = live
+        .windows(2)
+        .map(|w| (w[1][0] - w[0][0]).hypot(w[1][1] - w[0][1]))
+        .sum();
+    assert!(
+        (len - cli_len_m).abs() < 1e-3,
+        "{what}: {len} m live, {cli_len_m} m sweeper plan"
+    );
+}
+
+#[test]
+fn ros_planner_make_plan_returns_the_path_of_sweeper_plan() {
+    let Some(yaml) = sweeper_testkit::shared_data("maps/ros/nav2_depot/depot.yaml") else {
+        return;
+    };
+    if !have_ros() {
+        return;
+    }
+    let grid = sweeper_map::io::read_map_server(&yaml).unwrap();
+    let (a, b, c) = ((3.0, 3.0), (27.0, 12.0), (25.0, 10.0));
+    let (ab, ab_len) = cli_plan(&yaml, a, b);
+    let (cb, cb_len) = cli_plan(&yaml, c, b);
+    assert!(ab.len() > 100 && cb.len() > 10);
+    // A goal in a wall: the centre of an occupied cell.
+    let wall = grid
+        .iter()
+        .find(|(_, s)| *s == CellState::Occupied)
+        .map(|(cell, _)| grid.cell_center(cell))
+        .unwrap();
+    let dir = tempfile::tempdir().unwrap();
+    let spec = serde_json::json!({
+        "map": {
+            "width": grid.width(),
+            "height": grid.height(),
+            "resolution": grid.resolution_m(),
+            "origin": [grid.origin().x, grid.origin().y],
+            "data": grid.cells().iter().map(|s| match s {
+                CellState::Free => 0,
+                CellState::Occupied => 100,
+                CellState::Unknown => -1,
+            }).collect::<Vec<i32>>(),
+        },
+        "requests": [[a.0, a.1, b.0, b.1], [c.0, c.1, b.0, b.1], [a.0, a.1, wall.0, wall.1]],
+        "robot": [a.0, a.1],
+        "goal": [b.0, b.1, 0.5],
+    });
+    let spec_path = dir.path().join("spec.json");
+    std::fs::write(&spec_path, spec.to_string()).unwrap();
+
+    let ros = Ros::start();
+    let mut node_cmd = ros.cmd(env!("CARGO_BIN_EXE_sweeper"));
+    node_cmd.args(["ros", "planner", "_robot_radius:=0.177"]);
+    let (mut node, node_err) = spawn_lines("sweeper ros planner", &mut node_cmd, false);
+    let ready = wait_line(&node_err, "ready", Duration::from_secs(60));
+    assert!(ready.contains("/move_base/make_plan"), "{ready}");
+    let out_json = dir.path().join("plans.json");
+    let mut client = ros.cmd(PY);
+    client
+        .arg(support("ros_plan.py"))
+        .arg(&spec_path)
+        .arg(&out_json)
+        .arg("90")
+        .stdin(Stdio::piped());
+    let (mut client, client_out) = spawn_lines("ros_plan.py", &mut client, true);
+    wait_line(&client_out, "ready", Duration::from_secs(60));
+    let got_map = wait_line(&node_err, "received", Duration::from_secs(60));
+    assert!(got_map.contains("604x307"), "{got_map}");
+    {
+        use std::io::Write;
+        let mut stdin = client.child.stdin.take().unwrap();
+        writeln!(stdin, "go").unwrap();
+    }
+    // The goal in the wall is refused with an error line, not a crash.
+    let refused = wait_line(&node_err, "error:", Duration::from_secs(60));
+    assert!(
+        refused.contains("goal") && refused.contains("obstacle"),
+        "{refused}"
+    );
+    let done = client
+        .wait_for(Duration::from_secs(120))
+        .expect("the planner client did not finish");
+    assert!(done.success(), "the planner client timed out");
+    let status = node
+        .stop(Duration::from_secs(20))
+        .expect("the node did not stop on SIGINT");
+    assert!(status.success(), "sweeper ros planner exited with {status}");
+
+    let got: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&out_json).unwrap()).unwrap();
+    let plans = got["plans"].as_array().unwrap();
+    assert_eq!(plans.len(), 3);
+    assert_same_path("make_plan a -> b", &plans[0], &ab, ab_len);
+    assert_same_path("make_plan c -> b", &plans[1], &cb, cb_len);
+    assert!(
+        plans[2].as_array().unwrap().is_empty(),
+        "a goal in a wall gives an empty plan"
+    );
+    // A goal on move_base_simple/goal, from the robot's pose on tf.
+    assert_same_path("goal topic", &got["topic_plan"], &ab, ab_len);
+    let last = got["topic_plan"]
+        .as_array()
+        .unwrap()
+        .last()
+        .unwrap()
+        .clone();
+    assert!(
+        (last[2].as_f64().unwrap() - 0.5).abs() < 1e-6,
+        "the goal's heading"
+    );
+    eprintln!(
+        "ros planner: {} and {} poses, {ab_len:.3} m and {cb_len:.3} m, as sweeper plan",
+        ab.len(),
+        cb.len()
+    );
+}

@@ -34,6 +34,9 @@ pub enum RosCommand {
     /// depthimage_to_laserscan: image (16UC1 mm or 32FC1 m) + camera_info in,
     /// scan out
     Depth2scan(RosNodeArgs),
+    /// move_base's global planner: map + robot pose (tf) + goals on
+    /// move_base_simple/goal in; plan out; serves ~make_plan
+    Planner(RosNodeArgs),
 }
 
 pub fn run(c: RosCommand) -> anyhow::Result<()> {
@@ -48,6 +51,12 @@ pub fn run(c: RosCommand) -> anyhow::Result<()> {
             let args = a.parse(sweeper_ros::depth2scan::NODE_NAME)?;
             let summary = sweeper_ros::depth2scan::run(&args).with_context(|| args.name.clone())?;
             println!("ros depth2scan: {summary}");
+            Ok(())
+        }
+        RosCommand::Planner(a) => {
+            let args = a.parse(sweeper_ros::planner::NODE_NAME)?;
+            let summary = sweeper_ros::planner::run(&args).with_context(|| args.name.clone())?;
+            println!("ros planner: {summary}");
             Ok(())
         }
     }

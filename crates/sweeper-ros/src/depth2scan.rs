@@ -26,7 +26,6 @@
 //! subscriber.
 
 use std::collections::VecDeque;
-use std::time::Duration;
 
 use roslibrust::codegen::integral_types::Time;
 use roslibrust::ros1::Publisher;
@@ -36,10 +35,10 @@ use sweeper_sense::LaserScan;
 use crate::args::NodeArgs;
 use crate::convert::{self, DepthFrame};
 use crate::error::RosError;
-use crate::lifecycle::{fatal, Lifecycle};
+use crate::lifecycle::{self, fatal, spawn_type_watch, Lifecycle, Throttle};
 use crate::msgs::sensor_msgs;
 use crate::node;
-use crate::params::{ParamClient, Params};
+use crate::params::Params;
 
 /// The node's default name, the package's.
 pub const NODE_NAME: &str = "depthimage_to_laserscan";
@@ -258,16 +257,11 @@ pub fn run(args: &NodeArgs) -> Result<String, RosError> {
 
 async fn run_async(args: &NodeArgs) -> Result<String, RosError> {
     let mut life = Lifecycle::new();
-    let Some(nh) = life.connect(args).await? else {
+    let Some((nh, params, _clock)) = life.start(args).await? else {
         return Ok("stopped before the master was reached".into());
     };
-    let params = ParamClient::new(&args.master_uri, &args.name)
-        .node_params(&args.name, &args.params)
-        .await?;
     let (cfg, warnings) = Depth2ScanNodeConfig::from_params(&params)?;
-    for w in warnings {
-        eprintln!("warning: {}: {w}", args.name);
-    }
+    lifecycle::warn_all(args, &warnings);
     let mw = |what: &str, e: roslibrust::ros1::NodeError| RosError::middleware(what, e);
     let image_topic = args.resolve("image");
     let info_topic = args.resolve(&camera_info_topic(&image_topic));
@@ -288,20 +282,12 @@ async fn run_async(args: &NodeArgs) -> Result<String, RosError> {
     let mut tasks = tokio::task::JoinSet::new();
     // A publisher of another type on the topics read is an error, not a wait.
     {
-        let nh = nh.clone();
-        let tx = life.fatal_tx();
-        let (it, ct) = (image_topic.clone(), info_topic.clone());
-        tasks.spawn(async move {
-            loop {
-                let mut r = node::check_topic_type::<sensor_msgs::Image>(&nh, &it).await;
-                if r.is_ok() {
-                    r = node::check_topic_type::<sensor_msgs::CameraInfo>(&nh, &ct).await;
-                }
-                if let Err(e) = r {
-                    fatal(&tx, e);
-                    return;
-                }
-                tokio::time::sleep(Duration::from_secs(2)).await;
+        let (nh, it, ct) = (nh.clone(), image_topic.clone(), info_topic.clone());
+        spawn_type_watch(&mut tasks, life.fatal_tx(), move || {
+            let (nh, it, ct) = (nh.clone(), it.clone(), ct.clone());
+            async move {
+                node::check_topic_type::<sensor_msgs::Image>(&nh, &it).await?;
+                node::check_topic_type::<sensor_msgs::CameraInfo>(&nh, &ct).await
             }
         });
     }
@@ -316,8 +302,8 @@ async fn run_async(args: &NodeArgs) -> Result<String, RosError> {
         let name = args.name.clone();
         tasks.spawn(async move {
             let mut pairing = Pairing::default();
-            let mut complaint = Throttled::default();
-            let mut unpaired = Throttled::default();
+            let mut complaint = Throttle::default();
+            let mut unpaired = Throttle::default();
             let mut reported_unpaired = 0;
             loop {
                 let pair = tokio::select! {
@@ -394,30 +380,10 @@ fn lagged(stats: &std::sync::Mutex<Stats>, e: &impl std::fmt::Display) {
     }
 }
 
-/// Says something at most every [`node::WAIT_REPORT`].
-#[derive(Default)]
-struct Throttled(Option<std::time::Instant>);
-
-impl Throttled {
-    fn say(&mut self, msg: impl FnOnce() -> String) {
-        if self.0.is_none_or(|t| t.elapsed() >= node::WAIT_REPORT) {
-            eprintln!("{}", msg());
-            self.0 = Some(std::time::Instant::now());
-        }
-    }
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
     use crate::params::ParamValue;
-
-    fn params(kv: &[(&str, ParamValue)]) -> Params {
-        Params {
-            private: kv.iter().map(|(k, v)| (k.to_string(), v.clone())).collect(),
-            use_sim_time: false,
-        }
-    }
 
     #[test]
     fn the_packages_parameters_and_defaults() {
@@ -425,7 +391,7 @@ mod tests {
         assert_eq!(d, Depth2ScanNodeConfig::default());
         assert!(w.is_empty());
         assert_eq!(d.scan_config(), DepthToScanConfig::default());
-        let (c, w) = Depth2ScanNodeConfig::from_params(&params(&[
+        let (c, w) = Depth2ScanNodeConfig::from_params(&Params::from_pairs(&[
             ("scan_height", ParamValue::Int(5)),
             ("range_min", ParamValue::Double(0.8)),
             ("range_max", ParamValue::Int(6)),
@@ -444,7 +410,7 @@ mod tests {
             ("range_max", ParamValue::Double(0.1)),
             ("output_frame_id", ParamValue::Int(3)),
         ] {
-            let e = Depth2ScanNodeConfig::from_params(&params(&[(k, v)]))
+            let e = Depth2ScanNodeConfig::from_params(&Params::from_pairs(&[(k, v)]))
                 .unwrap_err()
                 .to_string();
             assert!(e.contains(&format!("~{k}")), "{e}");

@@ -116,6 +116,14 @@ impl Params {
 }
 
 impl Params {
+    /// Private parameters from `(key, value)` pairs (no `/use_sim_time`).
+    pub fn from_pairs(kv: &[(&str, ParamValue)]) -> Params {
+        Params {
+            private: kv.iter().map(|(k, v)| (k.to_string(), v.clone())).collect(),
+            use_sim_time: false,
+        }
+    }
+
     /// A whole-number parameter ≥ `min`, or `default` when it is not set.
     pub fn int_or(&self, key: &str, default: i64, min: i64) -> Result<i64, RosError> {
         match self.private.get(key) {

@@ -25,7 +25,6 @@
 //! robot's own cell.
 
 use std::sync::{Arc, Mutex, MutexGuard};
-use std::time::Duration;
 
 use sweeper_map::costmap::{Costmap, CostmapConfig};
 use sweeper_map::{GridCell, OccupancyGrid, Pose2};
@@ -36,10 +35,10 @@ use crate::args::NodeArgs;
 use crate::clock::RosClock;
 use crate::convert;
 use crate::error::RosError;
-use crate::lifecycle::{fatal, FatalTx, Lifecycle};
+use crate::lifecycle::{self, fatal, spawn_type_watch, FatalTx, Lifecycle};
 use crate::msgs::{geometry_msgs, nav_msgs, rosgraph_msgs, tf2_msgs};
 use crate::node;
-use crate::params::{ParamClient, Params};
+use crate::params::Params;
 use crate::tf::TfBuffer;
 
 /// The node's default name: move_base's, whose `make_plan` it serves.
@@ -348,21 +347,11 @@ fn spawn_tf(
 
 async fn run_async(args: &NodeArgs) -> Result<String, RosError> {
     let mut life = Lifecycle::new();
-    let Some(nh) = life.connect(args).await? else {
+    let Some((nh, params, clock)) = life.start(args).await? else {
         return Ok("stopped before the master was reached".into());
     };
-    let params = ParamClient::new(&args.master_uri, &args.name)
-        .node_params(&args.name, &args.params)
-        .await?;
     let (cfg, warnings) = PlannerNodeConfig::from_params(&params)?;
-    for w in warnings {
-        eprintln!("warning: {}: {w}", args.name);
-    }
-    let clock = if params.use_sim_time {
-        RosClock::simulated()
-    } else {
-        RosClock::wall()
-    };
+    lifecycle::warn_all(args, &warnings);
     let mw = |what: &str, e: roslibrust::ros1::NodeError| RosError::middleware(what, e);
     let (plans_tx, mut plans_rx) = tokio::sync::mpsc::unbounded_channel();
     let shared = Arc::new(Shared {
@@ -467,20 +456,12 @@ async fn run_async(args: &NodeArgs) -> Result<String, RosError> {
     }
     // A publisher of another type on the topics read is an error, not a wait.
     {
-        let nh = nh.clone();
-        let tx = life.fatal_tx();
-        let (mt, gt) = (map_topic.clone(), goal_topic.clone());
-        tasks.spawn(async move {
-            loop {
-                let mut r = node::check_topic_type::<nav_msgs::OccupancyGrid>(&nh, &mt).await;
-                if r.is_ok() {
-                    r = node::check_topic_type::<geometry_msgs::PoseStamped>(&nh, &gt).await;
-                }
-                if let Err(e) = r {
-                    fatal(&tx, e);
-                    return;
-                }
-                tokio::time::sleep(Duration::from_secs(2)).await;
+        let (nh, mt, gt) = (nh.clone(), map_topic.clone(), goal_topic.clone());
+        spawn_type_watch(&mut tasks, life.fatal_tx(), move || {
+            let (nh, mt, gt) = (nh.clone(), mt.clone(), gt.clone());
+            async move {
+                node::check_topic_type::<nav_msgs::OccupancyGrid>(&nh, &mt).await?;
+                node::check_topic_type::<geometry_msgs::PoseStamped>(&nh, &gt).await
             }
         });
     }
@@ -516,19 +497,12 @@ mod tests {
     use crate::params::ParamValue;
     use sweeper_map::CellState;
 
-    fn params(kv: &[(&str, ParamValue)]) -> Params {
-        Params {
-            private: kv.iter().map(|(k, v)| (k.to_string(), v.clone())).collect(),
-            use_sim_time: false,
-        }
-    }
-
     #[test]
     fn parameters_choose_the_algorithm_and_the_costmap() {
         let (d, w) = PlannerNodeConfig::from_params(&Params::default()).unwrap();
         assert_eq!(d, PlannerNodeConfig::default());
         assert!(w.is_empty());
-        let (c, w) = PlannerNodeConfig::from_params(&params(&[
+        let (c, w) = PlannerNodeConfig::from_params(&Params::from_pairs(&[
             ("algorithm", ParamValue::Str("jps".into())),
             ("cost_weight", ParamValue::Int(0)),
             ("robot_radius", ParamValue::Double(0.7)),
@@ -561,7 +535,7 @@ mod tests {
                 "~allow_unknown",
             ),
         ] {
-            let e = PlannerNodeConfig::from_params(&params(&kv))
+            let e = PlannerNodeConfig::from_params(&Params::from_pairs(&kv))
                 .unwrap_err()
                 .to_string();
             assert!(e.contains(key), "{e}");

@@ -8,7 +8,10 @@
 //! table ("SLAM accuracy", rows "… (test `slam_table`)") gives the same
 //! figures. The
 //! library's metric is checked against the testkit's independent oracle on
-//! every log. About 100 s of CPU in all; the three logs run in parallel.
+//! every log. The table's last row, FR079 with `scanOdometry=false` (the
+//! filter on wheel odometry alone), is run too: it shows why scan odometry
+//! is the default, and its bounds keep that row true. About 150 s of CPU in
+//! all; the four runs go in parallel.
 //! Data: ../shared/data/slam (see its README).
 
 use sweeper_slam::driver::{laser_trajectory, run_recording};
@@ -19,6 +22,8 @@ use sweeper_testkit::shared_data;
 /// What a log scored when its bounds were set (seed 1, defaults).
 struct Measured {
     name: &'static str,
+    /// `--param` pairs on top of the defaults (none for the default rows).
+    params: &'static [&'static str],
     trans_mean_m: f64,
     rot_mean_deg: f64,
     worst_m: f64,
@@ -40,8 +45,11 @@ fn check(m: &Measured) {
     .unwrap();
     // One default for every input: the log's laser changes none of it
     // (`sweeper slam` adapts the default to the scans' geometry).
-    let cfg = SlamConfig::default().adapted_to(&ScanGeometry::of_recording(&rec).unwrap());
+    let mut cfg = SlamConfig::default().adapted_to(&ScanGeometry::of_recording(&rec).unwrap());
     assert_eq!(cfg, SlamConfig::default(), "{}", m.name);
+    for p in m.params {
+        cfg.set_pair(p).unwrap();
+    }
     let out = run_recording(&rec, &cfg, 1, |_, _, _| {}).unwrap();
     assert_eq!(out.trajectory.len(), rec.scan_count());
     // Kümmerle's relations describe the laser pose (the first FLASER triple).
@@ -51,8 +59,8 @@ fn check(m: &Measured) {
     let worst = r.errors.iter().map(|e| e.trans_m).fold(0.0, f64::max);
     let over = r.errors.iter().filter(|e| e.trans_m > 0.5).count();
     eprintln!(
-        "{}: {:.4} ± {:.4} m, {:.3} ± {:.3} deg over {} relations; worst {:.3} m, {} over 0.5 m",
-        m.name, r.trans_m.mean, r.trans_m.std, r.rot_deg.mean, r.rot_deg.std, r.used, worst, over
+        "{} {:?}: {:.4} ± {:.4} m, {:.3} ± {:.3} deg over {} relations; worst {:.3} m, {} over 0.5 m",
+        m.name, m.params, r.trans_m.mean, r.trans_m.std, r.rot_deg.mean, r.rot_deg.std, r.used, worst, over
     );
 
     // The oracle: a direct loop over the relations, sharing no code.
@@ -110,6 +118,7 @@ fn check(m: &Measured) {
 fn intel_full_log_at_the_defaults() {
     check(&Measured {
         name: "intel",
+        params: &[],
         trans_mean_m: 0.0324,
         rot_mean_deg: 0.469,
         worst_m: 0.715,
@@ -121,6 +130,7 @@ fn intel_full_log_at_the_defaults() {
 fn fr079_full_log_at_the_defaults() {
     check(&Measured {
         name: "fr079",
+        params: &[],
         trans_mean_m: 0.0491,
         rot_mean_deg: 0.615,
         worst_m: 0.522,
@@ -132,9 +142,24 @@ fn fr079_full_log_at_the_defaults() {
 fn mit_csail_full_log_at_the_defaults() {
     check(&Measured {
         name: "mit-csail",
+        params: &[],
         trans_mean_m: 0.0308,
         rot_mean_deg: 0.493,
         worst_m: 0.522,
         over_half_m: 1,
+    });
+}
+
+/// BENCHMARKS.md's row "FR079, `--param scanOdometry=false`": on its wheel
+/// odometry alone the filter bends the building by tens of degrees.
+#[test]
+fn fr079_on_wheel_odometry_alone_keeps_its_benchmarks_row() {
+    check(&Measured {
+        name: "fr079",
+        params: &["scanOdometry=false"],
+        trans_mean_m: 4.84,
+        rot_mean_deg: 15.8,
+        worst_m: 45.4,
+        over_half_m: 418,
     });
 }

@@ -89,8 +89,30 @@ fn demo_maps_the_room_and_plans_its_cleaning() {
     assert_eq!(s["scans"].as_u64(), Some(4124), "{s}");
     assert!((num("simulated_s") - 137.4).abs() <= 0.05, "{s}");
     assert!((num("lap_driven_m") - 32.8).abs() <= 0.05, "{s}");
-    // The cleaning plan covers the mapped floor.
-    assert!(num("coverage") >= 0.99, "{s}");
+    // BENCHMARKS.md, The demo: raw odometry ends 1.09 m off at seed 1
+    // (± 3 %; the simulated noise is seeded, so a change here means the
+    // simulator's odometry or the lap changed).
+    let odo = num("odometry_final_error_m");
+    assert!(
+        (odo - 1.09).abs() <= 0.03 * 1.09,
+        "raw odometry ends {odo} m off, BENCHMARKS.md says 1.09 m: {s}"
+    );
+    // BENCHMARKS.md, The demo: the cleaning plan on the SLAM map at seed 1
+    // has 4 cells, covers 100 % of the mapped floor (≥ 0.998) with 305.9 m
+    // of path (± 2 %), and 889 of its samples (every 2.5 cm) touch the true
+    // room's obstacles the map shows too thin or not at all (± 5 %).
+    assert!(num("coverage") >= 0.998, "{s}");
+    assert_eq!(s["coverage_cells"].as_u64(), Some(4), "{s}");
+    let length = num("coverage_path_m");
+    assert!(
+        (length - 305.9).abs() <= 0.02 * 305.9,
+        "coverage path {length} m, BENCHMARKS.md says 305.9 m: {s}"
+    );
+    let touching = num("coverage_samples_colliding_in_true_world");
+    assert!(
+        (touching - 889.0).abs() <= 0.05 * 889.0,
+        "{touching} plan samples touch true obstacles, BENCHMARKS.md says 889: {s}"
+    );
     assert!(num("return_path_m") > 0.0, "{s}");
     // The map loads back as ROS would load it.
     let info = Command::new(env!("CARGO_BIN_EXE_sweeper"))

@@ -61,6 +61,27 @@ pub struct McapChannel {
     pub message_encoding: String,
 }
 
+/// Most bytes one compressed byte can become: lz4 about 255 (a match is at
+/// most 255 bytes per length byte), zstd 32 768 (a 3-byte RLE block header
+/// and one byte make a 128 KiB block).
+fn max_ratio(kind: &str) -> usize {
+    if kind == "lz4" {
+        256
+    } else {
+        32_768
+    }
+}
+
+/// What to reserve before decompressing a chunk that claims `claimed`
+/// bytes from `compressed` bytes of `kind`: the claim, but never more than
+/// the compressed data could become, so a corrupt size field costs no more
+/// memory than the data itself can produce (found by fuzzing: 856 bytes
+/// claiming 1 GB). The buffer still grows to what the data really holds,
+/// up to the claim.
+fn first_reserve(claimed: usize, compressed: usize, kind: &str) -> usize {
+    claimed.min(compressed.saturating_mul(max_ratio(kind)))
+}
+
 /// The uncompressed records of a chunk, in `buf` unless stored uncompressed.
 fn chunk_content<'a>(
     h: &ChunkHeader,
@@ -78,7 +99,7 @@ fn chunk_content<'a>(
         "" => data,
         kind @ ("zstd" | "lz4") => {
             buf.clear();
-            buf.reserve(size);
+            buf.reserve(first_reserve(size, data.len(), kind));
             let limit = size as u64 + 1;
             let r = if kind == "zstd" {
                 ruzstd::decoding::StreamingDecoder::new(data)
@@ -376,6 +397,16 @@ impl<W: Write + Seek> McapWriter<W> {
 mod tests {
     use super::*;
     use std::io::Cursor;
+
+    #[test]
+    fn a_chunks_claimed_size_reserves_no_more_than_its_data_can_become() {
+        // The fuzz input: 856 bytes of zstd claiming 1 056 966 134 bytes.
+        assert_eq!(first_reserve(1_056_966_134, 700, "zstd"), 700 * 32_768);
+        assert_eq!(first_reserve(1_056_966_134, 700, "lz4"), 700 * 256);
+        // A real chunk (rosbag2's 768 KiB, compressed 4:1) reserves its claim.
+        assert_eq!(first_reserve(786_432, 196_608, "zstd"), 786_432);
+        assert_eq!(first_reserve(786_432, 196_608, "lz4"), 786_432);
+    }
 
     #[test]
     fn written_files_read_back_and_damage_is_an_error() {

@@ -105,6 +105,7 @@ fn depth_images_become_scans_and_need_camera_info() {
         assert_eq!(s.scans, 10);
         assert!(s.out_of_order >= 2, "{s}");
         let scans: Vec<_> = rec.scans().collect();
+        assert_eq!(scans.len(), 10, "{s}");
         for (i, f) in scans.iter().enumerate() {
             // Odometry interpolated half-way between its 10 Hz messages.
             assert!(

@@ -3,7 +3,8 @@
 //! `mcap` + `mcap-ros2-support` and `rosbags` packages decode every message,
 //! stamps are monotonic per topic, the tf tree is connected and the last
 //! `/map` equals the saved map.pgm cell for cell
-//! (`crates/sweeper-log/tests/support/check_mcap.py`).
+//! (`crates/sweeper-log/tests/support/check_mcap.py`); and its structure
+//! passes the specification's checks (`doctor_mcap.py`).
 
 use std::collections::HashMap;
 use std::path::Path;
@@ -64,6 +65,9 @@ fn demo_mcap_holds_the_lap_the_growing_map_and_the_plans() {
         "third-party check of demo.mcap failed: {checked}{}",
         String::from_utf8_lossy(&o.stderr)
     );
+    // The MCAP specification's structural checks (`mcap doctor`'s).
+    let doctor = common::doctor_mcap(&mcap).unwrap_or_else(|e| panic!("doctor: {e}"));
+    assert!(doctor.starts_with("ok: "), "{doctor}");
     let counts: HashMap<&str, usize> = checked
         .lines()
         .find_map(|l| l.strip_prefix("counts: "))

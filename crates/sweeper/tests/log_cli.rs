@@ -37,6 +37,9 @@ fn run_err(args: &[&str], needles: &[&str]) {
     }
 }
 
+#[path = "../../sweeper-log/tests/common/mod.rs"]
+mod common;
+
 fn support(name: &str) -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR"))
         .join("../sweeper-log/tests/support")
@@ -169,7 +172,20 @@ fn slam_mcap_opens_in_third_party_ros2_readers() {
         String::from_utf8_lossy(&o.stderr)
     );
     let said = String::from_utf8_lossy(&o.stdout);
-    assert!(said.contains("/scan") || said.contains("topics"), "{said}");
+    // Every scan of the 80-scan log is on /scan, and the final map on /map.
+    let counts = said
+        .lines()
+        .find_map(|l| l.strip_prefix("counts: "))
+        .unwrap_or_else(|| panic!("no counts line: {said}"));
+    let topics: Vec<&str> = counts.split_whitespace().collect();
+    assert!(
+        topics.contains(&"/scan=80") && topics.contains(&"/map=1"),
+        "{said}"
+    );
+    // And the file's structure as the MCAP specification states it
+    // (indexes, CRCs, statistics, summary offsets; `mcap doctor`'s checks).
+    let doctor = common::doctor_mcap(&mcap).unwrap_or_else(|e| panic!("doctor: {e}"));
+    assert!(doctor.starts_with("ok: "), "{doctor}");
 }
 
 #[test]

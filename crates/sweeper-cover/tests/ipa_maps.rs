@@ -118,3 +118,21 @@ fn ipa_furnished_maps_are_covered_without_collisions() {
         .collect();
     assert!(bad.is_empty(), "{}", bad.join("\n"));
 }
+
+/// A claim or peer row is checked only where its map name matches a plan
+/// the tests above make: a misspelt or renamed map would skip its row
+/// silently, so every row must name one of them.
+#[test]
+fn every_benchmarks_row_names_a_map_the_tests_plan() {
+    let planned: Vec<String> = MAPS
+        .iter()
+        .flat_map(|m| [m.to_string(), format!("{m}_furnitures")])
+        .collect();
+    for name in CLAIMS
+        .iter()
+        .map(|c| c.map)
+        .chain(PEER_LENGTH_M.iter().map(|p| p.0))
+    {
+        assert!(planned.iter().any(|p| p == name), "{name} is never planned");
+    }
+}

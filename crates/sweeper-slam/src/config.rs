@@ -59,6 +59,10 @@ pub struct SlamConfig {
     /// bends the building by tens of degrees (4.0 m mean error even with
     /// loop closure); with scan-matched odometry 0.050 m.
     pub scan_odometry: bool,
+    /// Ours (true): the filter's scan match maximises the scan likelihood
+    /// times the motion prior (GMapping's proposal) rather than the
+    /// likelihood alone ([`crate::matcher::PosePrior`]).
+    pub motion_prior: bool,
     /// Output map: occupied above this probability (map_server's
     /// occupied_thresh 0.65).
     pub occupied_thresh: f64,
@@ -103,6 +107,7 @@ impl SlamConfig {
         track_linear_m: 0.0,
         track_angular_rad: 0.0,
         scan_odometry: false,
+        motion_prior: false,
         occupied_thresh: 0.0,
         free_thresh: 0.0,
         loop_closure: LoopClosureConfig::ZERO,

@@ -19,7 +19,8 @@ use sweeper_map::{OccupancyGrid, Pose2};
 use sweeper_sense::LaserScan;
 
 use crate::config::SlamConfig;
-use crate::matcher::{match_scan, ScanPoints};
+use crate::matcher::{match_scan, PosePrior, ScanPoints};
+use crate::motion::PoseCovariance;
 use crate::resample::{low_variance, n_eff, normalized_weights};
 use crate::tiled_map::{Beam, TiledMap};
 use crate::trajectory::Trajectory;
@@ -102,6 +103,10 @@ pub struct ParticleFilter {
     /// Travel since the last scan match (tracking between updates).
     track_moved_m: f64,
     track_turned_rad: f64,
+    /// Spread of the motion samples since the last scan match, propagated
+    /// along the odometry (world frame of the odometry): the matcher's
+    /// motion prior.
+    match_cov: PoseCovariance,
     n_eff: f64,
     stats: SlamStats,
 }
@@ -127,6 +132,7 @@ impl ParticleFilter {
             turned_rad: 0.0,
             track_moved_m: 0.0,
             track_turned_rad: 0.0,
+            match_cov: PoseCovariance::default(),
             n_eff: n as f64,
             stats: SlamStats::default(),
             cfg,
@@ -154,6 +160,9 @@ impl ParticleFilter {
         let delta = self
             .last_odom
             .map_or(Pose2::IDENTITY, |o| o.between(&f.odom));
+        if let Some(o) = self.last_odom {
+            self.cfg.motion.propagate(&mut self.match_cov, &o, &delta);
+        }
         self.last_odom = Some(f.odom);
         self.stats.scans += 1;
         let cfg = &self.cfg;
@@ -193,9 +202,18 @@ impl ParticleFilter {
                 self.track_turned_rad = 0.0;
                 let cfg = &self.cfg;
                 let inv_off = off.inverse();
+                let cov = std::mem::take(&mut self.match_cov);
+                let odom_yaw = f.odom.yaw;
                 self.particles.par_iter_mut().for_each(|p| {
                     let guess = p.pose.compose(&off);
-                    let m = match_scan(&p.map, &cfg.matcher, &pts, &guess);
+                    let prior = cfg
+                        .motion_prior
+                        .then(|| {
+                            let c = cov.at_offset(p.pose.yaw - odom_yaw, p.pose.yaw, &off);
+                            PosePrior::new(guess, &c.0)
+                        })
+                        .flatten();
+                    let m = match_scan(&p.map, &cfg.matcher, &pts, &guess, prior.as_ref());
                     if m.score > cfg.minimum_score {
                         p.pose = m.pose.compose(&inv_off);
                         p.matched = true;

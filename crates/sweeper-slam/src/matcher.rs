@@ -115,6 +115,78 @@ pub struct MatchResult {
     pub matched: usize,
 }
 
+/// A Gaussian prior on the matched laser pose: the motion model's spread
+/// about the particle's motion sample. With it the matcher maximises
+/// GMapping's proposal, the scan likelihood times the motion prior
+/// (Grisetti et al. 2007, eq. 9), instead of the likelihood alone: a
+/// direction the scan does not constrain (along the one wall a narrow view
+/// sees) stays where the motion put it, and a jump the odometry does not
+/// allow must buy its deviation with score.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PosePrior {
+    /// The pose the deviation is measured from.
+    pub mean: Pose2,
+    /// Inverse covariance of (x, y, yaw), world frame.
+    pub information: [[f64; 3]; 3],
+}
+
+impl PosePrior {
+    /// A prior of covariance `cov` about `mean`; `None` when `cov` is not
+    /// positive definite (no motion, or degenerate).
+    pub fn new(mean: Pose2, cov: &[[f64; 3]; 3]) -> Option<PosePrior> {
+        let info = invert3(cov)?;
+        (info[0][0] > 0.0 && info[1][1] > 0.0 && info[2][2] > 0.0).then_some(PosePrior {
+            mean,
+            information: info,
+        })
+    }
+
+    /// The deviation of `p` from the mean, with the heading wrapped.
+    #[inline]
+    fn deviation(&self, p: &Pose2) -> [f64; 3] {
+        [
+            p.x - self.mean.x,
+            p.y - self.mean.y,
+            normalize_angle(p.yaw - self.mean.yaw),
+        ]
+    }
+
+    /// `½·ΔᵀΩΔ`: the negative log of the prior at `p` (up to a constant).
+    pub fn cost(&self, p: &Pose2) -> f64 {
+        let d = self.deviation(p);
+        let mut c = 0.0;
+        for a in 0..3 {
+            for b in 0..3 {
+                c += d[a] * self.information[a][b] * d[b];
+            }
+        }
+        0.5 * c
+    }
+}
+
+/// The inverse of a symmetric 3×3 matrix; `None` if singular.
+fn invert3(m: &[[f64; 3]; 3]) -> Option<[[f64; 3]; 3]> {
+    let mut inv = [[0.0; 3]; 3];
+    for (k, col) in [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]]
+        .into_iter()
+        .enumerate()
+    {
+        let x = solve3(*m, col)?;
+        for r in 0..3 {
+            inv[r][k] = x[r];
+        }
+    }
+    Some(inv)
+}
+
+/// The score as a log-likelihood: each endpoint term `exp(−d²/σ)` is
+/// `1 − d²/σ` near a match, the log of a Gaussian of variance σ/2 in `d`,
+/// so the climb's score on every `step`-th beam, times `step`, and the
+/// refinement's `Σ w·r²/refine_sigma` are on the scale of `½·ΔᵀΩΔ`.
+fn objective(score_every_step: f64, step: usize, prior: Option<&PosePrior>, p: &Pose2) -> f64 {
+    score_every_step * step as f64 - prior.map_or(0.0, |q| q.cost(p))
+}
+
 /// `floor` as an integer without a libm call (baseline x86-64 has no
 /// rounding instruction, and this runs for every endpoint of every pose).
 #[inline(always)]
@@ -362,10 +434,12 @@ fn climb(
     scan: &ScanPoints,
     back: &[(f64, f64)],
     init: &Pose2,
+    prior: Option<&PosePrior>,
 ) -> Pose2 {
     let step = cfg.beam_skip + 1;
     let mut cur = *init;
-    let mut cur_score = score_with(map, cfg, scan, back, &cur, step);
+    let obj = |p: &Pose2| objective(score_with(map, cfg, scan, back, p, step), step, prior, p);
+    let mut cur_score = obj(&cur);
     let (mut ls, mut als) = (cfg.lstep_m, cfg.astep_rad);
     let mut refinement = 0;
     // The move that led to `cur` at the current step size: its reverse
@@ -386,7 +460,7 @@ fn climb(
                 cur.y + s * mx + c * my,
                 normalize_angle(cur.yaw + ma),
             );
-            let sc = score_with(map, cfg, scan, back, &cand, step);
+            let sc = obj(&cand);
             if sc > best_score {
                 best_score = sc;
                 best = cand;
@@ -424,6 +498,7 @@ fn refine(
     init: &Pose2,
     kernel: i32,
     iterations: u32,
+    prior: Option<&PosePrior>,
 ) -> Pose2 {
     let mut p = *init;
     for _ in 0..iterations {
@@ -497,6 +572,18 @@ fn refine(
                 g = gp;
             }
         }
+        if let Some(q) = prior {
+            // Minimising Σ w·r²/ρ + ½·ΔᵀΩΔ: the prior enters the normal
+            // equations of Σ w·r² as (ρ/2)·Ω.
+            let half_rho = 0.5 * cfg.refine_sigma;
+            let dev = q.deviation(&p);
+            for a in 0..3 {
+                for b in 0..3 {
+                    h[a][b] += half_rho * q.information[a][b];
+                    g[a] += half_rho * q.information[a][b] * dev[b];
+                }
+            }
+        }
         let Some(d) = solve3(h, [-g[0], -g[1], -g[2]]) else {
             break;
         };
@@ -530,12 +617,15 @@ fn solve3(a: [[f64; 3]; 3], b: [f64; 3]) -> Option<[f64; 3]> {
     Some(x)
 }
 
-/// Matches `scan` taken at laser pose guess `init` against `map`.
+/// Matches `scan` taken at laser pose guess `init` against `map`: the
+/// pose of highest score, or with `prior` of highest score times prior
+/// ([`PosePrior`]).
 pub fn match_scan(
     map: &TiledMap,
     cfg: &MatcherConfig,
     scan: &ScanPoints,
     init: &Pose2,
+    prior: Option<&PosePrior>,
 ) -> MatchResult {
     let back = backs(scan, map.resolution_m());
     let mut p = *init;
@@ -549,13 +639,15 @@ pub fn match_scan(
             &p,
             cfg.coarse_kernel,
             cfg.coarse_iterations,
+            prior,
         );
-        if score_with(map, cfg, scan, &back, &r, 1) >= score_with(map, cfg, scan, &back, &p, 1) {
+        let obj = |q: &Pose2| objective(score_with(map, cfg, scan, &back, q, 1), 1, prior, q);
+        if obj(&r) >= obj(&p) {
             p = r;
         }
     }
     if cfg.iterations > 0 {
-        p = climb(map, cfg, scan, &back, &p);
+        p = climb(map, cfg, scan, &back, &p, prior);
     }
     let mut res = score_and_likelihood(map, cfg, scan, &back, &p);
     if cfg.refine_iterations > 0 {
@@ -570,10 +662,13 @@ pub fn match_scan(
             &p,
             cfg.kernel_size,
             cfg.refine_iterations,
+            prior,
         );
-        // Keep the refinement only if it did not lose score.
+        // Keep the refinement only if it did not lose score (with the
+        // prior's cost counted).
         let refined = score_and_likelihood(map, cfg, scan, &back, &r);
-        if refined.0 >= res.0 * 0.999 {
+        let cost = |q: &Pose2| prior.map_or(0.0, |pr| pr.cost(q));
+        if refined.0 - cost(&r) >= res.0 * 0.999 - cost(&p) {
             p = r;
             res = refined;
         }
@@ -678,7 +773,7 @@ mod tests {
         let scan = points(&room_beams(&truth));
         let guess = Pose2::new(0.58, 0.15, 0.38);
         let cfg = MatcherConfig::default();
-        let r = match_scan(&map, &cfg, &scan, &guess);
+        let r = match_scan(&map, &cfg, &scan, &guess, None);
         assert!(r.pose.distance(&truth) < 0.02, "{:?}", r.pose);
         assert!(
             normalize_angle(r.pose.yaw - truth.yaw).abs() < 0.01,
@@ -694,7 +789,7 @@ mod tests {
             coarse_iterations: 4,
             ..MatcherConfig::default()
         };
-        let r = match_scan(&map, &gn, &scan, &guess);
+        let r = match_scan(&map, &gn, &scan, &guess, None);
         assert!(r.pose.distance(&truth) < 0.02, "{:?}", r.pose);
         assert!(
             normalize_angle(r.pose.yaw - truth.yaw).abs() < 0.01,

@@ -61,7 +61,9 @@ pub struct SlamConfig {
     pub scan_odometry: bool,
     /// Ours (true): the filter's scan match maximises the scan likelihood
     /// times the motion prior (GMapping's proposal) rather than the
-    /// likelihood alone ([`crate::matcher::PosePrior`]).
+    /// likelihood alone ([`crate::matcher::PosePrior`]), when fed wheel
+    /// odometry (not scan-matched odometry, which is a match of the same
+    /// scans: [`crate::filter::ParticleFilter::odometry_is_scan_matched`]).
     pub motion_prior: bool,
     /// Output map: occupied above this probability (map_server's
     /// occupied_thresh 0.65).

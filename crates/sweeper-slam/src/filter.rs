@@ -139,6 +139,15 @@ impl ParticleFilter {
         }
     }
 
+    /// Tells the filter that the odometry it is fed is scan-matched
+    /// ([`crate::scan_odometry`]) rather than wheel odometry: its increments
+    /// are already a match of the same scans, so a motion prior built on
+    /// them would count each scan twice, and the matcher goes without it
+    /// (`motionPrior` applies to wheel odometry only).
+    pub fn odometry_is_scan_matched(&mut self) {
+        self.cfg.motion_prior = false;
+    }
+
     pub fn config(&self) -> &SlamConfig {
         &self.cfg
     }

@@ -236,6 +236,9 @@ impl OnlineSlam {
                 }),
             }
         });
+        if first && stages.scan_odometry.is_some() {
+            self.filter.odometry_is_scan_matched();
+        }
         let odom = match &mut stages.scan_odometry {
             Some(so) => so.push(scan, &off, wheel),
             None => wheel,

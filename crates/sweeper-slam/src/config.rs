@@ -59,6 +59,11 @@ pub struct SlamConfig {
     /// bends the building by tens of degrees (4.0 m mean error even with
     /// loop closure); with scan-matched odometry 0.050 m.
     pub scan_odometry: bool,
+    /// Ours (true): each particle is matched from two starts, its motion
+    /// sample and the noise-free odometry prediction (its last matched
+    /// pose carried by the odometry since), and keeps the better-scoring
+    /// match (see [`crate::params`], `odomStart`).
+    pub odometry_start: bool,
     /// Output map: occupied above this probability (map_server's
     /// occupied_thresh 0.65).
     pub occupied_thresh: f64,
@@ -103,6 +108,7 @@ impl SlamConfig {
         track_linear_m: 0.0,
         track_angular_rad: 0.0,
         scan_odometry: false,
+        odometry_start: false,
         occupied_thresh: 0.0,
         free_thresh: 0.0,
         loop_closure: LoopClosureConfig::ZERO,

@@ -193,9 +193,22 @@ impl ParticleFilter {
                 self.track_turned_rad = 0.0;
                 let cfg = &self.cfg;
                 let inv_off = off.inverse();
+                let odom = f.odom;
                 self.particles.par_iter_mut().for_each(|p| {
                     let guess = p.pose.compose(&off);
-                    let m = match_scan(&p.map, &cfg.matcher, &pts, &guess);
+                    let mut m = match_scan(&p.map, &cfg.matcher, &pts, &guess);
+                    if cfg.odometry_start {
+                        // The noise-free prediction: the last matched pose
+                        // carried by the odometry since.
+                        let pred = p
+                            .anchor
+                            .compose(&p.anchor_odom.between(&odom))
+                            .compose(&off);
+                        let m2 = match_scan(&p.map, &cfg.matcher, &pts, &pred);
+                        if m2.score > m.score {
+                            m = m2;
+                        }
+                    }
                     if m.score > cfg.minimum_score {
                         p.pose = m.pose.compose(&inv_off);
                         p.matched = true;

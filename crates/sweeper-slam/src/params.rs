@@ -80,6 +80,7 @@ registry! {
     "trackLinear" = "0", OURS, "with trackEveryScan: match once moved this far since the last match (m)", |c, v| c.track_linear_m = v.non_negative()?;
     "trackAngular" = "0", OURS, "with trackEveryScan: match once turned this far since the last match (rad)", |c, v| c.track_angular_rad = v.non_negative()?;
     "scanOdometry" = "true", OURS, "feed the filter scan-matched odometry on views wide enough to match alone (loopMinFov); FR079 bends by tens of degrees on its wheel odometry", |c, v| c.scan_odometry = v.flag()?;
+    "odomStart" = "true", OURS, "match each particle from its motion sample and from the noise-free odometry prediction, keep the better", |c, v| c.odometry_start = v.flag()?;
     "occupiedThresh" = "0.65", "map_server", "output map: occupied above this probability", |c, v| c.occupied_thresh = v.non_negative()?;
     "freeThresh" = "0.196", "map_server", "output map: free below this probability", |c, v| c.free_thresh = v.non_negative()?;
     // Motion noise.

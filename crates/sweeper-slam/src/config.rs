@@ -64,6 +64,10 @@ pub struct SlamConfig {
     /// pose carried by the odometry since), and keeps the better-scoring
     /// match (see [`crate::params`], `odomStart`).
     pub odometry_start: bool,
+    /// Ours (true): the filter's scan match maximises the scan likelihood
+    /// times the motion prior (GMapping's proposal) rather than the
+    /// likelihood alone ([`crate::matcher::PosePrior`]).
+    pub motion_prior: bool,
     /// Output map: occupied above this probability (map_server's
     /// occupied_thresh 0.65).
     pub occupied_thresh: f64,
@@ -109,6 +113,7 @@ impl SlamConfig {
         track_angular_rad: 0.0,
         scan_odometry: false,
         odometry_start: false,
+        motion_prior: false,
         occupied_thresh: 0.0,
         free_thresh: 0.0,
         loop_closure: LoopClosureConfig::ZERO,

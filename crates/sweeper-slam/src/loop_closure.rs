@@ -451,9 +451,59 @@ impl LoopCloser {
     /// The optimised trajectory (one pose per scan) and the map rebuilt
     /// from the node scans at their optimised poses.
     pub fn finish(&self) -> LoopClosureResult {
+        let (g, stats, trajectory) = self.settle();
+        self.result(g, stats, trajectory)
+    }
+
+    /// [`LoopCloser::finish`] at the end of a run: the scans' endpoint
+    /// clouds and the submap cache are freed before the map is built, so
+    /// the two are never held at once (on the 17 480-scan MIT Killian log
+    /// the final map build is the peak of the run).
+    pub fn into_result(mut self) -> LoopClosureResult {
+        let (g, stats, trajectory) = self.settle();
+        self.scans = Vec::new();
+        self.node_clouds = Vec::new();
+        self.cache.clear();
+        self.result(g, stats, trajectory)
+    }
+
+    /// The final map at the settled poses, and the result around it.
+    fn result(
+        &self,
+        g: PoseGraph,
+        mut stats: LoopClosureStats,
+        trajectory: Trajectory,
+    ) -> LoopClosureResult {
+        let t0 = std::time::Instant::now();
+        let slam = &self.slam;
+        // Rebuild the map from the node scans at their optimised poses;
+        // the matcher's endpoint layer is not needed for an occupancy grid.
+        let mut map = TiledMap::new(slam.resolution_m);
+        for (k, (scan, offset)) in self.node_scans.iter().enumerate() {
+            let beams = crate::filter::scan_beams(scan, slam).0;
+            map.integrate_occupancy(&g.poses[k].compose(offset), &beams, &slam.log_odds);
+        }
+        let map = map.to_grid(slam.occupied_thresh, slam.free_thresh);
+        stats.seconds += t0.elapsed().as_secs_f64();
+        LoopClosureResult {
+            trajectory,
+            map,
+            stats,
+            closures: g
+                .edges
+                .iter()
+                .filter(|e| e.robust)
+                .map(|e| (e.from, e.to))
+                .collect(),
+            nodes: g.poses,
+        }
+    }
+
+    /// The final optimisation (with the outlier check) and every scan's
+    /// pose re-anchored to its node and re-matched.
+    fn settle(&self) -> (PoseGraph, LoopClosureStats, Trajectory) {
         let t0 = std::time::Instant::now();
         let cfg = &self.cfg;
-        let slam = &self.slam;
         let mut g = self.g.clone();
         let mut stats = self.stats;
         let mut cache = SubmapCache::default();
@@ -550,25 +600,8 @@ impl LoopCloser {
             prev = Some((pose, e.odom));
             out.push(e.time_s, pose);
         }
-        // Rebuild the map from the node scans at their optimised poses.
-        let mut map = TiledMap::new(slam.resolution_m);
-        for (k, (scan, offset)) in self.node_scans.iter().enumerate() {
-            let beams = crate::filter::scan_beams(scan, slam).0;
-            map.integrate(&g.poses[k].compose(offset), &beams, &slam.log_odds);
-        }
         stats.seconds += t0.elapsed().as_secs_f64();
-        LoopClosureResult {
-            trajectory: out,
-            map: map.to_grid(slam.occupied_thresh, slam.free_thresh),
-            stats,
-            closures: g
-                .edges
-                .iter()
-                .filter(|e| e.robust)
-                .map(|e| (e.from, e.to))
-                .collect(),
-            nodes: g.poses,
-        }
+        (g, stats, out)
     }
 }
 

@@ -333,7 +333,7 @@ impl OnlineSlam {
         };
         be.feed(&self.filter, None);
         drop(self);
-        let r = be.lc.finish();
+        let r = be.lc.into_result();
         SlamResult {
             graph_nodes: r.nodes.iter().map(|p| (p.x, p.y)).collect(),
             graph_closures: r.closures,

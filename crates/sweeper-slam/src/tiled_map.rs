@@ -375,6 +375,23 @@ impl TiledMap {
     /// `beams` are (range, bearing) in the laser frame; `laser` is the laser
     /// pose in the map; a beam with `hit = false` marks free space only.
     pub fn integrate(&mut self, laser: &Pose2, beams: &[Beam], model: &LogOddsModel) {
+        self.integrate_with(laser, beams, model, true);
+    }
+
+    /// [`TiledMap::integrate`] without the endpoint layer: the log-odds
+    /// only, all an occupancy grid needs (no tile grows its endpoint
+    /// layer, three quarters of the bytes of a tile that has one).
+    pub fn integrate_occupancy(&mut self, laser: &Pose2, beams: &[Beam], model: &LogOddsModel) {
+        self.integrate_with(laser, beams, model, false);
+    }
+
+    fn integrate_with(
+        &mut self,
+        laser: &Pose2,
+        beams: &[Beam],
+        model: &LogOddsModel,
+        endpoints: bool,
+    ) {
         if beams.is_empty() {
             return;
         }
@@ -421,7 +438,9 @@ impl TiledMap {
             let inv = 1.0 / self.resolution_m;
             let (t, k) = self.tile_mut_reserved(end.0, end.1);
             t.add_log_odds(k, model.hit, model.clamp);
-            t.add_hit(k, ex * inv - end.0 as f64, ey * inv - end.1 as f64);
+            if endpoints {
+                t.add_hit(k, ex * inv - end.0 as f64, ey * inv - end.1 as f64);
+            }
         }
     }
 

@@ -211,6 +211,7 @@ impl ParticleFilter {
                 self.track_turned_rad = 0.0;
                 let cfg = &self.cfg;
                 let inv_off = off.inverse();
+                let odom = f.odom;
                 let cov = std::mem::take(&mut self.match_cov);
                 let odom_yaw = f.odom.yaw;
                 self.particles.par_iter_mut().for_each(|p| {
@@ -222,7 +223,19 @@ impl ParticleFilter {
                             PosePrior::new(guess, &c.0)
                         })
                         .flatten();
-                    let m = match_scan(&p.map, &cfg.matcher, &pts, &guess, prior.as_ref());
+                    let mut m = match_scan(&p.map, &cfg.matcher, &pts, &guess, prior.as_ref());
+                    if cfg.odometry_start {
+                        // The noise-free prediction: the last matched pose
+                        // carried by the odometry since.
+                        let pred = p
+                            .anchor
+                            .compose(&p.anchor_odom.between(&odom))
+                            .compose(&off);
+                        let m2 = match_scan(&p.map, &cfg.matcher, &pts, &pred, prior.as_ref());
+                        if m2.score > m.score {
+                            m = m2;
+                        }
+                    }
                     if m.score > cfg.minimum_score {
                         p.pose = m.pose.compose(&inv_off);
                         p.matched = true;

@@ -24,7 +24,8 @@ use std::path::Path;
 use sweeper_log::write::RosWriter;
 use sweeper_log::{LogError, Recording};
 use sweeper_map::{OccupancyGrid, Pose2};
-use sweeper_slam::{OnlineSlam, SlamConfig, SlamError, SlamResult};
+use sweeper_slam::driver::run_recording_observed;
+use sweeper_slam::{SlamConfig, SlamError, SlamResult};
 
 /// slam_gmapping's `map_update_interval` default (5 s): how often the map
 /// is republished while it grows.
@@ -42,9 +43,9 @@ pub const TRAJECTORY_STEP_M: f64 = 0.1;
 /// 0.2 rad (about 11°).
 pub const TRAJECTORY_STEP_RAD: f64 = 0.2;
 
-/// SLAM on `rec` (as [`sweeper_slam::driver::run_recording`]), also keeping
-/// the map every `map_update_interval_s` of log time when it is `Some`
-/// (never at the last scan: the final map is the result's).
+/// SLAM on `rec` ([`sweeper_slam::driver::run_recording_observed`]), also
+/// keeping the map every `map_update_interval_s` of log time when it is
+/// `Some` (never at the last scan: the final map is the result's).
 pub fn slam_with_map_updates(
     rec: &Recording,
     cfg: &SlamConfig,
@@ -52,31 +53,22 @@ pub fn slam_with_map_updates(
     map_update_interval_s: Option<f64>,
     mut progress: impl FnMut(usize, usize),
 ) -> Result<(SlamResult, Vec<(f64, OccupancyGrid)>), SlamError> {
-    let total = rec.scan_count();
-    let mut slam = OnlineSlam::new(cfg.clone(), seed);
     let mut updates = Vec::new();
     let mut last_update: Option<f64> = None;
-    let mut done = 0;
-    for f in rec.scans() {
-        let Some(scan) = f.scan.as_ref() else {
-            continue;
-        };
-        slam.set_laser_offset(f.laser_offset);
-        slam.push_odometry(f.time_s, f.odom)?;
-        slam.push_scan(f.time_s, scan)?;
-        done += 1;
+    let result = run_recording_observed(rec, cfg, seed, |step| {
+        let t = step.frame.time_s;
         if let Some(every) = map_update_interval_s {
-            let due = last_update.is_none_or(|t| f.time_s - t >= every);
-            if due && done < total {
-                if let Some(m) = slam.map() {
-                    updates.push((f.time_s, m));
-                    last_update = Some(f.time_s);
+            let due = last_update.is_none_or(|l| t - l >= every);
+            if due && step.done < step.total {
+                if let Some(m) = step.slam.map() {
+                    updates.push((t, m));
+                    last_update = Some(t);
                 }
             }
         }
-        progress(done, total);
-    }
-    Ok((slam.finish(), updates))
+        progress(step.done, step.total);
+    })?;
+    Ok((result, updates))
 }
 
 /// Headings along a polyline (each point faces the next; the last keeps the

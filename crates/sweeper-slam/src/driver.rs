@@ -29,6 +29,33 @@ pub fn run_recording(
     seed: u64,
     mut progress: impl FnMut(usize, usize, &ScanProgress),
 ) -> Result<SlamResult, SlamError> {
+    run_recording_observed(rec, cfg, seed, |step| {
+        progress(step.done, step.total, &step.progress)
+    })
+}
+
+/// One scan of [`run_recording_observed`], just pushed.
+pub struct ScanStep<'a> {
+    /// Scans done (this one included) and scans in the recording.
+    pub done: usize,
+    pub total: usize,
+    /// The frame the scan came from.
+    pub frame: &'a Frame,
+    /// The filter after the scan (for its map as it grows, say).
+    pub slam: &'a OnlineSlam,
+    /// The scan's pose and N_eff.
+    pub progress: ScanProgress,
+}
+
+/// [`run_recording`], with `observe` given the filter itself after each
+/// scan ([`ScanStep`]), for callers that keep more than the progress (the
+/// map as it grows, as slam_gmapping republishes it).
+pub fn run_recording_observed(
+    rec: &Recording,
+    cfg: &SlamConfig,
+    seed: u64,
+    mut observe: impl FnMut(&ScanStep<'_>),
+) -> Result<SlamResult, SlamError> {
     let total = rec.scan_count();
     let mut slam = OnlineSlam::new(cfg.clone(), seed);
     let mut done = 0;
@@ -40,14 +67,17 @@ pub fn run_recording(
         slam.push_odometry(f.time_s, f.odom)?;
         let pose = slam.push_scan(f.time_s, scan)?;
         done += 1;
-        progress(
+        let progress = ScanProgress {
+            pose,
+            n_eff: slam.n_eff(),
+        };
+        observe(&ScanStep {
             done,
             total,
-            &ScanProgress {
-                pose,
-                n_eff: slam.n_eff(),
-            },
-        );
+            frame: f,
+            slam: &slam,
+            progress,
+        });
     }
     Ok(slam.finish())
 }

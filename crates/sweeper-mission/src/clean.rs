@@ -249,7 +249,7 @@ impl Loop<'_> {
             self.bumped = obs.bumped;
             self.truth.push((obs.time_s, obs.true_pose));
             self.estimate.push((obs.time_s, self.nav.pose()));
-            if touches_obstacle(self.world, obs.true_pose, self.robot_radius_m) {
+            if crate::eval::collides(self.world, obs.true_pose, self.robot_radius_m) {
                 self.collisions += 1;
             }
         }
@@ -312,27 +312,6 @@ impl Loop<'_> {
             localisation_error_m: (truth.x - e.x).hypot(truth.y - e.y),
         }
     }
-}
-
-/// True when some blocked cell's centre of the true world lies within
-/// `radius_m` of (x, y).
-fn touches_obstacle(world: &World, p: Pose2, radius_m: f64) -> bool {
-    let res = world.resolution_m();
-    let (c, r) = world.cell_of(p.x, p.y);
-    let k = (radius_m / res).ceil() as i64 + 1;
-    for dr in -k..=k {
-        for dc in -k..=k {
-            let (cc, rr) = (c + dc, r + dr);
-            if cc < 0 || rr < 0 || !world.is_blocked(cc, rr) {
-                continue;
-            }
-            let (x, y) = world.cell_center(cc as usize, rr as usize);
-            if (x - p.x).hypot(y - p.y) <= radius_m {
-                return true;
-            }
-        }
-    }
-    false
 }
 
 /// Executes `plan` (on the saved `map`) in `world`, from the true pose

@@ -129,11 +129,35 @@ pub fn colliding_samples(world: &World, path: &[(f64, f64)], radius_m: f64, step
 /// `radius_m` of the robot's true centre (issue 15's collision count).
 /// Give it the obstacles the robot must never touch: those on its map or
 /// at its scan's height.
+///
+/// In sweeper's simulator this stays 0 by geometry: the simulator stops
+/// the body's disc before it overlaps any blocked cell's square, and a
+/// cell's centre lies inside its square, so it is strictly farther from the
+/// robot's centre than the square is. The count that shows the robot
+/// driving into things there is [`obstacle_contacts`].
 pub fn collisions(world: &World, truth: &[(f64, Pose2)], radius_m: f64) -> usize {
     truth
         .iter()
-        .filter(|(_, p)| centre_within(world, |c, r| world.is_blocked(c, r), *p, radius_m))
+        .filter(|(_, p)| collides(world, *p, radius_m))
         .count()
+}
+
+/// True when some blocked cell centre of `world` lies within `radius_m` of
+/// `p`: one control step of [`collisions`].
+pub fn collides(world: &World, p: Pose2, radius_m: f64) -> bool {
+    centre_within(world, |c, r| world.is_blocked(c, r), p, radius_m)
+}
+
+/// Times the robot's disc (`radius_m`) touched any obstacle of `world`, to
+/// within `touch_m` ([`contacts`] with every blocked cell marked): each
+/// approach counts once, whether the bumper fired or not.
+pub fn obstacle_contacts(
+    world: &World,
+    truth: &[(f64, Pose2)],
+    radius_m: f64,
+    touch_m: f64,
+) -> usize {
+    contacts(world, world.blocked(), truth, radius_m, touch_m)
 }
 
 /// Contacts with the cells `marked` (grid order of `world`): the number of
@@ -417,6 +441,56 @@ mod tests {
         // The same run on a fully known map scores lower.
         let all = executed_coverage(&w, w.grid(), &truth, 0.2, 0.2).unwrap();
         assert!(all.coverage < 0.6, "{}", all.coverage);
+    }
+
+    #[test]
+    fn a_disc_the_simulator_allows_never_has_a_cell_centre_inside() {
+        let w = room();
+        // Every pose on a 1 cm lattice over the room: where the body's disc
+        // overlaps no blocked square (the simulator's rule), no blocked
+        // cell centre is within the radius; where a centre is within it,
+        // the disc is not free.
+        let (mut free, mut hit) = (0, 0);
+        for i in 0..400 {
+            for j in 0..400 {
+                let p = Pose2::new(i as f64 * 0.01, j as f64 * 0.01, 0.0);
+                let c = collides(&w, p, 0.2);
+                if w.disc_is_free(p.x, p.y, 0.2) {
+                    free += 1;
+                    assert!(!c, "{p:?}");
+                }
+                hit += usize::from(c);
+            }
+        }
+        assert!(free > 10_000 && hit > 10_000, "{free} {hit}");
+    }
+
+    #[test]
+    fn driving_into_the_pillar_is_a_contact_not_a_collision() {
+        let w = room();
+        let cfg = sweeper_sim::SimConfig::default();
+        let r = cfg.robot.body_radius_m;
+        let mut sim =
+            sweeper_sim::Simulator::new(w.clone(), cfg, Pose2::new(1.0, 2.0, 0.0)).unwrap();
+        let mut truth = vec![(0.0, Pose2::new(1.0, 2.0, 0.0))];
+        // 6 s at 0.3 m/s towards the pillar's face at x = 1.8: the body
+        // reaches it and is held there.
+        for _ in 0..120 {
+            let cmd = sweeper_sim::Command::Velocity {
+                v_mps: 0.3,
+                w_radps: 0.0,
+            };
+            let o = sim.step(cmd, 0.05).unwrap();
+            truth.push((o.time_s, o.true_pose));
+        }
+        let end = truth.last().unwrap().1;
+        assert!((end.x + r - 1.8).abs() < 0.005, "{end:?}");
+        assert_eq!(collisions(&w, &truth, r), 0);
+        assert_eq!(obstacle_contacts(&w, &truth, r, 0.01), 1);
+        // The pillar's cell centres lie half a cell (5 cm) inside its face:
+        // the same drive scored with a body 7 cm larger than the one the
+        // simulator stopped does collide, so the count can fail.
+        assert!(collisions(&w, &truth, r + 0.07) > 0);
     }
 
     #[test]

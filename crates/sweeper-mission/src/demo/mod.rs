@@ -27,8 +27,8 @@ pub mod world_setup;
 
 use crate::clean::{execute, CleanConfig, CleanRun};
 use crate::eval::{
-    colliding_samples, collisions, contacts, executed_coverage, map_agreement, trajectory_error,
-    ExecutedCoverage, MapAgreement, TrajectoryError,
+    colliding_samples, collisions, contacts, executed_coverage, map_agreement, obstacle_contacts,
+    trajectory_error, ExecutedCoverage, MapAgreement, TrajectoryError,
 };
 use crate::MissionError;
 use point_to_point::{drive_leg, plan_leg, AstarLeg, DriveConfig};
@@ -195,6 +195,12 @@ pub struct DemoRun {
     /// Contacts with the low hidden objects, which only the bumper finds
     /// ([`crate::eval::contacts`], within [`BUMP_TOUCH_M`]).
     pub bumps: usize,
+    /// Times the robot's disc touched any obstacle of the true world on
+    /// the A* leg and the cleaning run, low objects included
+    /// ([`crate::eval::obstacle_contacts`], within [`BUMP_TOUCH_M`]). The
+    /// simulator holds the disc at contact, so this, not
+    /// [`DemoRun::collisions`], shows the robot driving into things.
+    pub obstacle_contacts: usize,
     /// What the cleaning run really cleaned on the true world's mapped
     /// floor ([`crate::eval::executed_coverage`]).
     pub executed: Option<ExecutedCoverage>,
@@ -428,6 +434,8 @@ pub fn run(
         r,
         BUMP_TOUCH_M,
     );
+    let obstacle_contacts = obstacle_contacts(world, &astar.truth, r, BUMP_TOUCH_M)
+        + obstacle_contacts(&hidden.world, clean_truth, r, BUMP_TOUCH_M);
     let executed = match &clean {
         Some(c) => Some(executed_coverage(&hidden.world, &map, &c.truth, r, r)?),
         None => None,
@@ -451,6 +459,7 @@ pub fn run(
         clean,
         collisions,
         bumps,
+        obstacle_contacts,
         executed,
         robot_radius_m: r,
     })

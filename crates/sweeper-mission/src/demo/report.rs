@@ -85,6 +85,9 @@ pub struct DemoReport {
     pub bumps: Option<usize>,
     /// Bumper contacts the navigator counted (any obstacle).
     pub bumper_contacts: Option<usize>,
+    /// Times the true robot's disc touched any true obstacle (the
+    /// simulator stops it there; [`crate::eval::obstacle_contacts`]).
+    pub obstacle_contacts: Option<usize>,
     pub localisation_rmse_m: Option<f64>,
     pub localisation_max_error_m: Option<f64>,
     pub cross_track_rmse_m: Option<f64>,
@@ -163,6 +166,7 @@ impl DemoReport {
             collisions: c.map(|_| run.collisions),
             bumps: c.map(|_| run.bumps),
             bumper_contacts: c.map(|c| c.bumps),
+            obstacle_contacts: c.map(|_| run.obstacle_contacts),
             localisation_rmse_m: c.map(|c| c.localisation_rmse_m),
             localisation_max_error_m: c.map(|c| c.localisation_max_error_m),
             cross_track_rmse_m: c.map(|c| c.cross_track_rmse_m),
@@ -249,7 +253,7 @@ impl DemoReport {
         );
         let _ = writeln!(
             s,
-            "| cleaning | {} of the true reachable coverable floor ({} of the part the map knows), repeat {}, {} m driven in {} s simulated; {} collisions, {} bumps (low objects), {} bumper contacts |",
+            "| cleaning | {} of the true reachable coverable floor ({} of the part the map knows), repeat {}, {} m driven in {} s simulated; {} collisions (a true obstacle cell centre inside the body), {} bumps (low objects), {} bumper contacts |",
             pct(self.coverage_executed),
             pct(self.coverage_executed_mapped_floor),
             pct(self.repeat_fraction),
@@ -259,6 +263,12 @@ impl DemoReport {
             self.bumps.map_or("–".into(), |v| v.to_string()),
             self.bumper_contacts.map_or("–".into(), |v| v.to_string()),
         );
+        if let Some(n) = self.obstacle_contacts {
+            let _ = writeln!(
+                s,
+                "| contacts | the robot's disc touched an obstacle: {n} contacts (the simulator stops the disc at an obstacle's edge, so collisions stay 0 by geometry and this is the count to watch) |"
+            );
+        }
         let _ = writeln!(
             s,
             "| localisation and control | RMSE {} m (max {} m), cross-track RMSE {} m |",

@@ -2,11 +2,12 @@
 //! simulator supplies odometry and scans (Kinect pseudo-scan or lidar) with
 //! the `kobuki` noise preset; the filter never sees the true pose, which
 //! only scores it. Map: `maps/conference_room.yaml` (the repository's saved
-//! SLAM map of the built-in room).
+//! SLAM map of the built-in room), or the true room's map warped as a SLAM
+//! map is ([`warped_truth`]).
 
 use std::path::PathBuf;
 use sweeper_map::io::map_server::read_map_server;
-use sweeper_map::{OccupancyGrid, Pose2};
+use sweeper_map::{CellState, GridCell, OccupancyGrid, Pose2};
 use sweeper_nav::{Amcl, AmclConfig};
 use sweeper_sim::follower::{Follower, FollowerConfig};
 use sweeper_sim::lidar::LidarConfig;
@@ -27,9 +28,72 @@ struct Lap {
     driven_m: f64,
 }
 
+/// The true room's map with the errors a SLAM map has: a smooth warp (each
+/// wall moved by up to `amplitude_m`, the shift changing over a few metres,
+/// as a trajectory's drift bends a map) and, on top, every obstacle
+/// boundary cell grown or eroded by one cell with probability 0.1 (seeded).
+fn warped_truth(amplitude_m: f64, seed: u64) -> OccupancyGrid {
+    use rand::{Rng, SeedableRng};
+    let world = conference_room(&ConferenceRoomConfig::default()).unwrap();
+    let truth = world.grid();
+    let (w, h) = (truth.width(), truth.height());
+    let mut warped = truth.clone();
+    // Displacement field (m): two waves of 4.3 m and 3.1 m.
+    let disp = |x: f64, y: f64| {
+        (
+            amplitude_m * (x / 4.3 * std::f64::consts::TAU + 0.7 * y).sin(),
+            amplitude_m * (y / 3.1 * std::f64::consts::TAU + 0.5 * x + 1.0).sin(),
+        )
+    };
+    for row in 0..h {
+        for col in 0..w {
+            let (x, y) = truth.cell_center(GridCell { col, row });
+            let (dx, dy) = disp(x, y);
+            let src = truth
+                .world_to_cell(x - dx, y - dy)
+                .and_then(|c| truth.get(c))
+                .unwrap_or(CellState::Unknown);
+            warped.set(GridCell { col, row }, src);
+        }
+    }
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
+    let before = warped.clone();
+    for row in 1..h - 1 {
+        for col in 1..w - 1 {
+            let here = before.get(GridCell { col, row });
+            let edge = [(0i64, 1i64), (1, 0), (0, -1), (-1, 0)].iter().any(|&(a, b)| {
+                let n = GridCell {
+                    col: (col as i64 + a) as usize,
+                    row: (row as i64 + b) as usize,
+                };
+                before.get(n) != here
+            });
+            if edge && here != Some(CellState::Unknown) && rng.random_bool(0.1) {
+                let flip = if here == Some(CellState::Occupied) {
+                    CellState::Free
+                } else {
+                    CellState::Occupied
+                };
+                warped.set(GridCell { col, row }, flip);
+            }
+        }
+    }
+    warped
+}
+
 /// Once around the room with the filter started `offset` (robot frame) off
 /// the true start pose.
 fn lap(sensor: SensorConfig, offset: Pose2, seed: u64) -> Lap {
+    lap_on(&saved_map(), AmclConfig::default(), sensor, offset, seed)
+}
+
+fn lap_on(
+    map: &OccupancyGrid,
+    acfg: AmclConfig,
+    sensor: SensorConfig,
+    offset: Pose2,
+    seed: u64,
+) -> Lap {
     let world = conference_room(&ConferenceRoomConfig::default()).unwrap();
     let route = plan_around(&world, AROUND_OFFSET_M).unwrap();
     let start = route.start_pose();
@@ -40,13 +104,9 @@ fn lap(sensor: SensorConfig, offset: Pose2, seed: u64) -> Lap {
         ..SimConfig::default()
     };
     let mut sim = Simulator::new(world, cfg, start).unwrap();
-    let map = saved_map();
     let mut amcl = Amcl::new(
-        &map,
-        AmclConfig {
-            seed,
-            ..AmclConfig::default()
-        },
+        map,
+        AmclConfig { seed, ..acfg },
         start.compose(&offset),
         sim.odom_pose(),
     )
@@ -144,4 +204,26 @@ fn lidar_recovers_from_half_a_metre_and_20_degrees() {
         max(after)
     );
     assert!(rmse(after) <= 0.05, "rmse {}", rmse(after));
+}
+
+/// The bound [`kinect_tracks_a_lap_on_a_warped_map`] holds: the warp alone
+/// puts the map's walls up to 0.1 m from the true ones.
+const WARPED_RMSE_BOUND_M: f64 = 0.08;
+
+#[test]
+fn kinect_tracks_a_lap_on_a_warped_map() {
+    let map = warped_truth(0.1, 7);
+    let kinect = || SensorConfig::Kinect(Default::default());
+    let lap = lap_on(&map, AmclConfig::default(), kinect(), Pose2::IDENTITY, 5);
+    let (r, m) = (rmse(&lap.errors), max(&lap.errors));
+    // The same lap without the scan-to-map refinement, for the record.
+    let mut plain = AmclConfig::default();
+    plain.refine.enabled = false;
+    let base = lap_on(&map, plain, kinect(), Pose2::IDENTITY, 5);
+    eprintln!(
+        "warped map: rmse {r:.4} m, max {m:.4} m; without refinement rmse {:.4} m, max {:.4} m",
+        rmse(&base.errors),
+        max(&base.errors)
+    );
+    assert!(r <= WARPED_RMSE_BOUND_M, "rmse {r}");
 }

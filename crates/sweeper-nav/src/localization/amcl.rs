@@ -10,11 +10,15 @@
 //! until the KLD bound for the histogram bins they occupy (0.5 m × 0.5 m ×
 //! 10°, amcl's kd-tree cells) is met, between `min_particles` and
 //! `max_particles`. The estimate is the weighted mean of the heaviest
-//! cluster of occupied bins, as amcl publishes; between updates the pose
-//! follows the odometry (amcl's map → odom correction).
+//! cluster of occupied bins, as amcl publishes. That estimate is then
+//! refined against the map with many more of the scan's beams
+//! ([`super::scan_to_map`]), bounded, and the particles move with the
+//! correction. Between updates the pose follows the odometry (amcl's
+//! map → odom correction).
 
 use super::likelihood_field::{BeamCombination, LikelihoodField, LikelihoodFieldConfig};
 use super::motion_model::{OdometryIncrement, OdometryMotionConfig};
+use super::scan_to_map::{Refinement, ScanToMap, ScanToMapConfig};
 use crate::error::{non_negative, positive, NavError};
 use rand::seq::SliceRandom;
 use rand::SeedableRng;
@@ -50,6 +54,8 @@ pub struct AmclConfig {
     pub motion: OdometryMotionConfig,
     /// Likelihood-field sensor model.
     pub sensor: LikelihoodFieldConfig,
+    /// Scan-to-map refinement of each update's estimate (not in amcl).
+    pub refine: ScanToMapConfig,
     /// Histogram bin for KLD and clustering, m and rad: amcl's kd-tree
     /// cells, 0.5 m and 10°.
     pub bin_xy_m: f64,
@@ -72,6 +78,7 @@ impl Default for AmclConfig {
             initial_std_yaw_rad: std::f64::consts::PI / 12.0,
             motion: OdometryMotionConfig::default(),
             sensor: LikelihoodFieldConfig::default(),
+            refine: ScanToMapConfig::default(),
             bin_xy_m: 0.5,
             bin_yaw_rad: 10f64.to_radians(),
             seed: 0,
@@ -104,7 +111,8 @@ impl AmclConfig {
         positive("bin_xy_m", self.bin_xy_m)?;
         positive("bin_yaw_rad", self.bin_yaw_rad)?;
         self.motion.check()?;
-        self.sensor.check()
+        self.sensor.check()?;
+        self.refine.check()
     }
 }
 
@@ -132,6 +140,9 @@ pub struct PoseEstimate {
 pub struct Amcl {
     cfg: AmclConfig,
     field: LikelihoodField,
+    matcher: ScanToMap,
+    /// The last update's refinement, when it was used.
+    refinement: Option<Refinement>,
     particles: Vec<Particle>,
     rng: ChaCha8Rng,
     /// Odometry pose at the last filter update.
@@ -161,9 +172,12 @@ impl Amcl {
             });
         }
         let field = LikelihoodField::new(map, cfg.sensor)?;
+        let matcher = ScanToMap::new(map, cfg.refine)?;
         let mut amcl = Amcl {
             cfg,
             field,
+            matcher,
+            refinement: None,
             particles: Vec::new(),
             rng: ChaCha8Rng::seed_from_u64(cfg.seed),
             odom_at_update: odom,
@@ -227,6 +241,11 @@ impl Amcl {
         self.estimate
     }
 
+    /// The last update's scan-to-map refinement, when one was used.
+    pub fn refinement(&self) -> Option<Refinement> {
+        self.refinement
+    }
+
     /// The robot's map pose for the odometry reading `odom`: the last
     /// estimate carried forward by the odometry since.
     pub fn pose(&self, odom: &Pose2) -> Pose2 {
@@ -276,6 +295,7 @@ impl Amcl {
         if self.updates.is_multiple_of(self.cfg.resample_interval) {
             self.resample();
         }
+        self.refine(scan, sensor_offset);
         self.map_from_odom = self.estimate.pose.compose(&odom.inverse());
     }
 
@@ -372,6 +392,25 @@ impl Amcl {
             p.weight = w;
         }
         self.values = values;
+    }
+
+    /// Refines the estimate against the map and moves every particle by the
+    /// same rigid correction, so the cloud keeps its shape and the next
+    /// update starts from the refined pose.
+    fn refine(&mut self, scan: &LaserScan, sensor_offset: &Pose2) {
+        let points = self.matcher.robot_points(scan, sensor_offset);
+        let est = self.estimate;
+        self.refinement = self
+            .matcher
+            .refine(&points, &est.pose, est.std_xy_m, est.std_yaw_rad);
+        let Some(r) = self.refinement else {
+            return;
+        };
+        let correction = r.pose.compose(&est.pose.inverse());
+        for p in &mut self.particles {
+            p.pose = correction.compose(&p.pose);
+        }
+        self.estimate.pose = r.pose;
     }
 
     /// KLD-adaptive low-variance resampling: passes of the low-variance

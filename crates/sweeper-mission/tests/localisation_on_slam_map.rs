@@ -1,0 +1,241 @@
+//! Issue 15.3: localisation on the map the demo's SLAM saved, isolated
+//! from the controller.
+//!
+//! The demo's mapping stage runs as the demo runs it (conference room,
+//! `kobuki` odometry noise, Kinect pseudo-scan, SLAM at 5 cm); its coverage
+//! plan is then driven open-loop on the TRUE pose (sweeper-sim's route
+//! follower, at the cleaning speed) through the true world with the demo's
+//! hidden obstacles, while [`Amcl`] runs on the SLAM map with nothing but
+//! the odometry and the scans. The route is the plan's own points joined
+//! by shortest collision-free paths in the true world, so the robot drives
+//! the lanes the cleaning run would drive but never has to be steered by
+//! the estimate.
+//!
+//! The error is the estimate (`Amcl::pose` at the odometry of each
+//! step, as the navigator reads it) against the true pose, position only,
+//! in the world frame. The SLAM map's frame is the world frame — the lap's
+//! odometry and SLAM both start at the true start pose, and the demo's
+//! `slam_ate_rmse_m` (`sweeper_mission::eval::trajectory_error`) compares
+//! them without alignment — so no alignment is done here either.
+//!
+//! The filter starts where the robot believes it is when mapping ends: the
+//! route's true start composed with the SLAM estimate's error at the end
+//! of the lap (the demo hands the navigator that estimate).
+//!
+//! `SWEEPER_LOC_TRACE=FILE` writes the time series (time, true and
+//! estimated pose, error, particles, spread, correction at each update);
+//! `SWEEPER_LOC_ROUTE_M=M` drives M metres of the plan (default
+//! [`ROUTE_M`]; `0` = all of it); `SWEEPER_LOC_SEED=N` maps with seed N.
+//! `cargo test --release -p sweeper-mission --test localisation_on_slam_map -- --nocapture`
+//! prints the figures.
+
+use std::io::Write;
+use sweeper_map::Pose2;
+use sweeper_mission::demo::{run, DemoConfig, DemoRun};
+use sweeper_mission::eval::trajectory_error;
+use sweeper_nav::{Amcl, AmclConfig};
+use sweeper_sim::follower::{Follower, FollowerConfig};
+use sweeper_sim::route::{plan_waypoints, Route};
+use sweeper_sim::worlds::{conference_room, ConferenceRoomConfig};
+use sweeper_sim::{NoiseConfig, SimConfig, Simulator, World};
+
+/// Metres of the coverage plan driven by the test (the plan is a few
+/// hundred metres; this much crosses the room's lanes, its edge pass and
+/// the hidden obstacles' neighbourhood in a few minutes of CPU).
+const ROUTE_M: f64 = 60.0;
+
+/// Bound the test holds the RMSE to (issue 15: `localisation_rmse_m`
+/// ≤ 0.05 on the default demo). The maximum error is held to
+/// [`MAX_ERROR_M`], below the 0.3 m at which a lane of the plan (0.6 m
+/// apart at the tool's 0.3 m radius) would be cleaned from the wrong side.
+const RMSE_BOUND_M: f64 = 0.05;
+const MAX_ERROR_M: f64 = 0.3;
+
+/// One control step of the harness: the Kinect's 30 Hz.
+const DT_S: f64 = 1.0 / 30.0;
+
+/// What one run of the harness measured.
+#[derive(Debug)]
+struct LocRun {
+    slam_ate_rmse_m: f64,
+    start_error_m: f64,
+    route_m: f64,
+    steps: usize,
+    updates: usize,
+    rmse_m: f64,
+    max_m: f64,
+    /// RMSE after the first 10 s (the start error is the SLAM's, not AMCL's).
+    settled_rmse_m: f64,
+    yaw_rmse_rad: f64,
+    /// Largest step of the estimate at a filter update, m.
+    max_correction_m: f64,
+}
+
+fn env_f64(name: &str) -> Option<f64> {
+    std::env::var(name).ok().and_then(|v| v.parse().ok())
+}
+
+/// The coverage plan's points every ~0.3 m, cut to `limit_m` of plan
+/// (0: all), keeping only the points the robot fits at in the true world,
+/// joined by shortest collision-free paths there.
+fn route_through(world: &World, plan: &[Pose2], radius_m: f64, limit_m: f64) -> Route {
+    let mut pts: Vec<(f64, f64)> = Vec::new();
+    let mut along = 0.0;
+    let mut last: Option<(f64, f64)> = None;
+    for p in plan {
+        if let Some(l) = last {
+            along += (p.x - l.0).hypot(p.y - l.1);
+        }
+        last = Some((p.x, p.y));
+        if limit_m > 0.0 && along > limit_m {
+            break;
+        }
+        let far = pts
+            .last()
+            .is_none_or(|q: &(f64, f64)| (p.x - q.0).hypot(p.y - q.1) >= 0.3);
+        if far && world.disc_is_free(p.x, p.y, radius_m + 0.1) {
+            pts.push((p.x, p.y));
+        }
+    }
+    plan_waypoints(world, &pts, radius_m).expect("a route through the plan")
+}
+
+/// The demo's mapping stage (and plan) at `seed`.
+fn mapping(seed: u64) -> DemoRun {
+    let world = conference_room(&ConferenceRoomConfig::default()).expect("the conference room");
+    run(
+        &world,
+        &DemoConfig {
+            seed,
+            ..DemoConfig::default()
+        },
+        |_, _, _| {},
+    )
+    .expect("the demo's mapping stage")
+}
+
+fn localise_on_slam_map(demo: &DemoRun, seed: u64, limit_m: f64, cfg: AmclConfig) -> LocRun {
+    let map = &demo.map;
+    let true_world = &demo.hidden.world;
+    let radius = demo.robot_radius_m;
+    let route = route_through(true_world, &demo.plan.poses, radius, limit_m);
+    let start_true = route.start_pose();
+    let last_true = demo.lap.truth.last().map(|t| t.1).expect("a lap");
+    let last_est = demo.estimate.last().map(|p| p.1).expect("a SLAM trajectory");
+    let start_est = start_true.compose(&last_true.between(&last_est));
+
+    let sim_cfg = SimConfig {
+        noise: NoiseConfig::preset("kobuki").expect("the kobuki noise"),
+        seed: seed.wrapping_add(1),
+        ..SimConfig::default()
+    };
+    let mut sim = Simulator::new(true_world.clone(), sim_cfg, start_true).expect("simulator");
+    let offset = sim.sensor_offset();
+    let route_m = route.length_m();
+    let mut follower = Follower::new(
+        route,
+        FollowerConfig {
+            speed_mps: 0.3,
+            ..FollowerConfig::default()
+        },
+    );
+    let mut amcl = Amcl::new(map, cfg, start_est, sim.odom_pose()).expect("amcl");
+    let mut trace = std::env::var("SWEEPER_LOC_TRACE").ok().map(|p| {
+        let mut f = std::io::BufWriter::new(std::fs::File::create(p).expect("trace file"));
+        writeln!(f, "t,tx,ty,tyaw,ex,ey,eyaw,err_m,particles,std_xy,correction_m")
+            .expect("trace");
+        f
+    });
+    let (mut sq, mut sq_settled, mut n_settled, mut sq_yaw, mut max_m, mut max_corr) =
+        (0.0, 0.0, 0usize, 0.0, 0.0f64, 0.0f64);
+    let mut steps = 0usize;
+    let t_limit = sim.time_s() + 4.0 * route_m / 0.3 + 60.0;
+    let mut pose = start_true;
+    while !follower.is_done() && sim.time_s() < t_limit {
+        let obs = sim.step(follower.command(&pose), DT_S).expect("sim step");
+        pose = obs.true_pose;
+        let before = amcl.pose(&obs.odom_pose);
+        let updated = amcl
+            .update(&obs.odom_pose, obs.scan.as_ref(), &offset)
+            .expect("amcl update");
+        let est = amcl.pose(&obs.odom_pose);
+        let corr = if updated { before.distance(&est) } else { 0.0 };
+        max_corr = max_corr.max(corr);
+        let e = est.distance(&obs.true_pose);
+        let ey = sweeper_map::normalize_angle(est.yaw - obs.true_pose.yaw);
+        sq += e * e;
+        sq_yaw += ey * ey;
+        max_m = max_m.max(e);
+        if obs.time_s > 10.0 {
+            sq_settled += e * e;
+            n_settled += 1;
+        }
+        steps += 1;
+        if let Some(f) = trace.as_mut() {
+            let s = amcl.estimate();
+            let t = obs.true_pose;
+            writeln!(
+                f,
+                "{:.3},{:.4},{:.4},{:.4},{:.4},{:.4},{:.4},{:.4},{},{:.4},{:.4}",
+                obs.time_s,
+                t.x,
+                t.y,
+                t.yaw,
+                est.x,
+                est.y,
+                est.yaw,
+                e,
+                s.particles,
+                s.std_xy_m,
+                corr
+            )
+            .expect("trace");
+        }
+    }
+    assert!(follower.is_done(), "the route was not driven to its end");
+    let slam_poses: Vec<Pose2> = demo.estimate.iter().map(|p| p.1).collect();
+    let truth_at_scans: Vec<Pose2> = demo
+        .slam_recording
+        .frames
+        .iter()
+        .filter_map(|f| f.true_pose)
+        .collect();
+    let n = steps.max(1) as f64;
+    LocRun {
+        slam_ate_rmse_m: trajectory_error(&slam_poses, &truth_at_scans).rmse_m,
+        start_error_m: start_est.distance(&start_true),
+        route_m,
+        steps,
+        updates: amcl.updates(),
+        rmse_m: (sq / n).sqrt(),
+        max_m,
+        settled_rmse_m: (sq_settled / n_settled.max(1) as f64).sqrt(),
+        yaw_rmse_rad: (sq_yaw / n).sqrt(),
+        max_correction_m: max_corr,
+    }
+}
+
+#[test]
+fn amcl_tracks_the_cleaning_route_on_the_slam_map() {
+    let seed = env_f64("SWEEPER_LOC_SEED").map_or(1, |s| s as u64);
+    let limit = env_f64("SWEEPER_LOC_ROUTE_M").unwrap_or(ROUTE_M);
+    let demo = mapping(seed);
+    let r = localise_on_slam_map(&demo, seed, limit, AmclConfig::default());
+    eprintln!("seed {seed}: {r:#?}");
+    if std::env::var_os("SWEEPER_LOC_COMPARE").is_some() {
+        let mut plain = AmclConfig::default();
+        plain.refine.enabled = false;
+        let p = localise_on_slam_map(&demo, seed, limit, plain);
+        eprintln!("seed {seed}, without the scan-to-map refinement: {p:#?}");
+    }
+    assert!(
+        r.rmse_m <= RMSE_BOUND_M,
+        "localisation RMSE {:.3} m over the bound {RMSE_BOUND_M} m",
+        r.rmse_m
+    );
+    assert!(
+        r.max_m <= MAX_ERROR_M,
+        "localisation max error {:.3} m over {MAX_ERROR_M} m",
+        r.max_m
+    );
+}

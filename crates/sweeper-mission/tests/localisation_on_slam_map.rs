@@ -33,6 +33,7 @@ use std::io::Write;
 use sweeper_map::Pose2;
 use sweeper_mission::demo::{run, DemoConfig, DemoRun};
 use sweeper_mission::eval::trajectory_error;
+use sweeper_nav::localization::{ScanToMap, ScanToMapConfig};
 use sweeper_nav::{Amcl, AmclConfig};
 use sweeper_sim::follower::{Follower, FollowerConfig};
 use sweeper_sim::route::{plan_waypoints, Route};
@@ -69,6 +70,43 @@ struct LocRun {
     yaw_rmse_rad: f64,
     /// Largest step of the estimate at a filter update, m.
     max_correction_m: f64,
+    /// The map's own floor: at each filter update, the scan matched to the
+    /// map from the TRUE pose ([`ScanToMap`] with a loose prior): RMS of
+    /// that best map pose's distance to the truth, m, and how many matched.
+    map_floor_rmse_m: f64,
+    map_floor_matches: usize,
+    /// The filter's own error, against that best map pose (the map's
+    /// distortion taken out), RMS at the same updates, m.
+    against_map_rmse_m: f64,
+    /// The map floor after the best rigid alignment of the matched map
+    /// poses onto the truth (a diagnostic: how much of the map's error is
+    /// one rotation and shift of the whole map), m.
+    map_floor_aligned_rmse_m: f64,
+}
+
+/// RMS distance between `a[i]` and `b[i]` after the rigid motion that
+/// best maps `a` onto `b` (least squares, closed form).
+fn aligned_rmse(a: &[(f64, f64)], b: &[(f64, f64)]) -> f64 {
+    let n = a.len().max(1) as f64;
+    let ca = a.iter().fold((0.0, 0.0), |s, p| (s.0 + p.0 / n, s.1 + p.1 / n));
+    let cb = b.iter().fold((0.0, 0.0), |s, p| (s.0 + p.0 / n, s.1 + p.1 / n));
+    let (mut dot, mut cross) = (0.0, 0.0);
+    for (p, q) in a.iter().zip(b) {
+        let (ax, ay, bx, by) = (p.0 - ca.0, p.1 - ca.1, q.0 - cb.0, q.1 - cb.1);
+        dot += ax * bx + ay * by;
+        cross += ax * by - ay * bx;
+    }
+    let (s, c) = cross.atan2(dot).sin_cos();
+    let sq: f64 = a
+        .iter()
+        .zip(b)
+        .map(|(p, q)| {
+            let (ax, ay) = (p.0 - ca.0, p.1 - ca.1);
+            let (x, y) = (c * ax - s * ay + cb.0, s * ax + c * ay + cb.1);
+            (x - q.0).powi(2) + (y - q.1).powi(2)
+        })
+        .sum();
+    (sq / n).sqrt()
 }
 
 fn env_f64(name: &str) -> Option<f64> {
@@ -115,7 +153,16 @@ fn mapping(seed: u64) -> DemoRun {
 }
 
 fn localise_on_slam_map(demo: &DemoRun, seed: u64, limit_m: f64, cfg: AmclConfig) -> LocRun {
-    let map = &demo.map;
+    // Diagnostic: the true world's map instead of the SLAM map.
+    let true_map = conference_room(&ConferenceRoomConfig::default())
+        .expect("the conference room")
+        .grid()
+        .clone();
+    let map = if std::env::var_os("SWEEPER_LOC_TRUE_MAP").is_some() {
+        &true_map
+    } else {
+        &demo.map
+    };
     let true_world = &demo.hidden.world;
     let radius = demo.robot_radius_m;
     let route = route_through(true_world, &demo.plan.poses, radius, limit_m);
@@ -149,6 +196,19 @@ fn localise_on_slam_map(demo: &DemoRun, seed: u64, limit_m: f64, cfg: AmclConfig
     let (mut sq, mut sq_settled, mut n_settled, mut sq_yaw, mut max_m, mut max_corr) =
         (0.0, 0.0, 0usize, 0.0, 0.0f64, 0.0f64);
     let mut steps = 0usize;
+    let oracle = ScanToMap::new(
+        map,
+        ScanToMapConfig {
+            max_correction_m: 0.5,
+            max_correction_rad: 0.3,
+            iterations: 30,
+            enabled: true,
+            ..cfg.refine
+        },
+    )
+    .expect("matcher");
+    let (mut floor_sq, mut floor_n, mut rel_sq) = (0.0, 0usize, 0.0);
+    let (mut matched_at, mut truth_at) = (Vec::new(), Vec::new());
     let t_limit = sim.time_s() + 4.0 * route_m / 0.3 + 60.0;
     let mut pose = start_true;
     while !follower.is_done() && sim.time_s() < t_limit {
@@ -160,6 +220,16 @@ fn localise_on_slam_map(demo: &DemoRun, seed: u64, limit_m: f64, cfg: AmclConfig
             .expect("amcl update");
         let est = amcl.pose(&obs.odom_pose);
         let corr = if updated { before.distance(&est) } else { 0.0 };
+        if let (true, Some(scan)) = (updated, obs.scan.as_ref()) {
+            let pts = oracle.robot_points(scan, &offset);
+            if let Some(r) = oracle.refine(&pts, &obs.true_pose, 0.5, 0.3) {
+                floor_sq += r.pose.distance(&obs.true_pose).powi(2);
+                rel_sq += r.pose.distance(&est).powi(2);
+                matched_at.push((r.pose.x, r.pose.y));
+                truth_at.push((obs.true_pose.x, obs.true_pose.y));
+                floor_n += 1;
+            }
+        }
         max_corr = max_corr.max(corr);
         let e = est.distance(&obs.true_pose);
         let ey = sweeper_map::normalize_angle(est.yaw - obs.true_pose.yaw);
@@ -212,6 +282,10 @@ fn localise_on_slam_map(demo: &DemoRun, seed: u64, limit_m: f64, cfg: AmclConfig
         settled_rmse_m: (sq_settled / n_settled.max(1) as f64).sqrt(),
         yaw_rmse_rad: (sq_yaw / n).sqrt(),
         max_correction_m: max_corr,
+        map_floor_rmse_m: (floor_sq / floor_n.max(1) as f64).sqrt(),
+        map_floor_matches: floor_n,
+        against_map_rmse_m: (rel_sq / floor_n.max(1) as f64).sqrt(),
+        map_floor_aligned_rmse_m: aligned_rmse(&matched_at, &truth_at),
     }
 }
 

@@ -2,8 +2,8 @@
 //! simulator supplies odometry and scans (Kinect pseudo-scan or lidar) with
 //! the `kobuki` noise preset; the filter never sees the true pose, which
 //! only scores it. Map: `maps/conference_room.yaml` (the repository's saved
-//! SLAM map of the built-in room), or the true room's map warped as a SLAM
-//! map is ([`warped_truth`]).
+//! SLAM map of the built-in room), or that map warped further
+//! ([`warped_map`]).
 
 use std::path::PathBuf;
 use sweeper_map::io::map_server::read_map_server;
@@ -28,21 +28,21 @@ struct Lap {
     driven_m: f64,
 }
 
-/// The true room's map with the errors a SLAM map has: a smooth warp (each
-/// wall moved by up to `amplitude_m`, the shift changing over a few metres,
-/// as a trajectory's drift bends a map) and, on top, every obstacle
-/// boundary cell grown or eroded by one cell with probability 0.1 (seeded).
-fn warped_truth(amplitude_m: f64, seed: u64) -> OccupancyGrid {
+/// The saved map with more of the errors a SLAM map has: a smooth warp
+/// (each wall moved by up to `amplitude_m`, the shift changing over the
+/// room's size, as a trajectory's drift bends a map: at most 1.5° of local
+/// turn for 0.1 m) and, on top, every obstacle boundary cell grown or
+/// eroded by one cell with probability 0.1 (seeded).
+fn warped_map(amplitude_m: f64, seed: u64) -> OccupancyGrid {
     use rand::{Rng, SeedableRng};
-    let world = conference_room(&ConferenceRoomConfig::default()).unwrap();
-    let truth = world.grid();
+    let truth = saved_map();
     let (w, h) = (truth.width(), truth.height());
     let mut warped = truth.clone();
-    // Displacement field (m): two waves of 4.3 m and 3.1 m.
+    // Displacement field (m): two waves of 25 m and 19 m.
     let disp = |x: f64, y: f64| {
         (
-            amplitude_m * (x / 4.3 * std::f64::consts::TAU + 0.7 * y).sin(),
-            amplitude_m * (y / 3.1 * std::f64::consts::TAU + 0.5 * x + 1.0).sin(),
+            amplitude_m * (x / 25.0 * std::f64::consts::TAU + 0.1 * y).sin(),
+            amplitude_m * (y / 19.0 * std::f64::consts::TAU + 0.1 * x + 1.0).sin(),
         )
     };
     for row in 0..h {
@@ -212,7 +212,7 @@ const WARPED_RMSE_BOUND_M: f64 = 0.08;
 
 #[test]
 fn kinect_tracks_a_lap_on_a_warped_map() {
-    let map = warped_truth(0.1, 7);
+    let map = warped_map(0.1, 7);
     let kinect = || SensorConfig::Kinect(Default::default());
     let lap = lap_on(&map, AmclConfig::default(), kinect(), Pose2::IDENTITY, 5);
     let (r, m) = (rmse(&lap.errors), max(&lap.errors));

@@ -52,7 +52,19 @@ pub struct CleanConfig {
     /// with hidden obstacles ran up thousands of bumper contacts, which is
     /// not yet understood.
     pub max_rejoins: usize,
+    /// The whole run's simulated-time budget, as a multiple of the plan's
+    /// own duration (every piece at its speed, plus [`TURN_S`] for each
+    /// sharp turn). Past it no new piece starts, the revisit is skipped and
+    /// the robot goes home; the run ends `partly done: time budget`.
+    /// Default 3: room for the recoveries and detours of a run that goes
+    /// well, while a run that spends its time stuck stays bounded.
+    pub time_budget_factor: f64,
 }
+
+/// Time allowed for one sharp turn of the plan in the time budget, s: a
+/// quarter turn at the controller's 1.8 rad/s with its 3.2 rad/s²
+/// acceleration takes 1.4 s; rounded up.
+pub const TURN_S: f64 = 2.0;
 
 impl Default for CleanConfig {
     fn default() -> Self {
@@ -64,6 +76,7 @@ impl Default for CleanConfig {
             piece_slack_s: 30.0,
             skip_m: 0.5,
             max_rejoins: 0,
+            time_budget_factor: 3.0,
         }
     }
 }
@@ -196,6 +209,31 @@ fn stretch(poses: &[Pose2], from_m: f64, to_m: f64) -> Vec<Pose2> {
     out
 }
 
+/// How long the plan takes driven as planned: every piece at its speed
+/// and [`TURN_S`] per turn sharper than 1 rad, s.
+fn planned_duration_s(pieces: &[Piece], cfg: &CleanConfig) -> f64 {
+    pieces
+        .iter()
+        .map(|p| {
+            let speed = if p.cleaning {
+                cfg.lane_speed_mps
+            } else {
+                cfg.transit_speed_mps
+            };
+            let turns = p
+                .poses
+                .windows(3)
+                .filter(|w| {
+                    let a = (w[1].y - w[0].y).atan2(w[1].x - w[0].x);
+                    let b = (w[2].y - w[1].y).atan2(w[2].x - w[1].x);
+                    sweeper_map::normalize_angle(b - a).abs() > 1.0
+                })
+                .count();
+            length_m(&p.poses) / speed + (turns + 1) as f64 * TURN_S
+        })
+        .sum()
+}
+
 fn length_m(poses: &[Pose2]) -> f64 {
     poses
         .windows(2)
@@ -217,13 +255,20 @@ struct Loop<'a> {
     truth: Vec<(f64, Pose2)>,
     estimate: Vec<(f64, Pose2)>,
     collisions: usize,
+    /// Simulated time at which the run's budget ends (the way home is
+    /// not bound by it).
+    deadline_s: f64,
 }
 
 impl Loop<'_> {
+    fn out_of_time(&self) -> bool {
+        self.sim.time_s() >= self.deadline_s
+    }
+
     /// Steps until the navigator's goal ends or `limit_s` of simulated time
     /// passes (then the goal is cancelled).
     fn run(&mut self, limit_s: f64) -> Result<NavStatus, MissionError> {
-        let t_end = self.sim.time_s() + limit_s;
+        let t_end = (self.sim.time_s() + limit_s).min(self.deadline_s);
         loop {
             let t = self.sim.time_s();
             let status = self.nav.status();
@@ -372,14 +417,20 @@ pub fn execute(
         truth: vec![(t0, start_true)],
         estimate: vec![(t0, start_estimate)],
         collisions: 0,
+        deadline_s: f64::INFINITY,
     };
     let all = pieces(plan);
+    let budget_s = cfg.time_budget_factor * planned_duration_s(&all, cfg);
+    lp.deadline_s = t0 + budget_s;
     let total = all.len() as u64 + 1;
     let mut skipped: Vec<(usize, Piece)> = Vec::new();
     let mut done = 0usize;
     let mut log = Vec::new();
     for (i, piece) in all.iter().enumerate() {
         progress(i as u64, total);
+        if lp.out_of_time() {
+            break;
+        }
         if !piece.cleaning {
             // Transits are driven with the navigator's planner, which knows
             // what the robot has seen since mapping.
@@ -425,6 +476,10 @@ pub fn execute(
     // Revisit what was skipped, where it can be reached now.
     let (mut revisited, mut left, mut unreachable) = (0, 0, 0);
     for (i, piece) in &skipped {
+        if lp.out_of_time() {
+            left += 1;
+            continue;
+        }
         let r = lp.follow(piece)?;
         log.push(lp.record(*i, piece, true, r));
         match r.0 {
@@ -436,7 +491,9 @@ pub fn execute(
             _ => left += 1,
         }
     }
+    let out_of_time = lp.out_of_time();
     let cleaning_time_s = lp.sim.time_s() - t0;
+    lp.deadline_s = f64::INFINITY;
     let returned_home = lp.go_to(home)? == NavStatus::Reached;
     progress(total, total);
 
@@ -465,10 +522,13 @@ pub fn execute(
         .map(|((_, t), (_, e))| (t.x - e.x).hypot(t.y - e.y))
         .collect();
     let n = errs.len().max(1) as f64;
-    let status = if left == 0 && returned_home {
+    let status = if left == 0 && returned_home && !out_of_time {
         "complete".to_string()
     } else {
         let mut why = Vec::new();
+        if out_of_time {
+            why.push(format!("time budget ({budget_s:.0} s simulated)"));
+        }
         if left > 0 {
             why.push(format!(
                 "{left} skipped stretches still blocked at the revisit"

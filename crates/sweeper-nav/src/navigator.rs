@@ -6,7 +6,8 @@
 //! 1. localises ([`Amcl`]) and updates both costmaps with the scan and any
 //!    bumper contact;
 //! 2. drives the current goal with Regulated Pure Pursuit on the local
-//!    costmap:
+//!    costmap (kept in the odometry frame, as costmap_2d's local costmap
+//!    is, so a localisation correction does not move what was seen):
 //!    - a **point goal** ([`Navigator::navigate_to`]) follows an A*/JPS plan
 //!      on the global costmap ([`GridPlanner`]), re-planned when the rest of
 //!      the plan runs into an inscribed cell (checked at 1 Hz, Nav2's
@@ -53,6 +54,9 @@ pub struct NavigatorConfig {
     /// Pose of the range sensor in the robot frame (the mission sets it
     /// from the robot's description). Default: at the robot's centre.
     pub sensor_offset: Pose2,
+    /// Radius of the robot's round body, m: where a bumper contact is
+    /// marked. Default 0.177 (Kobuki).
+    pub body_radius_m: f64,
     /// Check the plan ahead and re-plan this often, s. Nav2's default
     /// navigation tree re-plans at 1 Hz.
     pub replan_period_s: f64,
@@ -108,6 +112,7 @@ impl Default for NavigatorConfig {
             planner: PlannerConfig::default(),
             algorithm: Algorithm::default(),
             sensor_offset: Pose2::IDENTITY,
+            body_radius_m: 0.177,
             replan_period_s: 1.0,
             progress_radius_m: 0.5,
             progress_time_s: 10.0,
@@ -130,6 +135,7 @@ impl NavigatorConfig {
     pub fn check(&self) -> Result<(), NavError> {
         self.controller.check()?;
         self.localization.check()?;
+        positive("body_radius_m", self.body_radius_m)?;
         positive("replan_period_s", self.replan_period_s)?;
         positive("progress_radius_m", self.progress_radius_m)?;
         positive("progress_time_s", self.progress_time_s)?;
@@ -266,7 +272,7 @@ impl Navigator {
         Ok(Navigator {
             amcl: Amcl::new(map, cfg.localization, initial, odom)?,
             global: GlobalCostmap::new(map, cfg.global_costmap)?,
-            local: LocalCostmap::new(cfg.local_costmap, &initial)?,
+            local: LocalCostmap::new(cfg.local_costmap, &odom)?,
             controller: RegulatedPurePursuit::new(cfg.controller)?,
             cfg,
             task: Task::None,
@@ -319,7 +325,7 @@ impl Navigator {
     /// Follow `path` (map frame, e.g. a cleaning lane) as given at up to
     /// `speed_mps`; an obstacle on it ends it partly done.
     pub fn follow_path(&mut self, path: &[Pose2], speed_mps: f64) -> Result<(), NavError> {
-        self.controller.set_path(path, speed_mps)?;
+        self.controller.set_lane(path, speed_mps)?;
         self.cancel_keep_path();
         self.task = Task::Lane {
             path: path.to_vec(),
@@ -378,31 +384,35 @@ impl Navigator {
             self.odom = *odometry;
             self.pose = self.follow_correction(carried, self.amcl.pose(odometry), dt);
         }
-        let pose = self.pose;
-        let obs = scan.map(|s| {
-            ObstacleObservation::from_scan(
-                &pose,
-                &self.cfg.sensor_offset,
-                s,
-                &self.cfg.local_costmap.observation,
-            )
-        });
+        let (pose, odom) = (self.pose, self.odom);
+        let observe = |at: &Pose2| {
+            scan.map(|s| {
+                ObstacleObservation::from_scan(
+                    at,
+                    &self.cfg.sensor_offset,
+                    s,
+                    &self.cfg.local_costmap.observation,
+                )
+            })
+        };
+        // The global costmap in the map frame; the local one in the
+        // odometry frame.
+        let (obs, obs_odom) = (observe(&pose), observe(&odom));
         let new_bump = bumper && !self.was_bumped;
         self.was_bumped = bumper;
-        let hits: Vec<(f64, f64)> = if new_bump {
+        let (hits, hits_odom): (Vec<(f64, f64)>, Vec<(f64, f64)>) = if new_bump {
             self.bumps += 1;
             let cell = self.cfg.local_costmap.resolution_m;
-            bumper_points(
-                &pose,
-                self.cfg.global_costmap.inflation.robot_radius_m,
-                cell,
+            let r = self.cfg.body_radius_m;
+            (
+                bumper_points(&pose, r, cell).to_vec(),
+                bumper_points(&odom, r, cell).to_vec(),
             )
-            .to_vec()
         } else {
-            Vec::new()
+            (Vec::new(), Vec::new())
         };
         // The local costmap rebuilds every step; the global one on demand.
-        let _ = self.local.update(&pose, obs.as_ref(), &hits);
+        let _ = self.local.update(&odom, obs_odom.as_ref(), &hits_odom);
         if let Some(o) = &obs {
             self.global.add_scan(o);
         }
@@ -413,7 +423,7 @@ impl Navigator {
             return self.on_bump();
         }
         match self.mode {
-            Mode::Idle => self.controller.step(&pose, None).cmd,
+            Mode::Idle => self.controller.step_in(&pose, &[]).cmd,
             Mode::Driving => self.drive(),
             Mode::Recovering { .. } => self.recover(),
         }
@@ -437,6 +447,20 @@ impl Navigator {
 
     fn on_bump(&mut self) -> VelocityCommand {
         self.controller.set_current_velocity(VelocityCommand::STOP);
+        // A back-off is a recovery too: a robot pinned against something it
+        // keeps touching (rotating in contact presses the bumper again)
+        // gives up after `max_recoveries` like any other.
+        if self.recoveries >= self.cfg.max_recoveries {
+            let done_m = self.done_m();
+            let reason = StopReason::Bumped;
+            self.finish(if done_m > 0.0 {
+                NavStatus::PartlyDone { reason, done_m }
+            } else {
+                NavStatus::Unreachable { reason }
+            });
+            return VelocityCommand::STOP;
+        }
+        self.recoveries += 1;
         let then_end = match self.task {
             Task::Lane { .. } => Some(StopReason::Bumped),
             _ => None,
@@ -474,7 +498,13 @@ impl Navigator {
             self.progress_t = self.t_s;
             return self.recovery_or_give_up();
         }
-        let out = self.controller.step(&pose, Some(self.local.costmap()));
+        let out = self.controller.step_in(
+            &pose,
+            &[
+                (self.local.costmap(), self.odom),
+                (self.global.costmap(), pose),
+            ],
+        );
         match out.state {
             ControlState::GoalReached => {
                 self.finish(NavStatus::Reached);
@@ -620,13 +650,12 @@ impl Navigator {
         let cmd = match action {
             Recovery::BackUp { dist_m } => {
                 // Nothing behind us that we know of.
-                let behind = self.pose.compose(&Pose2::new(
-                    -(moved.x.abs() + 0.1).min(dist_m + 0.1),
-                    0.0,
-                    0.0,
-                ));
-                let clear =
-                    cost_at(self.local.costmap(), behind.x, behind.y).is_none_or(|c| c < INSCRIBED);
+                let back = Pose2::new(-(moved.x.abs() + 0.1).min(dist_m + 0.1), 0.0, 0.0);
+                let (behind, behind_map) = (self.odom.compose(&back), self.pose.compose(&back));
+                let clear = cost_at(self.local.costmap(), behind.x, behind.y)
+                    .is_none_or(|c| c < INSCRIBED)
+                    && cost_at(self.global.costmap(), behind_map.x, behind_map.y)
+                        .is_none_or(|c| c < INSCRIBED);
                 if moved.x.hypot(moved.y) >= dist_m || !clear || timed_out {
                     None
                 } else {
@@ -725,6 +754,12 @@ impl Navigator {
         self.pose
     }
 
+    /// The last valid odometry reading: the robot's pose in the local
+    /// costmap's frame.
+    pub fn odometry(&self) -> Pose2 {
+        self.odom
+    }
+
     /// The localisation filter's last estimate, with its spread.
     pub fn localization(&self) -> PoseEstimate {
         self.amcl.estimate()
@@ -734,6 +769,8 @@ impl Navigator {
         &self.global
     }
 
+    /// The rolling local costmap, in the odometry frame (see
+    /// [`Navigator::odometry`]).
     pub fn local_costmap(&self) -> &LocalCostmap {
         &self.local
     }

@@ -15,7 +15,8 @@
 //!    desired speed, regulated down: by the turning radius below 0.9 m
 //!    (v·r/0.9), by proximity to obstacles from the costmap (v·d/0.3 within
 //!    0.3 m), never below 0.25 m/s by either, and approaching the goal
-//!    (v·s/0.6 within 0.6 m of the end, not below 0.05 m/s);
+//!    (v·s/0.6 within 0.6 m of the end or of the next sharp corner, not
+//!    below 0.05 m/s);
 //! 5. keeps the command within the base's speed and acceleration limits,
 //!    keeping the arc's curvature when the yaw rate has to be cut;
 //! 6. projects the command forward (up to 1 s, not beyond the carrot) and
@@ -27,7 +28,7 @@
 use crate::command::{VelocityCommand, VelocityLimits};
 use crate::costmap::cost_at;
 use crate::error::{non_negative, positive, NavError};
-use sweeper_map::costmap::{Costmap, FREE, INSCRIBED, NO_INFORMATION};
+use sweeper_map::costmap::{Costmap, FREE, INSCRIBED, LETHAL, NO_INFORMATION};
 use sweeper_map::{normalize_angle, Pose2};
 
 /// Regulated Pure Pursuit parameters. Defaults are Nav2's (the
@@ -80,7 +81,8 @@ pub struct RppConfig {
     /// the inflation layer's; ours is costmap_2d's default 10
     /// ([`sweeper_map::costmap::CostmapConfig`]).
     pub inflation_cost_scaling_factor: f64,
-    /// Inscribed radius of the costmap, m: the Kobuki's 0.177 m.
+    /// Inscribed radius of the costmap, m: the Kobuki's 0.177 m plus half a
+    /// cell, as [`crate::costmap::default_inflation`].
     pub inscribed_radius_m: f64,
     /// Slow down within this path length of the goal, m. Nav2
     /// `approach_velocity_scaling_dist` 0.6.
@@ -97,6 +99,23 @@ pub struct RppConfig {
     /// last one, m. Nav2 `max_robot_pose_search_dist` defaults to the local
     /// costmap's half width: 1.5 m for our 3 m window.
     pub max_robot_pose_search_dist_m: f64,
+    /// A path vertex where the direction turns by more than this is a
+    /// corner the carrot stops at, rad. Default 1.0: above Nav2's
+    /// `rotate_to_heading_min_angle` (0.785), a turn the controller makes
+    /// in place anyway once the carrot is past it, and above the 45° steps
+    /// of an 8-connected grid plan, which are smoothed over as before. `PI`
+    /// (or more) turns corner stops off (Nav2's plain behaviour on
+    /// forward-only paths).
+    pub corner_min_angle_rad: f64,
+    /// The robot is at a corner within this distance of it, m. Default
+    /// 0.05, one costmap cell (as `xy_goal_tolerance_m`).
+    pub corner_tolerance_m: f64,
+    /// When the arc to the carrot would collide, nearer carrots are tried
+    /// (the lookahead halved each time) down to this distance before the
+    /// controller stops, m. Default 0.1: two costmap cells, about the
+    /// distance covered in the 1 s collision horizon at the slowest
+    /// regulated speed.
+    pub min_retry_lookahead_dist_m: f64,
     /// Nav2 `use_collision_detection` true.
     pub use_collision_detection: bool,
     /// Nav2 `max_allowed_time_to_collision_up_to_carrot` 1.0 s.
@@ -139,12 +158,15 @@ impl Default for RppConfig {
             cost_scaling_dist_m: 0.3,
             cost_scaling_gain: 1.0,
             inflation_cost_scaling_factor: 10.0,
-            inscribed_radius_m: 0.177,
+            inscribed_radius_m: 0.202,
             approach_velocity_scaling_dist_m: 0.6,
             min_approach_linear_velocity_mps: 0.05,
             xy_goal_tolerance_m: 0.05,
             yaw_goal_tolerance_rad: 0.25,
             max_robot_pose_search_dist_m: 1.5,
+            corner_min_angle_rad: 1.0,
+            corner_tolerance_m: 0.05,
+            min_retry_lookahead_dist_m: 0.1,
             use_collision_detection: true,
             max_allowed_time_to_collision_s: 1.0,
             collision_min_cost: INSCRIBED,
@@ -207,6 +229,12 @@ impl RppConfig {
             "max_robot_pose_search_dist_m",
             self.max_robot_pose_search_dist_m,
         )?;
+        non_negative("corner_min_angle_rad", self.corner_min_angle_rad)?;
+        positive("corner_tolerance_m", self.corner_tolerance_m)?;
+        positive(
+            "min_retry_lookahead_dist_m",
+            self.min_retry_lookahead_dist_m,
+        )?;
         non_negative(
             "max_allowed_time_to_collision_s",
             self.max_allowed_time_to_collision_s,
@@ -252,6 +280,10 @@ pub struct RegulatedPurePursuit {
     path: Vec<Pose2>,
     /// Arc length at each pose.
     cum: Vec<f64>,
+    /// Arc lengths of the sharp corners, increasing.
+    corners: Vec<f64>,
+    /// Corners before this index have been passed.
+    next_corner: usize,
     speed_mps: f64,
     /// Index of the segment holding the robot's last projection.
     seg: usize,
@@ -266,6 +298,8 @@ impl RegulatedPurePursuit {
             cfg,
             path: Vec::new(),
             cum: Vec::new(),
+            corners: Vec::new(),
+            next_corner: 0,
             speed_mps: cfg.desired_linear_vel_mps,
             seg: 0,
             at_goal: false,
@@ -300,9 +334,23 @@ impl RegulatedPurePursuit {
             }
             self.cum.push(s);
         }
+        self.corners.clear();
+        self.next_corner = 0;
         self.speed_mps = speed_mps.min(self.cfg.limits.max_linear_mps);
         self.seg = 0;
         self.at_goal = false;
+        Ok(())
+    }
+
+    /// Follows `path` as [`Self::set_path`] does, stopping at each of its
+    /// sharp corners (see `corner_min_angle_rad`) to turn there on the
+    /// spot: for paths that are meant to be driven exactly, such as a
+    /// cleaning lane and the link into it. A plan from a grid planner is
+    /// followed with [`Self::set_path`]: its corners hug what it goes round,
+    /// and pure pursuit's rounding keeps the body off it.
+    pub fn set_lane(&mut self, path: &[Pose2], speed_mps: f64) -> Result<(), NavError> {
+        self.set_path(path, speed_mps)?;
+        self.corners = corners(&self.path, &self.cum, self.cfg.corner_min_angle_rad);
         Ok(())
     }
 
@@ -310,6 +358,8 @@ impl RegulatedPurePursuit {
     pub fn clear_path(&mut self) {
         self.path.clear();
         self.cum.clear();
+        self.corners.clear();
+        self.next_corner = 0;
         self.seg = 0;
         self.at_goal = false;
     }
@@ -328,12 +378,28 @@ impl RegulatedPurePursuit {
     /// `costmap` (normally the local one) regulates the speed near obstacles
     /// and is checked for collisions ahead.
     pub fn step(&mut self, pose: &Pose2, costmap: Option<&Costmap>) -> ControlOutput {
-        let out = self.compute(pose, costmap);
+        match costmap {
+            Some(cm) => self.step_in(pose, &[(cm, *pose)]),
+            None => self.step_in(pose, &[]),
+        }
+    }
+
+    /// [`Self::step`] with costmaps in frames of their own: each comes
+    /// with the robot's pose in its frame; speed regulation takes the
+    /// highest cost and any of them can stop the robot. A local costmap
+    /// kept in the odometry frame (costmap_2d's `global_frame: odom`) is
+    /// marked from the sensors at the odometry pose, so what it holds stays
+    /// where it was seen relative to the robot when the localisation
+    /// corrects the map pose; the global one (map frame) holds what the
+    /// sensors cannot see now, such as a wall inside the Kinect's 0.8 m
+    /// minimum range. The path is followed in the map frame.
+    pub fn step_in(&mut self, pose: &Pose2, costmaps: &[(&Costmap, Pose2)]) -> ControlOutput {
+        let out = self.compute(pose, costmaps);
         self.last = out.cmd;
         out
     }
 
-    fn compute(&mut self, pose: &Pose2, costmap: Option<&Costmap>) -> ControlOutput {
+    fn compute(&mut self, pose: &Pose2, costmaps: &[(&Costmap, Pose2)]) -> ControlOutput {
         let cfg = self.cfg;
         if self.path.is_empty() {
             return ControlOutput {
@@ -376,51 +442,73 @@ impl RegulatedPurePursuit {
         } else {
             cfg.lookahead_dist_m
         };
-        let (cx, cy) = self.point_at(along + lookahead);
-        // The carrot in the robot frame.
-        let (s, c) = pose.yaw.sin_cos();
-        let (wx, wy) = (cx - pose.x, cy - pose.y);
-        let (rx, ry) = (c * wx + s * wy, -s * wx + c * wy);
-        let bearing = ry.atan2(rx);
-        if cfg.use_rotate_to_heading && bearing.abs() > cfg.rotate_to_heading_min_angle_rad {
-            return ControlOutput {
-                cmd: self.rotate(bearing),
-                state: ControlState::RotatingToPath,
-                cross_track_m,
-                remaining_m,
-            };
-        }
-        let l2 = rx * rx + ry * ry;
-        let curvature = if l2 > 1e-9 { 2.0 * ry / l2 } else { 0.0 };
-        let v = self.regulated_speed(pose, curvature, remaining_m, costmap);
-        let cmd = self.limit(v, curvature);
-        if cfg.use_collision_detection {
-            if let Some(cm) = costmap {
-                if self.collision_ahead(pose, cmd, l2.sqrt(), cm) {
-                    return ControlOutput {
-                        cmd: self.stop(),
-                        state: ControlState::CollisionAhead,
-                        cross_track_m,
-                        remaining_m,
-                    };
-                }
+        // The next corner ahead, passed once the robot is at it.
+        while let Some(&c) = self.corners.get(self.next_corner) {
+            let (kx, ky) = self.point_at(c);
+            if along >= c || (kx - pose.x).hypot(ky - pose.y) < cfg.corner_tolerance_m {
+                self.next_corner += 1;
+            } else {
+                break;
             }
         }
-        ControlOutput {
-            cmd,
-            state: ControlState::Following,
-            cross_track_m,
-            remaining_m,
+        let corner = self.corners.get(self.next_corner).copied();
+        let to_stop_m = corner.map_or(remaining_m, |c| (c - along).max(0.0));
+        // The carrot at the lookahead; when the arc through it would
+        // collide, nearer carrots (halving the lookahead) keep closer to
+        // the path, which the planner kept clear: pure pursuit's corner
+        // cutting is what runs into the inflated zone of what a plan goes
+        // round.
+        let mut look = lookahead;
+        loop {
+            let carrot_s = corner.map_or(along + look, |c| (along + look).min(c));
+            let (cx, cy) = self.point_at(carrot_s);
+            // The carrot in the robot frame.
+            let (s, c) = pose.yaw.sin_cos();
+            let (wx, wy) = (cx - pose.x, cy - pose.y);
+            let (rx, ry) = (c * wx + s * wy, -s * wx + c * wy);
+            let bearing = ry.atan2(rx);
+            if cfg.use_rotate_to_heading && bearing.abs() > cfg.rotate_to_heading_min_angle_rad {
+                return ControlOutput {
+                    cmd: self.rotate(bearing),
+                    state: ControlState::RotatingToPath,
+                    cross_track_m,
+                    remaining_m,
+                };
+            }
+            let l2 = rx * rx + ry * ry;
+            let curvature = if l2 > 1e-9 { 2.0 * ry / l2 } else { 0.0 };
+            let v = self.regulated_speed(curvature, to_stop_m, costmaps);
+            let cmd = self.limit(v, curvature);
+            let collides = cfg.use_collision_detection
+                && costmaps
+                    .iter()
+                    .any(|(cm, cm_pose)| self.collision_ahead(cm_pose, cmd, l2.sqrt(), cm));
+            if !collides {
+                return ControlOutput {
+                    cmd,
+                    state: ControlState::Following,
+                    cross_track_m,
+                    remaining_m,
+                };
+            }
+            look *= 0.5;
+            if look < cfg.min_retry_lookahead_dist_m {
+                return ControlOutput {
+                    cmd: self.stop(),
+                    state: ControlState::CollisionAhead,
+                    cross_track_m,
+                    remaining_m,
+                };
+            }
         }
     }
 
     /// The speed after Nav2's curvature, cost and approach regulation.
     fn regulated_speed(
         &self,
-        pose: &Pose2,
         curvature: f64,
         remaining_m: f64,
-        costmap: Option<&Costmap>,
+        costmaps: &[(&Costmap, Pose2)],
     ) -> f64 {
         let cfg = &self.cfg;
         let desired = self.speed_mps;
@@ -432,7 +520,12 @@ impl RegulatedPurePursuit {
             }
         }
         if cfg.use_cost_regulated_linear_velocity_scaling {
-            if let Some(cost) = costmap.and_then(|cm| cost_at(cm, pose.x, pose.y)) {
+            if let Some(cost) = costmaps
+                .iter()
+                .filter_map(|(cm, p)| cost_at(cm, p.x, p.y))
+                .filter(|&c| c != NO_INFORMATION)
+                .max()
+            {
                 if cost != FREE && cost != NO_INFORMATION {
                     // Invert the inflation decay: cost = 252·e^(−k(d − r)).
                     let d = -(f64::from(cost) / f64::from(INSCRIBED - 1)).ln()
@@ -516,8 +609,9 @@ impl RegulatedPurePursuit {
     }
 
     /// Projects the command forward on its arc for up to
-    /// `max_allowed_time_to_collision_s` (not beyond the carrot) and checks
-    /// the robot's centre against inscribed cells.
+    /// `max_allowed_time_to_collision_s` (not beyond the carrot, unless the
+    /// carrot is nearer than the braking distance) and checks the robot's
+    /// centre against inscribed cells.
     fn collision_ahead(
         &self,
         pose: &Pose2,
@@ -526,12 +620,32 @@ impl RegulatedPurePursuit {
         cm: &Costmap,
     ) -> bool {
         let v = cmd.v_mps.abs().max(1e-3);
-        let horizon_s = self.cfg.max_allowed_time_to_collision_s.min(carrot_m / v);
+        // Up to the carrot (Nav2), but never shorter than what the robot
+        // needs to stop from this speed within one more control period: a
+        // near carrot must not hide what it would run into.
+        let l = &self.cfg.limits;
+        let stop_m =
+            v * v / (2.0 * l.linear_decel_mps2) + v * self.cfg.control_period_s + cm.resolution_m();
+        let horizon_s = self
+            .cfg
+            .max_allowed_time_to_collision_s
+            .min(carrot_m.max(stop_m) / v);
         let step_s = (cm.resolution_m() / v).min(horizon_s.max(1e-3));
+        // A robot already inside the inscribed zone (a mark of a noisy
+        // return a cell short of a wall it passes close to) may move on
+        // through it, but not onto an obstacle cell: otherwise every
+        // command, the way out included, would count as a collision and
+        // the robot would stay there for good.
+        let min = if cost_at(cm, pose.x, pose.y)
+            .is_some_and(|c| c >= self.cfg.collision_min_cost && c != NO_INFORMATION)
+        {
+            LETHAL
+        } else {
+            self.cfg.collision_min_cost
+        };
         let mut t = step_s;
         while t <= horizon_s + 1e-9 {
             let p = arc(pose, cmd, t);
-            let min = self.cfg.collision_min_cost;
             if cost_at(cm, p.x, p.y).is_some_and(|c| c >= min && c != NO_INFORMATION) {
                 return true;
             }
@@ -596,6 +710,27 @@ impl RegulatedPurePursuit {
         let yaw = self.path[self.path.len() - 1].yaw;
         (yaw.cos(), yaw.sin())
     }
+}
+
+/// Arc lengths of the vertices of `path` where its direction turns by more
+/// than `min_angle_rad` (zero-length segments skipped).
+fn corners(path: &[Pose2], cum: &[f64], min_angle_rad: f64) -> Vec<f64> {
+    let mut out = Vec::new();
+    let mut prev: Option<f64> = None;
+    for i in 1..path.len() {
+        let (dx, dy) = (path[i].x - path[i - 1].x, path[i].y - path[i - 1].y);
+        if dx.hypot(dy) < 1e-9 {
+            continue;
+        }
+        let dir = dy.atan2(dx);
+        if let Some(p) = prev {
+            if normalize_angle(dir - p).abs() > min_angle_rad {
+                out.push(cum[i - 1]);
+            }
+        }
+        prev = Some(dir);
+    }
+    out
 }
 
 /// Where a robot at `pose` is after driving `cmd` for `t` seconds.
@@ -666,7 +801,6 @@ impl CrossTrackStats {
 mod tests {
     use super::*;
     use std::f64::consts::FRAC_PI_2;
-    use sweeper_map::costmap::CostmapConfig;
     use sweeper_map::{CellState, GridCell, OccupancyGrid};
     use sweeper_sim::kinematics::integrate_arc;
 
@@ -852,13 +986,14 @@ mod tests {
         for col in 0..100 {
             g.set(GridCell { col, row: wall_row }, CellState::Occupied);
         }
-        Costmap::from_grid(&g, &CostmapConfig::default()).unwrap()
+        Costmap::from_grid(&g, &crate::costmap::default_inflation()).unwrap()
     }
 
     #[test]
     fn slows_down_near_obstacles() {
         // Lane at y = 1.0 (cells of centre y 1.025); a wall 0.25 m away
-        // (row 25, centre y 1.275): cost 121, read back as d = 0.25 m.
+        // (row 25, centre y 1.275): cost 252·e^(−10·(0.25 − 0.202)), read
+        // back as d = 0.25 m.
         let path = lane(0.0, 4.5, 1.0, 90, 0.0);
         let cm = costmap_with_wall(25);
         let free = costmap_with_wall(39);
@@ -889,7 +1024,7 @@ mod tests {
         for row in 0..40 {
             g.set(GridCell { col: 50, row }, CellState::Occupied);
         }
-        let cm = Costmap::from_grid(&g, &CostmapConfig::default()).unwrap();
+        let cm = Costmap::from_grid(&g, &crate::costmap::default_inflation()).unwrap();
         let path = lane(0.0, 4.5, 1.0, 90, 0.0);
         let run = drive(&path, Pose2::new(0.0, 1.0, 0.0), 0.5, Some(&cm), 600);
         let blocked = run

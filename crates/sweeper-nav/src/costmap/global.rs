@@ -22,7 +22,7 @@ use sweeper_map::{CellState, GridCell, OccupancyGrid};
 /// Global costmap parameters.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct GlobalCostmapConfig {
-    /// Inflation: costmap_2d's defaults with the Kobuki's 0.177 m radius.
+    /// Inflation: [`super::default_inflation`].
     pub inflation: CostmapConfig,
     /// Marking and clearing ranges (costmap_2d defaults).
     pub observation: ScanObservationConfig,
@@ -35,7 +35,7 @@ pub struct GlobalCostmapConfig {
 impl Default for GlobalCostmapConfig {
     fn default() -> Self {
         GlobalCostmapConfig {
-            inflation: CostmapConfig::default(),
+            inflation: super::default_inflation(),
             observation: ScanObservationConfig::default(),
             map_tolerance_m: 0.1,
         }
@@ -130,14 +130,18 @@ impl GlobalCostmap {
         changed
     }
 
-    /// Marks bumper contacts (map-frame points) for good. Returns true when
-    /// a cell changed.
+    /// Marks bumper contacts (map-frame points) for good; a contact within
+    /// `map_tolerance_m` of the saved map's obstacles is that obstacle (a
+    /// wall the localisation error brought the body against), as for scan
+    /// returns. Returns true when a cell changed.
     pub fn add_bumper_hits(&mut self, points: &[(f64, f64)]) -> bool {
         let mut changed = false;
+        let tol = self.cfg.map_tolerance_m / self.saved.resolution_m();
         for &(x, y) in points {
             if let Some(cell) = self.saved.world_to_cell(x, y) {
                 let i = self.saved.index(cell);
-                if self.saved.cells()[i] == CellState::Free {
+                let explained = f64::from(self.saved_dist[i]) <= tol;
+                if !explained && self.saved.cells()[i] == CellState::Free {
                     changed |= self.set_flag(i, BUMP);
                 }
             }
@@ -225,8 +229,8 @@ mod tests {
         let cm = gc.costmap();
         assert_eq!(cost_at(cm, 1.0, 0.025), Some(LETHAL));
         assert_eq!(cost_at(cm, 1.0, 0.175), Some(INSCRIBED));
-        // 0.25 m from the wall's centre: 252·e^(−10·0.073) = 121.
-        assert_eq!(cost_at(cm, 1.0, 0.275), Some(121));
+        // 0.25 m from the wall's centre: 252·e^(−10·(0.25 − 0.202)) = 155.
+        assert_eq!(cost_at(cm, 1.0, 0.275), Some(155));
         assert_eq!(cost_at(cm, 1.0, 1.5), Some(FREE));
     }
 

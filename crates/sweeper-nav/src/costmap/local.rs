@@ -24,7 +24,7 @@ pub struct LocalCostmapConfig {
     pub size_m: f64,
     /// Cell size, m. Default 0.05 (turtlebot_navigation; the saved map's).
     pub resolution_m: f64,
-    /// Inflation (costmap_2d defaults, the Kobuki's radius).
+    /// Inflation: [`super::default_inflation`].
     pub inflation: CostmapConfig,
     /// Marking and clearing ranges (costmap_2d defaults).
     pub observation: ScanObservationConfig,
@@ -35,7 +35,7 @@ impl Default for LocalCostmapConfig {
         LocalCostmapConfig {
             size_m: 3.0,
             resolution_m: 0.05,
-            inflation: CostmapConfig::default(),
+            inflation: super::default_inflation(),
             observation: ScanObservationConfig::default(),
         }
     }

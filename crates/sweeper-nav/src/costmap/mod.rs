@@ -18,7 +18,22 @@ pub use global::{GlobalCostmap, GlobalCostmapConfig};
 pub use local::{LocalCostmap, LocalCostmapConfig};
 pub use observe::{bumper_points, ObstacleObservation, ScanObservationConfig};
 
-use sweeper_map::costmap::Costmap;
+use sweeper_map::costmap::{Costmap, CostmapConfig};
+
+/// The inflation both costmaps use by default: costmap_2d's defaults
+/// (0.55 m inflation radius, decay 10) with an inscribed radius of the
+/// Kobuki's 0.177 m body plus half a 5 cm cell. costmap_2d measures to
+/// cell centres, but an obstacle fills its whole square cell: a centre
+/// just outside 0.177 m of an obstacle cell's centre puts the body up to
+/// half a cell into that square (the simulator, like a real wall, stops it
+/// there and the bumper fires). With the half cell, a robot kept out of
+/// the inscribed zone clears an obstacle square it passes side-on.
+pub fn default_inflation() -> CostmapConfig {
+    CostmapConfig {
+        robot_radius_m: CostmapConfig::default().robot_radius_m + 0.025,
+        ..CostmapConfig::default()
+    }
+}
 
 /// Layer flags of a marked cell: seen by a scan (cleared by rays) and hit
 /// by the bumper (kept: rays pass over what only the bumper finds).

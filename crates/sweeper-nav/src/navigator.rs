@@ -214,7 +214,16 @@ enum Task {
 
 #[derive(Debug, Clone, Copy, PartialEq)]
 enum Recovery {
-    BackUp { dist_m: f64 },
+    BackUp {
+        dist_m: f64,
+    },
+    /// After a bumper hit: drive `dist_m` on the arc (v, w) that takes the
+    /// body away from what it touches.
+    Escape {
+        v_mps: f64,
+        w_radps: f64,
+        dist_m: f64,
+    },
     Spin,
     Wait,
 }
@@ -397,7 +406,21 @@ impl Navigator {
         };
         // The global costmap in the map frame; the local one in the
         // odometry frame.
-        let (obs, obs_odom) = (observe(&pose), observe(&odom));
+        let (obs, mut obs_odom) = (observe(&pose), observe(&odom));
+        // What the saved map explains is checked on the global costmap,
+        // where the map has it exactly; the local costmap keeps the rest.
+        // Marked there too, a wall's noisy returns (a cell or two short of
+        // it) would stop the robot on plans and lanes the global costmap
+        // keeps just clear of that wall.
+        if let (Some(m), Some(o)) = (&obs, &mut obs_odom) {
+            let keep: Vec<bool> = m
+                .marks
+                .iter()
+                .map(|&(x, y)| !self.global.explains(x, y))
+                .collect();
+            let mut k = keep.iter();
+            o.marks.retain(|_| *k.next().unwrap_or(&true));
+        }
         let new_bump = bumper && !self.was_bumped;
         self.was_bumped = bumper;
         let (hits, hits_odom): (Vec<(f64, f64)>, Vec<(f64, f64)>) = if new_bump {
@@ -465,13 +488,85 @@ impl Navigator {
             Task::Lane { .. } => Some(StopReason::Bumped),
             _ => None,
         };
+        let (v_mps, w_radps) = self.escape_arc();
         self.start_recovery(
-            Recovery::BackUp {
+            Recovery::Escape {
+                v_mps,
+                w_radps,
                 dist_m: self.cfg.bump_backoff_m,
             },
             then_end,
         );
         VelocityCommand::STOP
+    }
+
+    /// The arc that backs the body off what it touches: away from the
+    /// obstacles known within a body radius and a cell of the body (the
+    /// bumper's own marks in front included), in the robot frame. A
+    /// straight back-off would keep a body touching a wall at its side in
+    /// contact (a differential drive cannot move sideways), so the arc
+    /// turns away from that side as it goes.
+    fn escape_arc(&self) -> (f64, f64) {
+        let reach = self.cfg.body_radius_m + 2.0 * self.cfg.local_costmap.resolution_m;
+        let (mut ax, mut ay) = (0.0, 0.0);
+        let mut push = |robot: &Pose2, x: f64, y: f64| {
+            let (s, c) = robot.yaw.sin_cos();
+            let (dx, dy) = (x - robot.x, y - robot.y);
+            let d2 = dx * dx + dy * dy;
+            if d2 > 1e-12 && d2 <= reach * reach {
+                // Away from the obstacle, weighted by nearness.
+                ax -= (c * dx + s * dy) / d2;
+                ay -= (-s * dx + c * dy) / d2;
+            }
+        };
+        let grid = self.global.grid();
+        let res = grid.resolution_m();
+        let k = (reach / res).ceil() as i64;
+        let (gx, gy) = grid.world_to_grid_f(self.pose.x, self.pose.y);
+        if gx.is_finite() && gy.is_finite() {
+            let (c0, r0) = (gx.floor() as i64, gy.floor() as i64);
+            for r in r0 - k..=r0 + k {
+                for c in c0 - k..=c0 + k {
+                    if c < 0 || r < 0 {
+                        continue;
+                    }
+                    let cell = sweeper_map::GridCell {
+                        col: c as usize,
+                        row: r as usize,
+                    };
+                    if grid.get(cell) == Some(sweeper_map::CellState::Occupied) {
+                        let (x, y) = grid.cell_center(cell);
+                        push(&self.pose, x, y);
+                    }
+                }
+            }
+        }
+        let lres = self.cfg.local_costmap.resolution_m;
+        let kl = (reach / lres).ceil() as i64;
+        let o = self.odom;
+        for j in -kl..=kl {
+            for i in -kl..=kl {
+                let (x, y) = (o.x + i as f64 * lres, o.y + j as f64 * lres);
+                if self.local.is_obstacle(x, y) {
+                    let (cx, cy) = (
+                        ((x / lres).floor() + 0.5) * lres,
+                        ((y / lres).floor() + 0.5) * lres,
+                    );
+                    push(&o, cx, cy);
+                }
+            }
+        }
+        let v = self.cfg.backup_speed_mps;
+        // Nothing known around: straight back (the bumper is in front).
+        if ax.hypot(ay) < 1e-9 {
+            return (-v, 0.0);
+        }
+        let v = if ax > 0.0 { v } else { -v };
+        // Radius of the arc: two body radii, enough to take the side off a
+        // wall within the back-off distance.
+        let turn = (ay / ax.hypot(ay)) * v.abs() / (2.0 * self.cfg.body_radius_m);
+        // Lateral motion towards +y needs w > 0 forwards, w < 0 backwards.
+        (v, if v > 0.0 { turn } else { -turn })
     }
 
     fn drive(&mut self) -> VelocityCommand {
@@ -660,6 +755,17 @@ impl Navigator {
                     None
                 } else {
                     Some(VelocityCommand::new(-self.cfg.backup_speed_mps, 0.0))
+                }
+            }
+            Recovery::Escape {
+                v_mps,
+                w_radps,
+                dist_m,
+            } => {
+                if moved.x.hypot(moved.y) >= dist_m || timed_out {
+                    None
+                } else {
+                    Some(VelocityCommand::new(v_mps, w_radps))
                 }
             }
             Recovery::Spin => {

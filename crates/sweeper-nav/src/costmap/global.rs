@@ -108,6 +108,15 @@ impl GlobalCostmap {
             .map(|(i, _)| self.saved.cell_at(i))
     }
 
+    /// True when a return at the map point (x, y) is the saved map's own
+    /// obstacle: within `map_tolerance_m` of one of its occupied cells.
+    pub fn explains(&self, x: f64, y: f64) -> bool {
+        let tol = self.cfg.map_tolerance_m / self.saved.resolution_m();
+        self.saved
+            .world_to_cell(x, y)
+            .is_some_and(|cell| f64::from(self.saved_dist[self.saved.index(cell)]) <= tol)
+    }
+
     /// Clears along the scan's rays and marks its unexplained returns.
     /// Returns true when a cell changed (call [`Self::refresh`]).
     pub fn add_scan(&mut self, obs: &ObstacleObservation) -> bool {

@@ -116,6 +116,10 @@ pub struct RppConfig {
     /// distance covered in the 1 s collision horizon at the slowest
     /// regulated speed.
     pub min_retry_lookahead_dist_m: f64,
+    /// When every arc collides, the robot first turns on the spot to face
+    /// the nearest carrot to within this angle, rad. Default 0.1 (about
+    /// the yaw tolerance of a 5 cm cell seen from 0.5 m).
+    pub collision_face_angle_rad: f64,
     /// Nav2 `use_collision_detection` true.
     pub use_collision_detection: bool,
     /// Nav2 `max_allowed_time_to_collision_up_to_carrot` 1.0 s.
@@ -167,6 +171,7 @@ impl Default for RppConfig {
             corner_min_angle_rad: 1.0,
             corner_tolerance_m: 0.05,
             min_retry_lookahead_dist_m: 0.1,
+            collision_face_angle_rad: 0.1,
             use_collision_detection: true,
             max_allowed_time_to_collision_s: 1.0,
             collision_min_cost: INSCRIBED,
@@ -231,6 +236,7 @@ impl RppConfig {
         )?;
         non_negative("corner_min_angle_rad", self.corner_min_angle_rad)?;
         positive("corner_tolerance_m", self.corner_tolerance_m)?;
+        positive("collision_face_angle_rad", self.collision_face_angle_rad)?;
         positive(
             "min_retry_lookahead_dist_m",
             self.min_retry_lookahead_dist_m,
@@ -493,6 +499,17 @@ impl RegulatedPurePursuit {
             }
             look *= 0.5;
             if look < cfg.min_retry_lookahead_dist_m {
+                // Every arc collides. Turning on the spot cannot (the body
+                // is round): face the nearest carrot first, and only a
+                // robot already facing it is stopped by what is ahead.
+                if cfg.use_rotate_to_heading && bearing.abs() > cfg.collision_face_angle_rad {
+                    return ControlOutput {
+                        cmd: self.rotate(bearing),
+                        state: ControlState::RotatingToPath,
+                        cross_track_m,
+                        remaining_m,
+                    };
+                }
                 return ControlOutput {
                     cmd: self.stop(),
                     state: ControlState::CollisionAhead,

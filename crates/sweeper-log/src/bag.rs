@@ -58,6 +58,9 @@ pub struct Connection {
     pub topic: String,
     pub msg_type: String,
     pub md5sum: String,
+    /// The header's `latching` field is `1`: the recorded publisher
+    /// latched the topic, and `rosbag play` latches it too.
+    pub latching: bool,
 }
 
 struct Record<'a> {
@@ -373,6 +376,7 @@ fn connection(r: &Record<'_>) -> Result<Connection, BagError> {
         topic: r.string("topic").or_else(|_| get("topic"))?,
         msg_type: get("type")?,
         md5sum: get("md5sum").unwrap_or_default(),
+        latching: get("latching").is_ok_and(|v| v == "1"),
     })
 }
 
@@ -409,6 +413,12 @@ pub struct BagWriter<W: Write + Seek> {
     chunk_index: BTreeMap<u32, Vec<(Stamp, u32)>>,
     conns_in_chunk: std::collections::HashSet<u32>,
     chunk_infos: Vec<ChunkInfo>,
+}
+
+/// Whether the publishers of `c`'s topic latch it in ROS: tf2's static
+/// broadcaster (`/tf_static`), map_server and slam_gmapping (maps).
+fn is_latched(topic: &str, kind: MsgKind) -> bool {
+    topic == "/tf_static" || kind == MsgKind::OccupancyGrid
 }
 
 fn put_field(h: &mut Vec<u8>, name: &str, value: &[u8]) {
@@ -463,6 +473,7 @@ impl<W: Write + Seek> BagWriter<W> {
                 topic: topic.to_string(),
                 msg_type: kind.ros1_name().to_string(),
                 md5sum: kind.ros1_md5().to_string(),
+                latching: is_latched(topic, kind),
             },
             kind.ros1_definition(),
         ));
@@ -470,6 +481,8 @@ impl<W: Write + Seek> BagWriter<W> {
         id
     }
 
+    /// The connection record; its `latching` field tells `rosbag play` to
+    /// latch the topic, as `rosbag record` stores it for latched publishers.
     fn connection_record(&self, id: u32, out: &mut Vec<u8>) {
         let (c, def) = &self.conns[id as usize];
         let mut h = Vec::new();
@@ -482,7 +495,8 @@ impl<W: Write + Seek> BagWriter<W> {
         put_field(&mut d, "md5sum", c.md5sum.as_bytes());
         put_field(&mut d, "message_definition", def.as_bytes());
         put_field(&mut d, "callerid", b"/sweeper");
-        put_field(&mut d, "latching", b"0");
+        let latching: &[u8] = if c.latching { b"1" } else { b"0" };
+        put_field(&mut d, "latching", latching);
         put_record(out, &h, &d);
     }
 
@@ -651,6 +665,35 @@ mod tests {
         assert_eq!(conns[1].msg_type, "nav_msgs/Odometry");
         assert_eq!(msgs.len(), 6);
         assert_eq!(msgs[2], (0, Stamp { sec: 11, nsec: 5 }, vec![1; 7]));
+    }
+
+    #[test]
+    fn static_tf_and_maps_are_written_latched() {
+        let mut w = BagWriter::new(Cursor::new(Vec::new())).unwrap();
+        let t = Stamp { sec: 1, nsec: 0 };
+        for (topic, kind) in [
+            ("/tf_static", MsgKind::TfMessage),
+            ("/tf", MsgKind::TfMessage),
+            ("/scan", MsgKind::LaserScan),
+            ("/map", MsgKind::OccupancyGrid),
+        ] {
+            w.write(topic, kind, t, &[0; 4]).unwrap();
+        }
+        let b = w.finish().unwrap().into_inner();
+        let (conns, _) = collect(&b).unwrap();
+        let latched: Vec<(&str, bool)> = conns
+            .iter()
+            .map(|c| (c.topic.as_str(), c.latching))
+            .collect();
+        assert_eq!(
+            latched,
+            vec![
+                ("/tf_static", true),
+                ("/tf", false),
+                ("/scan", false),
+                ("/map", true)
+            ]
+        );
     }
 
     #[test]

@@ -194,6 +194,16 @@ pub struct OccupancyGridMsg {
     pub data: Vec<i8>,
 }
 
+/// A cell's value in `nav_msgs/OccupancyGrid` as map_server publishes a
+/// trinary map and slam_gmapping its map: free 0, occupied 100, unknown -1.
+pub fn occupancy_value(c: sweeper_map::CellState) -> i8 {
+    match c {
+        sweeper_map::CellState::Free => 0,
+        sweeper_map::CellState::Occupied => 100,
+        sweeper_map::CellState::Unknown => -1,
+    }
+}
+
 /// `nav_msgs/Path`.
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct PathMsg {

@@ -27,7 +27,7 @@ use crate::recording::{LogError, Recording};
 use crate::source::Format;
 use crate::wire::WireWriter;
 use std::path::{Path, PathBuf};
-use sweeper_map::{CellState, OccupancyGrid, Pose2};
+use sweeper_map::{OccupancyGrid, Pose2};
 use sweeper_sense::depth::{CameraIntrinsics, DepthImageMm};
 use sweeper_sense::LaserScan;
 
@@ -293,11 +293,7 @@ impl RosWriter {
         let data: Vec<i8> = grid
             .cells()
             .iter()
-            .map(|c| match c {
-                CellState::Free => 0,
-                CellState::Occupied => 100,
-                CellState::Unknown => -1,
-            })
+            .map(|&c| crate::msg::occupancy_value(c))
             .collect();
         let msg = OccupancyGridMsg {
             header: header(stamp, &frame, 0),

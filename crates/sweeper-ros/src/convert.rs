@@ -142,11 +142,7 @@ pub fn grid_msg(g: &OccupancyGrid, frame_id: &str, t_s: f64) -> nav_msgs::Occupa
         data: g
             .cells()
             .iter()
-            .map(|c| match c {
-                CellState::Free => 0,
-                CellState::Occupied => 100,
-                CellState::Unknown => -1,
-            })
+            .map(|&c| sweeper_log::msg::occupancy_value(c))
             .collect(),
     }
 }
@@ -165,6 +161,9 @@ pub fn map_info(g: &OccupancyGrid, t_s: f64) -> nav_msgs::MapMetaData {
 /// A received map as sweeper's grid: values ≥ `occupied_min` occupied,
 /// 0 ≤ v < `occupied_min` free, negative unknown (as map_server's trinary
 /// reading; `occupied_min` 65 is its `occupied_thresh` 0.65 in percent).
+/// The float32 resolution is read as the shortest decimal it rounds (0.05,
+/// not 0.0500000007), as the map's YAML states it, so a map received and
+/// the same map loaded from its file have one geometry.
 pub fn grid_of(m: &nav_msgs::OccupancyGrid, occupied_min: i8) -> Result<OccupancyGrid, String> {
     let cells = m
         .data
@@ -182,7 +181,7 @@ pub fn grid_of(m: &nav_msgs::OccupancyGrid, occupied_min: i8) -> Result<Occupanc
     OccupancyGrid::from_cells(
         m.info.width as usize,
         m.info.height as usize,
-        f64::from(m.info.resolution),
+        sweeper_log::read::decimal_from_f32(m.info.resolution),
         pose_of(&m.info.origin),
         cells,
     )

@@ -20,12 +20,23 @@ pub enum RosError {
         found: String,
         expected: String,
     },
+    /// A publisher of a topic the node reads sends another definition of
+    /// the message (same type name, other md5sum).
+    #[error("topic {topic}: a publisher sends another version of the message (md5sum {found}, this node's {expected}); rebuild one side from the same message definitions")]
+    Md5 {
+        topic: String,
+        found: String,
+        expected: String,
+    },
     /// Registering a topic or service, or publishing, failed.
     #[error("{0}")]
     Middleware(String),
     /// The algorithm refused the input.
     #[error(transparent)]
     Slam(#[from] sweeper_slam::SlamError),
+    /// The coverage planner refused the map or the start.
+    #[error(transparent)]
+    Cover(#[from] sweeper_cover::CoverError),
 }
 
 impl RosError {

@@ -1,6 +1,7 @@
 //! ROS 1 nodes over sweeper's libraries, speaking the interfaces of the
 //! packages they replace on a TurtleBot: `slam_gmapping` ([`slam`]),
-//! `depthimage_to_laserscan`, and a global planner and coverage planner.
+//! `depthimage_to_laserscan`, a global planner, and sweeper's coverage
+//! planner ([`coverage`]).
 //!
 //! The middleware is roslibrust's native ROS 1 client (XML-RPC to the
 //! master, TCPROS between nodes); the message types are generated at build
@@ -16,6 +17,7 @@
 pub mod args;
 pub mod clock;
 pub mod convert;
+pub mod coverage;
 pub mod error;
 pub mod node;
 pub mod params;

@@ -28,7 +28,8 @@ pub fn apply_env(args: &NodeArgs) {
 }
 
 /// Forwards the ROS client's warnings and errors (a publisher refusing the
-/// connection, an md5sum mismatch) to stderr as `warning:` lines.
+/// connection, …) to stderr as `warning:` lines, except an md5sum mismatch,
+/// which goes to the node as an error (see [`on_md5_mismatch`]).
 struct StderrLog;
 
 impl log::Log for StderrLog {
@@ -36,11 +37,57 @@ impl log::Log for StderrLog {
         m.level() <= log::Level::Warn
     }
     fn log(&self, r: &log::Record<'_>) {
-        if self.enabled(r.metadata()) {
-            eprintln!("warning: ros: {}", r.args());
+        if !self.enabled(r.metadata()) {
+            return;
         }
+        let text = r.args().to_string();
+        if let Some(e) = md5_mismatch(&text) {
+            let tx = MD5_ERRORS.lock().unwrap_or_else(|p| p.into_inner());
+            if let Some(tx) = tx.as_ref() {
+                if tx.send(e).is_ok() {
+                    return;
+                }
+            }
+        }
+        // The first line: the client appends a backtrace to some errors.
+        eprintln!("warning: ros: {}", text.lines().next().unwrap_or_default());
     }
     fn flush(&self) {}
+}
+
+/// Where the md5sum mismatches the client reports go.
+static MD5_ERRORS: std::sync::Mutex<Option<tokio::sync::mpsc::UnboundedSender<RosError>>> =
+    std::sync::Mutex::new(None);
+
+/// Sends the md5sum mismatches the client meets on the topics the node
+/// subscribes to as [`RosError::Md5`] on `tx`, to end the node with an
+/// error. rospy and roscpp only log a mismatch and keep waiting; but the
+/// same type name with another md5sum is two versions of the message
+/// definition, which no waiting mends, so the node says so and stops.
+pub fn on_md5_mismatch(tx: tokio::sync::mpsc::UnboundedSender<RosError>) {
+    *MD5_ERRORS.lock().unwrap_or_else(|p| p.into_inner()) = Some(tx);
+}
+
+/// The mismatch in the client's message "Tried to subscribe to TOPIC, but
+/// md5sums do not match. Expected Some(\"A\"), received Some(\"B\")" (or
+/// `None` when the publisher answered with an error instead of its sum;
+/// the client's error type is not exported, only its message).
+pub fn md5_mismatch(msg: &str) -> Option<RosError> {
+    let rest = msg.strip_prefix("Tried to subscribe to ")?;
+    let (topic, rest) = rest.split_once(", but md5sums do not match. Expected ")?;
+    let (expected, found) = rest.split_once(", received ")?;
+    let sum = |s: &str| {
+        let s = s.trim();
+        match s.strip_prefix("Some(").and_then(|s| s.strip_suffix(')')) {
+            Some(v) => v.trim_matches('"').to_string(),
+            None => "not given: the publisher refused this node's".to_string(),
+        }
+    };
+    Some(RosError::Md5 {
+        topic: topic.to_string(),
+        found: sum(found),
+        expected: sum(expected),
+    })
 }
 
 static LOGGER: StderrLog = StderrLog;
@@ -105,6 +152,21 @@ pub async fn check_topic_type<T: RosMessageType>(
     }
 }
 
+/// How often a node checks the types of the topics it reads.
+pub const TYPE_CHECK_PERIOD: Duration = Duration::from_secs(2);
+
+/// Checks every [`TYPE_CHECK_PERIOD`] that `topic` is not published with
+/// another type than `T`; returns the error when it is (a publisher of
+/// another type is an error, not something to wait out).
+pub async fn watch_topic_type<T: RosMessageType>(nh: &NodeHandle, topic: &str) -> RosError {
+    loop {
+        if let Err(e) = check_topic_type::<T>(nh, topic).await {
+            return e;
+        }
+        tokio::time::sleep(TYPE_CHECK_PERIOD).await;
+    }
+}
+
 /// The messages a subscriber's buffer overflowed by, when `e` says so
 /// (the client's error type is not exported, only its message).
 pub fn lagged_count(e: &impl std::fmt::Display) -> Option<u64> {
@@ -162,6 +224,28 @@ pub fn runtime() -> Result<tokio::runtime::Runtime, RosError> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_clients_md5_mismatch_message_becomes_an_error_naming_the_topic() {
+        let e = md5_mismatch(
+            r#"Tried to subscribe to /scan, but md5sums do not match. Expected Some("90c7ef2dc6895d81024acba2ac42f369"), received None"#,
+        )
+        .unwrap()
+        .to_string();
+        assert!(
+            e.starts_with("topic /scan:") && e.contains("90c7ef2dc6895d81024acba2ac42f369"),
+            "{e}"
+        );
+        let e = md5_mismatch(
+            r#"Tried to subscribe to /map, but md5sums do not match. Expected Some("a"), received Some("b")"#,
+        )
+        .unwrap();
+        assert!(
+            matches!(&e, RosError::Md5 { topic, found, expected } if topic == "/map" && found == "b" && expected == "a"),
+            "{e}"
+        );
+        assert!(md5_mismatch("Unable to send subscribe request").is_none());
+    }
 
     #[test]
     fn the_clients_overflow_message_gives_its_count() {

@@ -467,6 +467,34 @@ fn worker(shared: &Shared, out: &MapOut) -> Result<(), RosError> {
     }
 }
 
+/// A transform read from a message: `child`'s pose in `parent` at `t_s`.
+struct TfEdge {
+    parent: String,
+    child: String,
+    t_s: f64,
+    pose: Pose2,
+}
+
+/// Feeds the tf buffer from a subscription (`/tf`, `/tf_static`, or
+/// `odom` standing for odom → base), waking the SLAM thread after each
+/// message. `edges` reads the transforms a message carries.
+async fn feed_tf<T: roslibrust::RosMessageType>(
+    mut sub: roslibrust::ros1::Subscriber<T>,
+    sh: Arc<Shared>,
+    is_static: bool,
+    edges: impl Fn(&T, &SlamNodeConfig) -> Vec<TfEdge> + Send + 'static,
+) {
+    while let Some(m) = sub.next().await {
+        let Ok(m) = m else { continue };
+        let mut tf = lock(&sh.tf);
+        for e in edges(&m, &sh.cfg) {
+            tf.insert(&e.parent, &e.child, e.t_s, e.pose, is_static);
+        }
+        drop(tf);
+        sh.wake.notify_one();
+    }
+}
+
 /// Runs the node until SIGINT/SIGTERM; returns the final counts.
 pub fn run(args: &NodeArgs) -> Result<String, RosError> {
     node::apply_env(args);
@@ -510,6 +538,7 @@ async fn run_async(args: &NodeArgs) -> Result<String, RosError> {
         stats: SlamNodeStats::default(),
     });
     let (err_tx, mut err_rx) = tokio::sync::mpsc::unbounded_channel::<RosError>();
+    node::on_md5_mismatch(err_tx.clone());
     let mw = |what: &str, e: roslibrust::ros1::NodeError| RosError::middleware(what, e);
 
     let map_topic = args.resolve("map");
@@ -541,29 +570,21 @@ async fn run_async(args: &NodeArgs) -> Result<String, RosError> {
 
     let mut tasks = tokio::task::JoinSet::new();
     for (topic, is_static) in [("/tf", false), ("/tf_static", true)] {
-        let topic = args.resolve(topic);
-        let mut sub = nh
-            .subscribe::<tf2_msgs::TFMessage>(&topic, 1000)
+        let sub = nh
+            .subscribe::<tf2_msgs::TFMessage>(&args.resolve(topic), 1000)
             .await
             .map_err(|e| mw("subscribing to tf", e))?;
-        let sh = shared.clone();
-        tasks.spawn(async move {
-            while let Some(m) = sub.next().await {
-                let Ok(m) = m else { continue };
-                let mut tf = lock(&sh.tf);
-                for t in &m.transforms {
-                    tf.insert(
-                        &t.header.frame_id,
-                        &t.child_frame_id,
-                        convert::stamp_s(&t.header.stamp),
-                        convert::transform_of(&t.transform),
-                        is_static,
-                    );
-                }
-                drop(tf);
-                sh.wake.notify_one();
-            }
-        });
+        tasks.spawn(feed_tf(sub, shared.clone(), is_static, |m, _| {
+            m.transforms
+                .iter()
+                .map(|t| TfEdge {
+                    parent: t.header.frame_id.clone(),
+                    child: t.child_frame_id.clone(),
+                    t_s: convert::stamp_s(&t.header.stamp),
+                    pose: convert::transform_of(&t.transform),
+                })
+                .collect()
+        }));
     }
     if clock.is_simulated() {
         let mut sub = nh
@@ -581,24 +602,18 @@ async fn run_async(args: &NodeArgs) -> Result<String, RosError> {
     }
     let odom_topic = args.resolve("odom");
     if cfg.odom_from_topic {
-        let mut sub = nh
+        let sub = nh
             .subscribe::<nav_msgs::Odometry>(&odom_topic, 1000)
             .await
             .map_err(|e| mw("subscribing to odom", e))?;
-        let sh = shared.clone();
-        tasks.spawn(async move {
-            while let Some(m) = sub.next().await {
-                let Ok(m) = m else { continue };
-                lock(&sh.tf).insert(
-                    &sh.cfg.odom_frame,
-                    &sh.cfg.base_frame,
-                    convert::stamp_s(&m.header.stamp),
-                    convert::pose_of(&m.pose.pose),
-                    false,
-                );
-                sh.wake.notify_one();
-            }
-        });
+        tasks.spawn(feed_tf(sub, shared.clone(), false, |m, c| {
+            vec![TfEdge {
+                parent: c.odom_frame.clone(),
+                child: c.base_frame.clone(),
+                t_s: convert::stamp_s(&m.header.stamp),
+                pose: convert::pose_of(&m.pose.pose),
+            }]
+        }));
     }
     let scan_topic = args.resolve("scan");
     let mut scans = nh
@@ -629,23 +644,21 @@ async fn run_async(args: &NodeArgs) -> Result<String, RosError> {
     }
     // A publisher of another type on the topics read is an error, not a wait.
     {
-        let nh = nh.clone();
-        let tx = err_tx.clone();
-        let (scan_topic, odom_topic, from_topic) =
-            (scan_topic.clone(), odom_topic.clone(), cfg.odom_from_topic);
+        let (nh, tx, topic) = (nh.clone(), err_tx.clone(), scan_topic.clone());
         tasks.spawn(async move {
-            loop {
-                let mut r =
-                    node::check_topic_type::<sensor_msgs::LaserScan>(&nh, &scan_topic).await;
-                if r.is_ok() && from_topic {
-                    r = node::check_topic_type::<nav_msgs::Odometry>(&nh, &odom_topic).await;
-                }
-                if let Err(e) = r {
-                    fatal(&tx, e);
-                    return;
-                }
-                tokio::time::sleep(Duration::from_secs(2)).await;
-            }
+            fatal(
+                &tx,
+                node::watch_topic_type::<sensor_msgs::LaserScan>(&nh, &topic).await,
+            );
+        });
+    }
+    if cfg.odom_from_topic {
+        let (nh, tx, topic) = (nh.clone(), err_tx.clone(), odom_topic.clone());
+        tasks.spawn(async move {
+            fatal(
+                &tx,
+                node::watch_topic_type::<nav_msgs::Odometry>(&nh, &topic).await,
+            );
         });
     }
     if cfg.transform_publish_period_s > 0.0 {

@@ -232,6 +232,13 @@ fn support(file: &str) -> PathBuf {
         .join(file)
 }
 
+/// A support file of sweeper-log's tests (the `rosbags` bag writer).
+fn log_support(file: &str) -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../sweeper-log/tests/support")
+        .join(file)
+}
+
 /// The node's summary line ("ros slam: …") from its stdout.
 fn read_stdout(p: &mut Proc) -> String {
     let mut s = String::new();
@@ -252,13 +259,16 @@ fn ros_slam_on_a_played_bag_publishes_the_offline_map() {
     }
     let dir = tempfile::tempdir().unwrap();
     let bag = dir.path().join("intel910.bag");
-    let o = sweeper(&[
-        "log",
-        "convert",
-        clf.to_str().unwrap(),
-        bag.to_str().unwrap(),
-    ]);
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    // The bag is written by the third-party `rosbags` package, not by
+    // sweeper, with /tf_static latched as `rosbag record` stores it.
+    let st = Command::new("python3")
+        .arg(log_support("rosbags_from_clf.py"))
+        .arg(&clf)
+        .arg(&bag)
+        .arg("-")
+        .status()
+        .unwrap();
+    assert!(st.success(), "rosbags could not write the bag");
     // The offline map on the same bag and seed.
     let prefix = dir.path().join("offline");
     let o = sweeper(&[
@@ -300,14 +310,10 @@ fn ros_slam_on_a_played_bag_publishes_the_offline_map() {
     wait_line(&listen_out, "ready", Duration::from_secs(60));
     let mut play = ros.cmd("rosbag");
     play.args([
-        "play",
-        "--clock",
-        "-q",
-        "-r",
-        "40",
-        "-d",
-        "1",
-        "--wait-for-subscribers",
+        "play", "--clock", "-q", "-r", "40",
+        // The node subscribed before the player starts; the static tf
+        // is latched in the bag, so no --wait-for-subscribers.
+        "-d", "2",
     ])
     .arg(&bag)
     .args(["--topics", "/scan", "/tf", "/tf_static"])
@@ -430,4 +436,246 @@ fn ros_arguments_that_are_not_ros_arguments_are_refused() {
         err.starts_with("error:") && err.contains("--particles"),
         "{err}"
     );
+}
+
+/// The poses of a path in a JSON array of [x, y, (yaw)] rows.
+fn xy_rows(v: &serde_json::Value) -> Vec<(f64, f64)> {
+    v.as_array()
+        .unwrap()
+        .iter()
+        .map(|p| (p[0].as_f64().unwrap(), p[1].as_f64().unwrap()))
+        .collect()
+}
+
+/// A free point of turtlebot3_world's map, between the pillars.
+const COVER_START: (f64, f64) = (1.0, 0.3);
+
+#[test]
+fn ros_coverage_serves_the_path_sweeper_cover_plans() {
+    let Some(map) = sweeper_testkit::shared_data("maps/ros/turtlebot3_world/map.yaml") else {
+        return;
+    };
+    if !have_ros() {
+        return;
+    }
+    let (x, y, radius) = (COVER_START.0, COVER_START.1, "0.2");
+    let start = format!("--start={x},{y}");
+    let o = sweeper(&[
+        "cover",
+        map.to_str().unwrap(),
+        "--robot-radius",
+        radius,
+        &start,
+        "--json",
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let offline: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    let offline = xy_rows(&offline["path_m"]);
+    assert!(offline.len() > 100, "{} poses", offline.len());
+
+    let ros = Ros::start();
+    let mut node_cmd = ros.cmd(env!("CARGO_BIN_EXE_sweeper"));
+    node_cmd.args(["ros", "coverage", &format!("_robot_radius:={radius}")]);
+    let (mut node, node_err) = spawn_lines("sweeper ros coverage", &mut node_cmd, false);
+    wait_line(&node_err, "ready", Duration::from_secs(60));
+    let dir = tempfile::tempdir().unwrap();
+    let out_json = dir.path().join("coverage.json");
+    let mut peer = ros.cmd(PY);
+    peer.args([
+        support("ros_coverage.py").to_str().unwrap(),
+        map.to_str().unwrap(),
+        out_json.to_str().unwrap(),
+        &x.to_string(),
+        &y.to_string(),
+        "120",
+    ]);
+    let (mut peer, _peer_out) = spawn_lines("ros_coverage.py", &mut peer, true);
+    let done = peer
+        .wait_for(Duration::from_secs(180))
+        .expect("the rospy peer did not finish");
+    assert!(done.success(), "the rospy peer got no coverage path");
+    let status = node
+        .stop(Duration::from_secs(20))
+        .expect("the node did not stop on SIGINT");
+    assert!(
+        status.success(),
+        "sweeper ros coverage exited with {status}"
+    );
+    let summary = read_stdout(&mut node);
+    // The map was planned on arrival, and each successful request
+    // published its path (the peer asks again while the map is on its way).
+    assert!(summary.contains("1 maps received"), "{summary}");
+
+    let got: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&out_json).unwrap()).unwrap();
+    assert_eq!(
+        got["topic_matches"], true,
+        "coverage_plan is not the path served"
+    );
+    let served = xy_rows(&got["service"]);
+    assert_eq!(served.len(), offline.len(), "poses served vs sweeper cover");
+    let worst = served
+        .iter()
+        .zip(&offline)
+        .map(|(a, b)| (a.0 - b.0).hypot(a.1 - b.1))
+        .fold(0.0, f64::max);
+    assert!(
+        worst < 1e-9,
+        "the served path is {worst} m off sweeper cover's"
+    );
+}
+
+#[test]
+fn ros_slam_refuses_a_publisher_with_another_md5sum() {
+    if !have_ros() {
+        return;
+    }
+    let ros = Ros::start();
+    let mut pub_cmd = ros.cmd(PY);
+    pub_cmd.args([
+        support("ros_listen.py").to_str().unwrap(),
+        "badmd5",
+        "/scan",
+    ]);
+    let (_publisher, pub_out) = spawn_lines("ros_listen.py badmd5", &mut pub_cmd, true);
+    wait_line(&pub_out, "ready", Duration::from_secs(60));
+    let mut cmd = ros.cmd(env!("CARGO_BIN_EXE_sweeper"));
+    cmd.args(["ros", "slam"]);
+    let (mut node, err) = spawn_lines("sweeper ros slam", &mut cmd, false);
+    let line = wait_line(&err, "error:", Duration::from_secs(60));
+    assert!(line.contains("/scan") && line.contains("md5sum"), "{line}");
+    let status = node
+        .wait_for(Duration::from_secs(10))
+        .expect("the node did not exit");
+    assert_eq!(status.code(), Some(2));
+}
+
+fn have_roslaunch() -> bool {
+    let ok = Command::new("sh")
+        .args(["-c", "command -v roslaunch"])
+        .output()
+        .is_ok_and(|o| o.status.success());
+    if !ok {
+        if sweeper_testkit::in_ci() {
+            panic!("roslaunch is missing under CI: .ci/run installs ros-core");
+        }
+        eprintln!("SKIP: roslaunch not installed");
+    }
+    ok
+}
+
+/// roslaunch with sweeper-ros on ROS_PACKAGE_PATH (a ROS package by its
+/// package.xml), without the TurtleBot's drivers (`bringup:=false`).
+fn roslaunch(home: &Path, args: &[&str]) -> Command {
+    let pkg = Path::new(env!("CARGO_MANIFEST_DIR")).join("../sweeper-ros");
+    let mut c = Command::new("roslaunch");
+    c.args(args)
+        .args([
+            "sweeper_ros",
+            "turtlebot_gmapping_sweeper.launch",
+            "bringup:=false",
+        ])
+        .arg(format!("sweeper:={}", env!("CARGO_BIN_EXE_sweeper")))
+        .env("ROS_PACKAGE_PATH", pkg)
+        .env("ROS_HOME", home)
+        .env("ROS_LOG_DIR", home.join("log"))
+        .env_remove("PYTHONPATH")
+        .env_remove("PYTHONHOME");
+    c
+}
+
+fn roslaunch_out(home: &Path, args: &[&str]) -> String {
+    let o = roslaunch(home, args).output().unwrap();
+    assert!(
+        o.status.success(),
+        "roslaunch {args:?}: {}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    String::from_utf8(o.stdout).unwrap()
+}
+
+#[test]
+fn the_turtlebot_launch_file_puts_sweeper_where_the_gmapping_demo_has_its_nodes() {
+    if !have_roslaunch() {
+        return;
+    }
+    let home = tempfile::tempdir().unwrap();
+    let nodes = roslaunch_out(home.path(), &["--nodes"]);
+    let nodes: Vec<&str> = nodes.lines().collect();
+    assert_eq!(
+        nodes,
+        [
+            "/camera/depthimage_to_laserscan",
+            "/slam_gmapping",
+            "/sweeper_coverage"
+        ]
+    );
+    // The demo's topics: the Kinect's depth image in, /scan between the
+    // two, the slam node's default map and tf names.
+    let d2s = roslaunch_out(home.path(), &["--args", "/camera/depthimage_to_laserscan"]);
+    for want in [
+        "sweeper_node depth2scan",
+        "image:=/camera/depth/image_raw",
+        "camera_info:=/camera/depth/camera_info",
+        "scan:=/scan",
+        "ROS_NAMESPACE=\"/camera\"",
+    ] {
+        assert!(d2s.contains(want), "{want} missing: {d2s}");
+    }
+    let slam = roslaunch_out(home.path(), &["--args", "/slam_gmapping"]);
+    assert!(
+        slam.contains("sweeper_node slam") && slam.contains("scan:=/scan"),
+        "{slam}"
+    );
+    // gmapping.launch.xml's and 3dsensor.launch's parameter values.
+    let params = roslaunch_out(home.path(), &["--dump-params"]);
+    for want in [
+        "/slam_gmapping/base_frame: base_footprint",
+        "/slam_gmapping/odom_frame: odom",
+        "/slam_gmapping/particles: 80",
+        "/slam_gmapping/maxUrange: 6.0",
+        "/slam_gmapping/linearUpdate: 0.5",
+        "/camera/depthimage_to_laserscan/scan_height: 10",
+        "/camera/depthimage_to_laserscan/range_min: 0.45",
+        "/camera/depthimage_to_laserscan/output_frame_id: camera_depth_frame",
+        "/sweeper_coverage/robot_radius: 0.2",
+    ] {
+        assert!(params.contains(want), "{want} missing: {params}");
+    }
+}
+
+#[test]
+fn the_turtlebot_launch_file_starts_the_nodes_on_a_roscore() {
+    if !have_ros() || !have_roslaunch() {
+        return;
+    }
+    let ros = Ros::start();
+    let mut cmd = roslaunch(ros.home.path(), &[]);
+    cmd.env("ROS_MASTER_URI", &ros.uri)
+        .env("ROS_IP", "127.0.0.1");
+    let mut sh = Command::new("sh");
+    sh.arg("-c")
+        .arg("exec \"$@\" 2>&1")
+        .arg("sh")
+        .arg(cmd.get_program())
+        .args(cmd.get_args())
+        .envs(cmd.get_envs().filter_map(|(k, v)| v.map(|v| (k, v))));
+    let (mut launch, out) = spawn_lines("roslaunch", &mut sh, true);
+    let mut ready = Vec::new();
+    let t0 = Instant::now();
+    while ready.len() < 2 {
+        let left = Duration::from_secs(90).saturating_sub(t0.elapsed());
+        let l = out
+            .recv_timeout(left)
+            .unwrap_or_else(|_| panic!("nodes ready within 90 s: {ready:?}"));
+        for name in ["/slam_gmapping ready", "/sweeper_coverage ready"] {
+            if l.contains(name) && !ready.contains(&name) {
+                ready.push(name);
+            }
+        }
+    }
+    let status = launch
+        .stop(Duration::from_secs(30))
+        .expect("roslaunch did not stop on SIGINT");
+    assert!(status.success(), "roslaunch exited with {status}");
 }

@@ -6,8 +6,11 @@ FLASER lines only (as intel910_odom.clf has them): each becomes a
 sensor_msgs/LaserScan on /scan (180 beams from -90 deg, 1 deg apart, 80 m
 maximum range: the CARMEN convention sweeper reads), a nav_msgs/Odometry on
 /odom and odom -> base_link on /tf at the same stamp; base_link -> laser
-(identity) once on /tf_static. Stamps are taken from the log's decimal text
-exactly. An optional fourth argument keeps only the first N scans.
+(identity) once on /tf_static, latched in the bag (as tf2's static
+broadcaster latches it, and `rosbag record` stores it), so `rosbag play`
+latches it too. Stamps are taken from the log's decimal text exactly. An
+optional fourth argument keeps only the first N scans; OUT_ROSBAG2_DIR `-`
+writes the ROS 1 bag only.
 """
 import math
 import sys
@@ -117,8 +120,11 @@ def main():
         conns = {}
         for topic, typ, st, msg in messages(ts1, True, scans):
             if topic not in conns:
-                conns[topic] = w.add_connection(topic, typ, typestore=ts1)
+                latching = 1 if topic == "/tf_static" else None
+                conns[topic] = w.add_connection(topic, typ, typestore=ts1, latching=latching)
             w.write(conns[topic], st[0] * 10**9 + st[1], ts1.serialize_ros1(msg, typ))
+    if mcap_dir == "-":
+        return
     ts2 = typestore(Stores.ROS2_HUMBLE)
     with Bag2Writer(mcap_dir, version=8, storage_plugin=StoragePlugin.MCAP) as w:
         conns = {}

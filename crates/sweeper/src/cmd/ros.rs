@@ -31,6 +31,10 @@ pub enum RosCommand {
     /// slam_gmapping: scan + odometry (tf) in; map, map_metadata, map -> odom
     /// on tf and the dynamic_map service out
     Slam(RosNodeArgs),
+    /// Coverage: the map from `map` in; the make_coverage_plan service
+    /// (nav_msgs/GetPlan, goal ignored) and the latched coverage_plan
+    /// (nav_msgs/Path) out, planned as `sweeper cover` plans
+    Coverage(RosNodeArgs),
 }
 
 pub fn run(c: RosCommand) -> anyhow::Result<()> {
@@ -39,6 +43,12 @@ pub fn run(c: RosCommand) -> anyhow::Result<()> {
             let args = a.parse(sweeper_ros::slam::NODE_NAME)?;
             let summary = sweeper_ros::slam::run(&args).with_context(|| args.name.clone())?;
             println!("ros slam: {summary}");
+            Ok(())
+        }
+        RosCommand::Coverage(a) => {
+            let args = a.parse(sweeper_ros::coverage::NODE_NAME)?;
+            let summary = sweeper_ros::coverage::run(&args).with_context(|| args.name.clone())?;
+            println!("ros coverage: {summary}");
             Ok(())
         }
     }

@@ -5,6 +5,11 @@
         Subscribes /map and /tf. Writes the first map whose header stamp is
         LAST_STAMP (the last scan's), and whether map -> odom was seen on /tf,
         to OUT.json; exits 0 then, 1 on timeout.
+
+    ros_listen.py badmd5 TOPIC
+        Publishes sensor_msgs/LaserScan on TOPIC at 2 Hz with a wrong md5sum
+        (another version of the definition under the same type name), until
+        stopped.
 """
 import json
 import sys
@@ -55,7 +60,25 @@ def listen_map(out, last_stamp, timeout_s):
     return 0 if ok else 1
 
 
+def publish_bad_md5(topic):
+    from sensor_msgs.msg import LaserScan
+
+    class OtherLaserScan(LaserScan):
+        _md5sum = "0123456789abcdef0123456789abcdef"
+
+    rospy.init_node("sweeper_test_bad_md5", anonymous=True)
+    pub = rospy.Publisher(topic, OtherLaserScan, queue_size=1)
+    print("ready", flush=True)
+    rate = rospy.Rate(2)
+    while not rospy.is_shutdown():
+        pub.publish(OtherLaserScan())
+        rate.sleep()
+    return 0
+
+
 if __name__ == "__main__":
+    if len(sys.argv) == 3 and sys.argv[1] == "badmd5":
+        sys.exit(publish_bad_md5(sys.argv[2]))
     if len(sys.argv) == 5 and sys.argv[1] == "map":
         sys.exit(listen_map(sys.argv[2], float(sys.argv[3]), float(sys.argv[4])))
     sys.exit(__doc__)

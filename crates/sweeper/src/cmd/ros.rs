@@ -37,6 +37,10 @@ pub enum RosCommand {
     /// move_base's global planner: map + robot pose (tf) + goals on
     /// move_base_simple/goal in; plan out; serves ~make_plan
     Planner(RosNodeArgs),
+    /// Coverage: the map from `map` in; the make_coverage_plan service
+    /// (nav_msgs/GetPlan, goal ignored) and the latched coverage_plan
+    /// (nav_msgs/Path) out, planned as `sweeper cover` plans
+    Coverage(RosNodeArgs),
 }
 
 pub fn run(c: RosCommand) -> anyhow::Result<()> {
@@ -57,6 +61,12 @@ pub fn run(c: RosCommand) -> anyhow::Result<()> {
             let args = a.parse(sweeper_ros::planner::NODE_NAME)?;
             let summary = sweeper_ros::planner::run(&args).with_context(|| args.name.clone())?;
             println!("ros planner: {summary}");
+            Ok(())
+        }
+        RosCommand::Coverage(a) => {
+            let args = a.parse(sweeper_ros::coverage::NODE_NAME)?;
+            let summary = sweeper_ros::coverage::run(&args).with_context(|| args.name.clone())?;
+            println!("ros coverage: {summary}");
             Ok(())
         }
     }

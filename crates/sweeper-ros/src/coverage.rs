@@ -317,7 +317,7 @@ async fn run_async(args: &NodeArgs) -> Result<String, RosError> {
     );
     let result = tokio::select! {
         _ = &mut shutdown => Ok(()),
-        e = err_rx.recv() => e.map_or(Ok(()), Err),
+        e = node::first_error(&mut err_rx) => e.map_or(Ok(()), Err),
     };
     tasks.abort_all();
     drop(nh);

@@ -22,10 +22,11 @@ pub enum RosError {
     },
     /// A publisher of a topic the node reads sends another definition of
     /// the message (same type name, other md5sum).
-    #[error("topic {topic}: a publisher sends another version of the message (md5sum {found}, this node's {expected}); rebuild one side from the same message definitions")]
+    #[error("topic {topic}: a publisher sends another version of the message (md5sum {}, this node's {expected}); rebuild one side from the same message definitions", found.as_deref().unwrap_or("not given: the publisher refused this node's"))]
     Md5 {
         topic: String,
-        found: String,
+        /// `None` when the publisher answered with an error, not its sum.
+        found: Option<String>,
         expected: String,
     },
     /// Registering a topic or service, or publishing, failed.

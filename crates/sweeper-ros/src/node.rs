@@ -77,17 +77,42 @@ pub fn md5_mismatch(msg: &str) -> Option<RosError> {
     let (topic, rest) = rest.split_once(", but md5sums do not match. Expected ")?;
     let (expected, found) = rest.split_once(", received ")?;
     let sum = |s: &str| {
-        let s = s.trim();
-        match s.strip_prefix("Some(").and_then(|s| s.strip_suffix(')')) {
-            Some(v) => v.trim_matches('"').to_string(),
-            None => "not given: the publisher refused this node's".to_string(),
-        }
+        s.trim()
+            .strip_prefix("Some(")
+            .and_then(|s| s.strip_suffix(')'))
+            .map(|v| v.trim_matches('"').to_string())
     };
     Some(RosError::Md5 {
         topic: topic.to_string(),
         found: sum(found),
-        expected: sum(expected),
+        expected: sum(expected).unwrap_or_default(),
     })
+}
+
+/// The first error a node's tasks report (`None` when they all ended).
+/// A publisher of another type also refuses the node's md5sum, and the
+/// client may say so before the master's type check does: a mismatch with
+/// no sum from the publisher waits up to two type checks for the clearer
+/// "published as another type" error.
+pub async fn first_error(
+    rx: &mut tokio::sync::mpsc::UnboundedReceiver<RosError>,
+) -> Option<RosError> {
+    let e = rx.recv().await?;
+    if !matches!(e, RosError::Md5 { found: None, .. }) {
+        return Some(e);
+    }
+    let wait = tokio::time::sleep(2 * TYPE_CHECK_PERIOD);
+    tokio::pin!(wait);
+    loop {
+        tokio::select! {
+            _ = &mut wait => return Some(e),
+            next = rx.recv() => match next {
+                Some(t @ RosError::TopicType { .. }) => return Some(t),
+                Some(_) => {}
+                None => return Some(e),
+            },
+        }
+    }
 }
 
 static LOGGER: StderrLog = StderrLog;
@@ -241,7 +266,7 @@ mod tests {
         )
         .unwrap();
         assert!(
-            matches!(&e, RosError::Md5 { topic, found, expected } if topic == "/map" && found == "b" && expected == "a"),
+            matches!(&e, RosError::Md5 { topic, found: Some(found), expected } if topic == "/map" && found == "b" && expected == "a"),
             "{e}"
         );
         assert!(md5_mismatch("Unable to send subscribe request").is_none());

@@ -720,7 +720,7 @@ async fn run_async(args: &NodeArgs) -> Result<String, RosError> {
 
     let result = tokio::select! {
         _ = &mut shutdown => Ok(()),
-        e = err_rx.recv() => e.map_or(Ok(()), Err),
+        e = node::first_error(&mut err_rx) => e.map_or(Ok(()), Err),
     };
     shared.stop.store(true, Ordering::Relaxed);
     shared.wake.notify_all();

@@ -526,6 +526,50 @@ fn ros_coverage_serves_the_path_sweeper_cover_plans() {
 }
 
 #[test]
+fn ros_slam_warns_and_waits_while_tf_is_missing() {
+    if !have_ros() {
+        return;
+    }
+    let ros = Ros::start();
+    let mut cmd = ros.cmd(env!("CARGO_BIN_EXE_sweeper"));
+    cmd.args(["ros", "slam"]);
+    let (mut node, err) = spawn_lines("sweeper ros slam", &mut cmd, false);
+    wait_line(&err, "ready", Duration::from_secs(60));
+    // Scans alone for 4 s, then with their tf.
+    let mut peer = ros.cmd(PY);
+    peer.args([
+        support("ros_listen.py").to_str().unwrap(),
+        "scans_then_tf",
+        "4",
+        "8",
+    ]);
+    let (mut peer, _out) = spawn_lines("ros_listen.py scans_then_tf", &mut peer, true);
+    let line = wait_line(&err, "waiting for tf", Duration::from_secs(60));
+    assert!(
+        line.contains("odom") && line.contains("base_link"),
+        "{line}"
+    );
+    let done = peer
+        .wait_for(Duration::from_secs(60))
+        .expect("the scan publisher did not finish");
+    assert!(done.success());
+    std::thread::sleep(Duration::from_secs(1));
+    let status = node
+        .stop(Duration::from_secs(20))
+        .expect("the node did not stop on SIGINT");
+    assert!(status.success(), "sweeper ros slam exited with {status}");
+    // Once tf came, the scans were processed.
+    let summary = read_stdout(&mut node);
+    let processed: u64 = summary
+        .split(" processed")
+        .next()
+        .and_then(|s| s.rsplit(' ').next())
+        .and_then(|n| n.parse().ok())
+        .unwrap_or_else(|| panic!("no count in {summary}"));
+    assert!(processed >= 5, "{summary}");
+}
+
+#[test]
 fn ros_slam_refuses_a_publisher_with_another_md5sum() {
     if !have_ros() {
         return;

@@ -10,6 +10,11 @@
         Publishes sensor_msgs/LaserScan on TOPIC at 2 Hz with a wrong md5sum
         (another version of the definition under the same type name), until
         stopped.
+
+    ros_listen.py scans_then_tf DELAY_S DURATION_S
+        Publishes 180-beam scans (frame laser, stamped now) on /scan at 5 Hz
+        for DURATION_S; from DELAY_S on, also odom -> base_link and
+        base_link -> laser (identity) on /tf at 20 Hz. Exits 0 at the end.
 """
 import json
 import sys
@@ -76,7 +81,50 @@ def publish_bad_md5(topic):
     return 0
 
 
+def scans_then_tf(delay_s, duration_s):
+    import math
+
+    from geometry_msgs.msg import TransformStamped
+    from sensor_msgs.msg import LaserScan
+
+    rospy.init_node("sweeper_test_scans", anonymous=True)
+    scans = rospy.Publisher("/scan", LaserScan, queue_size=10)
+    tf = rospy.Publisher("/tf", TFMessage, queue_size=10)
+    print("ready", flush=True)
+    t0 = rospy.Time.now()
+    rate = rospy.Rate(20)
+    tick = 0
+    while not rospy.is_shutdown() and (rospy.Time.now() - t0).to_sec() < duration_s:
+        now = rospy.Time.now()
+        if (now - t0).to_sec() >= delay_s:
+            edges = []
+            for parent, child in (("odom", "base_link"), ("base_link", "laser")):
+                t = TransformStamped()
+                t.header.stamp = now
+                t.header.frame_id = parent
+                t.child_frame_id = child
+                t.transform.rotation.w = 1.0
+                edges.append(t)
+            tf.publish(TFMessage(transforms=edges))
+        if tick % 4 == 0:
+            m = LaserScan()
+            m.header.stamp = now
+            m.header.frame_id = "laser"
+            m.angle_min = -math.pi / 2
+            m.angle_increment = math.pi / 180
+            m.angle_max = m.angle_min + 179 * m.angle_increment
+            m.range_min = 0.0
+            m.range_max = 80.0
+            m.ranges = [2.0 + 0.01 * (i % 7) for i in range(180)]
+            scans.publish(m)
+        tick += 1
+        rate.sleep()
+    return 0
+
+
 if __name__ == "__main__":
+    if len(sys.argv) == 4 and sys.argv[1] == "scans_then_tf":
+        sys.exit(scans_then_tf(float(sys.argv[2]), float(sys.argv[3])))
     if len(sys.argv) == 3 and sys.argv[1] == "badmd5":
         sys.exit(publish_bad_md5(sys.argv[2]))
     if len(sys.argv) == 5 and sys.argv[1] == "map":

@@ -56,13 +56,7 @@ fn clean_on_true_map(world: &World, hidden: usize, low: usize, seed: u64) -> Out
         world.grid(),
         &plan,
         sim_cfg,
-        {
-            let mut n = NavigatorConfig::default();
-            if let Ok(a) = std::env::var("CORNER") {
-                n.controller.corner_min_angle_rad = a.parse().unwrap();
-            }
-            n
-        },
+        NavigatorConfig::default(),
         start,
         start,
         start,
@@ -159,27 +153,70 @@ fn small_world(seed: u64) -> World {
     random_indoor(&cfg, seed).unwrap()
 }
 
+/// What the navigator cleans of a small generated world (6 m × 7.5 m, four
+/// rooms) on the exact map, no hidden obstacles: measured 0.722 (issue 15's
+/// target for the whole mission is 0.97). Guarded here a little below the
+/// measured value; raise it as the navigator improves.
+const SMALL_WORLD_TRUE_MAP_COVERAGE_FLOOR: f64 = 0.70;
+
 #[test]
 fn on_the_true_map_a_small_world_is_cleaned() {
     let world = small_world(1);
     let out = clean_on_true_map(&world, 0, 0, 1);
     assert_eq!(out.run.collisions, 0);
-    assert!(out.coverage >= 0.0, "{}", out.coverage);
-    let _ = Pose2::IDENTITY;
+    assert!(
+        out.coverage >= SMALL_WORLD_TRUE_MAP_COVERAGE_FLOOR,
+        "coverage {:.3}",
+        out.coverage
+    );
+    // Every piece ends with a status, and the run is bounded by its budget.
+    assert!(out.run.log.iter().all(|p| p.status.is_final()));
+    assert!(
+        out.run.status == "complete" || out.run.status.starts_with("partly done: "),
+        "{}",
+        out.run.status
+    );
 }
 
+/// The default demo's cleaning (conference room, 3 hidden obstacles) with
+/// the robot given the true world as its map, seeds 1 and 2: the
+/// navigator's share of what the mission loses.
+/// `cargo test --release -p sweeper-mission --test clean_true_map -- --ignored --nocapture`
 #[test]
-#[ignore]
-fn dump_start_area() {
-    let world = small_world(1);
-    let s = world.start().unwrap();
-    eprintln!("start {s:?}");
-    let g = world.grid();
-    for row in (80..100).rev() {
-        let line: String = (55..90)
-            .map(|col| if world.is_blocked(col, row) { '#' } else { '.' })
-            .collect();
-        eprintln!("{row:3} {line}");
+#[ignore = "diagnostic: minutes of CPU; prints the figures for the report"]
+fn diagnostic_conference_room_on_the_true_map() {
+    let mut world = sweeper_sim::worlds::conference_room(&Default::default()).unwrap();
+    if world.start().is_none() {
+        world.set_start(Some(Pose2::new(1.5, 3.0, 0.0)));
     }
-    let _ = g;
+    for seed in [1, 2] {
+        eprintln!("conference room, true map, seed {seed}:");
+        clean_on_true_map(&world, 3, 0, seed);
+    }
+}
+
+/// The default demo itself (`sweeper demo --clean --seed N`: mapping, SLAM
+/// map, cleaning on it) through the library, seeds 1 and 2.
+#[test]
+#[ignore = "diagnostic: minutes of CPU; prints the figures for the report"]
+fn diagnostic_default_demo_on_the_slam_map() {
+    use sweeper_mission::demo::{run, DemoConfig};
+    let world = sweeper_sim::worlds::conference_room(&Default::default()).unwrap();
+    for seed in [1, 2] {
+        let cfg = DemoConfig {
+            clean: true,
+            seed,
+            ..DemoConfig::default()
+        };
+        let t = std::time::Instant::now();
+        let r = run(&world, &cfg, |_, _, _| {}).unwrap();
+        let wall = t.elapsed().as_secs_f64();
+        let c = r.clean.as_ref().expect("the demo cleans");
+        let cov = r.executed.as_ref().map_or(0.0, |e| e.coverage);
+        eprintln!(
+            "demo seed {seed}: collisions {} bumps {}",
+            r.collisions, r.bumps
+        );
+        report(c, cov, wall);
+    }
 }

@@ -107,8 +107,10 @@ pub struct RppConfig {
     /// (or more) turns corner stops off (Nav2's plain behaviour on
     /// forward-only paths).
     pub corner_min_angle_rad: f64,
-    /// The robot is at a corner within this distance of it, m. Default
-    /// 0.05, one costmap cell (as `xy_goal_tolerance_m`).
+    /// The robot is at a corner within this distance of it (or once its
+    /// projection on the path reaches it), m. Default 0.02: the approach
+    /// slow-down brings the robot in at 0.05 m/s, 2.5 mm per control
+    /// period.
     pub corner_tolerance_m: f64,
     /// When the arc to the carrot would collide, nearer carrots are tried
     /// (the lookahead halved each time) down to this distance before the
@@ -169,7 +171,7 @@ impl Default for RppConfig {
             yaw_goal_tolerance_rad: 0.25,
             max_robot_pose_search_dist_m: 1.5,
             corner_min_angle_rad: 1.0,
-            corner_tolerance_m: 0.05,
+            corner_tolerance_m: 0.02,
             min_retry_lookahead_dist_m: 0.1,
             collision_face_angle_rad: 0.1,
             use_collision_detection: true,
@@ -290,6 +292,8 @@ pub struct RegulatedPurePursuit {
     corners: Vec<f64>,
     /// Corners before this index have been passed.
     next_corner: usize,
+    /// A corner was just passed: turn on the spot to face the next leg.
+    turning_at_corner: bool,
     speed_mps: f64,
     /// Index of the segment holding the robot's last projection.
     seg: usize,
@@ -306,6 +310,7 @@ impl RegulatedPurePursuit {
             cum: Vec::new(),
             corners: Vec::new(),
             next_corner: 0,
+            turning_at_corner: false,
             speed_mps: cfg.desired_linear_vel_mps,
             seg: 0,
             at_goal: false,
@@ -342,6 +347,7 @@ impl RegulatedPurePursuit {
         }
         self.corners.clear();
         self.next_corner = 0;
+        self.turning_at_corner = false;
         self.speed_mps = speed_mps.min(self.cfg.limits.max_linear_mps);
         self.seg = 0;
         self.at_goal = false;
@@ -366,6 +372,7 @@ impl RegulatedPurePursuit {
         self.cum.clear();
         self.corners.clear();
         self.next_corner = 0;
+        self.turning_at_corner = false;
         self.seg = 0;
         self.at_goal = false;
     }
@@ -453,6 +460,7 @@ impl RegulatedPurePursuit {
             let (kx, ky) = self.point_at(c);
             if along >= c || (kx - pose.x).hypot(ky - pose.y) < cfg.corner_tolerance_m {
                 self.next_corner += 1;
+                self.turning_at_corner = true;
             } else {
                 break;
             }
@@ -473,7 +481,16 @@ impl RegulatedPurePursuit {
             let (wx, wy) = (cx - pose.x, cy - pose.y);
             let (rx, ry) = (c * wx + s * wy, -s * wx + c * wy);
             let bearing = ry.atan2(rx);
-            if cfg.use_rotate_to_heading && bearing.abs() > cfg.rotate_to_heading_min_angle_rad {
+            // At a lane's corner the turn on the spot goes all the way
+            // round to the next leg, not only to within
+            // `rotate_to_heading_min_angle_rad` (from which an arc would
+            // swing wide of the leg).
+            let min_angle = if self.turning_at_corner {
+                cfg.collision_face_angle_rad
+            } else {
+                cfg.rotate_to_heading_min_angle_rad
+            };
+            if cfg.use_rotate_to_heading && bearing.abs() > min_angle {
                 return ControlOutput {
                     cmd: self.rotate(bearing),
                     state: ControlState::RotatingToPath,
@@ -481,14 +498,15 @@ impl RegulatedPurePursuit {
                     remaining_m,
                 };
             }
+            self.turning_at_corner = false;
             let l2 = rx * rx + ry * ry;
             let curvature = if l2 > 1e-9 { 2.0 * ry / l2 } else { 0.0 };
             let v = self.regulated_speed(curvature, to_stop_m, costmaps);
             let cmd = self.limit(v, curvature);
             let collides = cfg.use_collision_detection
-                && costmaps
-                    .iter()
-                    .any(|(cm, cm_pose)| self.collision_ahead(cm_pose, cmd, l2.sqrt(), cm));
+                && costmaps.iter().any(|(cm, cm_pose)| {
+                    self.collision_ahead(cm_pose, cmd, l2.sqrt(), to_stop_m, cm)
+                });
             if !collides {
                 return ControlOutput {
                     cmd,
@@ -634,19 +652,22 @@ impl RegulatedPurePursuit {
         pose: &Pose2,
         cmd: VelocityCommand,
         carrot_m: f64,
+        to_stop_m: f64,
         cm: &Costmap,
     ) -> bool {
         let v = cmd.v_mps.abs().max(1e-3);
         // Up to the carrot (Nav2), but never shorter than what the robot
-        // needs to stop from this speed within one more control period: a
-        // near carrot must not hide what it would run into.
+        // needs to stop from this speed within one more control period (a
+        // near carrot must not hide what it would run into), unless the
+        // path itself ends or turns on the spot before that: the robot
+        // stops there anyway.
         let l = &self.cfg.limits;
         let stop_m =
             v * v / (2.0 * l.linear_decel_mps2) + v * self.cfg.control_period_s + cm.resolution_m();
         let horizon_s = self
             .cfg
             .max_allowed_time_to_collision_s
-            .min(carrot_m.max(stop_m) / v);
+            .min(carrot_m.max(stop_m.min(to_stop_m)) / v);
         let step_s = (cm.resolution_m() / v).min(horizon_s.max(1e-3));
         // A robot already inside the inscribed zone (a mark of a noisy
         // return a cell short of a wall it passes close to) may move on
@@ -856,8 +877,23 @@ mod tests {
     }
 
     fn drive(path: &[Pose2], start: Pose2, speed: f64, cm: Option<&Costmap>, steps: usize) -> Run {
+        drive_with(path, start, speed, cm, steps, false)
+    }
+
+    fn drive_with(
+        path: &[Pose2],
+        start: Pose2,
+        speed: f64,
+        cm: Option<&Costmap>,
+        steps: usize,
+        as_lane: bool,
+    ) -> Run {
         let mut c = RegulatedPurePursuit::new(RppConfig::default()).unwrap();
-        c.set_path(path, speed).unwrap();
+        if as_lane {
+            c.set_lane(path, speed).unwrap();
+        } else {
+            c.set_path(path, speed).unwrap();
+        }
         let mut robot = Robot {
             pose: start,
             v: VelocityCommand::STOP,
@@ -960,6 +996,52 @@ mod tests {
             let dv = w[1].cmd.v_mps - w[0].cmd.v_mps;
             assert!(dv <= 0.5 * 0.05 + 1e-9, "acceleration {dv}");
         }
+    }
+
+    #[test]
+    fn a_lane_turns_its_corners_on_the_spot() {
+        // Lane, 0.6 m link, next lane back: a boustrophedon turn at 0.3 m/s.
+        let mut path = lane(0.0, 2.0, 0.0, 40, 0.0);
+        path.extend((1..=12).map(|i| Pose2::new(2.0, 0.05 * i as f64, 0.0)));
+        path.extend((1..=40).map(|i| Pose2::new(2.0 - 0.05 * i as f64, 0.6, 0.0)));
+        if let Some(last) = path.last_mut() {
+            last.yaw = std::f64::consts::PI;
+        }
+        let start = Pose2::new(0.0, 0.0, 0.0);
+        let lane_run = drive_with(&path, start, 0.3, None, 6000, true);
+        let plain = drive_with(&path, start, 0.3, None, 6000, false);
+        let max_ct = |r: &Run| {
+            r.poses
+                .iter()
+                .map(|p| cross_track_error_m(&path, p.x, p.y))
+                .fold(0.0, f64::max)
+        };
+        assert_eq!(
+            lane_run.outputs.last().unwrap().state,
+            ControlState::GoalReached
+        );
+        assert!(lane_run.end.distance(&Pose2::new(0.0, 0.6, 0.0)) < 0.05);
+        // Stopping at both corners keeps the robot on the lanes within a
+        // couple of centimetres (the 5 cm corner tolerance); pure pursuit's
+        // 0.6 m lookahead cuts the 0.6 m link by far more.
+        let (ct_lane, ct_plain) = (max_ct(&lane_run), max_ct(&plain));
+        assert!(ct_lane < 0.03, "lane cross-track {ct_lane}");
+        assert!(ct_plain > 0.1, "plain pure pursuit cross-track {ct_plain}");
+        let rms = (lane_run
+            .poses
+            .iter()
+            .map(|p| cross_track_error_m(&path, p.x, p.y).powi(2))
+            .sum::<f64>()
+            / lane_run.poses.len() as f64)
+            .sqrt();
+        assert!(rms < 0.01, "lane cross-track RMS {rms}");
+        // It turns in place at the corners.
+        let turns = lane_run
+            .outputs
+            .iter()
+            .filter(|o| o.state == ControlState::RotatingToPath)
+            .count();
+        assert!(turns > 10, "{turns} in-place steps");
     }
 
     #[test]

@@ -612,7 +612,18 @@ impl RegulatedPurePursuit {
     fn rotate(&self, angle: f64) -> VelocityCommand {
         let cfg = &self.cfg;
         let dt = cfg.control_period_s;
-        let sign = if angle > 0.0 { 1.0 } else { -1.0 };
+        // A target almost straight behind keeps the way the robot is
+        // already turning: with the estimate moving by a few centimetres
+        // between steps, its bearing flips across ±π and the robot would
+        // swing back and forth without ever turning round.
+        let turning = self.last.w_radps;
+        let sign = if angle.abs() > std::f64::consts::FRAC_PI_2 * 1.5 && turning.abs() > 1e-6 {
+            turning.signum()
+        } else if angle > 0.0 {
+            1.0
+        } else {
+            -1.0
+        };
         let a = cfg.max_angular_accel_radps2;
         let stop_at_angle = (2.0 * a * angle.abs()).sqrt();
         let w = (sign * cfg.rotate_to_heading_angular_vel_radps.min(stop_at_angle))

@@ -1,7 +1,9 @@
 //! The robot software's per-step costs (issue 15's targets):
-//! - one localisation update (motion + sensor + resampling) with 500
-//!   particles on a 640-beam Kinect pseudo-scan: ≤ 2 ms — with amcl's 30
-//!   beams of the scan (the default) and with all of them;
+//! - one localisation update (motion + sensor + resampling + the
+//!   scan-to-map refinement of its estimate) with 500 particles on a
+//!   640-beam Kinect pseudo-scan: ≤ 2 ms — with amcl's 30 beams of the scan
+//!   (`laser_max_beams`, the default) and with all of them; and the default
+//!   without the refinement, for its cost;
 //! - one Regulated Pure Pursuit step with the local costmap: ≤ 50 µs.
 //!
 //! Scan and map: sweeper-sim's conference room and `maps/conference_room.yaml`.
@@ -34,8 +36,12 @@ fn localisation(c: &mut Criterion) {
     let mut g = c.benchmark_group("amcl_update_500_particles_640_beam_scan");
     g.sample_size(30);
     g.measurement_time(std::time::Duration::from_secs(3));
-    for (name, beams) in [("amcl_30_beams", 30), ("all_640_beams", 640)] {
-        let acfg = AmclConfig {
+    for (name, beams, refine) in [
+        ("amcl_30_beams", 30, true),
+        ("amcl_30_beams_no_refinement", 30, false),
+        ("all_640_beams", 640, true),
+    ] {
+        let mut acfg = AmclConfig {
             min_particles: 500,
             max_particles: 500,
             sensor: LikelihoodFieldConfig {
@@ -44,6 +50,7 @@ fn localisation(c: &mut Criterion) {
             },
             ..AmclConfig::default()
         };
+        acfg.refine.enabled = refine;
         let mut amcl = Amcl::new(&map, acfg, start, start).expect("amcl");
         let mut odom = start;
         g.bench_function(name, |b| {
@@ -53,6 +60,8 @@ fn localisation(c: &mut Criterion) {
             })
         });
         assert_eq!(amcl.particles().len(), 500);
+        // The refinement ran on the last update (the filter had converged).
+        assert_eq!(amcl.refinement().is_some(), refine, "{name}");
     }
     g.finish();
 }

@@ -20,8 +20,9 @@
 //! unknown space) left out — they hit what the map lacks — and `x̂`, `P`
 //! the filter's estimate and spread (floored at σ). The result is used
 //! only when the filter is confident (spread below `max_correction_m`),
-//! enough beams matched, and the correction stays within the bound; else
-//! the filter's estimate stands.
+//! enough of the beams matched, and the correction stays within the bound
+//! and within `gate_sigmas` of the filter's spread; else the filter's
+//! estimate stands.
 //!
 //! The SLAM crate has its own matchers, against the endpoints of its
 //! submaps; this one matches against an [`OccupancyGrid`] as saved, the
@@ -54,8 +55,17 @@ pub struct ScanToMapConfig {
     /// the filter's spread when it is trusted, smaller than the gap to
     /// most things the map lacks.
     pub outlier_m: f64,
-    /// Fewest beams that must match for the result to be used. Default 20.
+    /// Fewest beams that must match for the result to be used, and the
+    /// least share of the beams tried. Defaults 20 and 0.5: a view mostly
+    /// of what the map lacks (or of nothing: a wall inside the Kinect's
+    /// 0.8 m minimum range) does not move the estimate.
     pub min_matched: usize,
+    pub min_matched_share: f64,
+    /// The correction must lie within this many standard deviations of
+    /// the filter's own spread (floored at σ), in position and in yaw: the
+    /// scan refines the filter's hypothesis, it does not replace it.
+    /// Default 3.
+    pub gate_sigmas: f64,
     /// Largest correction used, m and rad; the filter must also be this
     /// confident (its spread below `max_correction_m`). Default 0.25 m
     /// (the filter's update distance) and 0.2 rad (its update angle).
@@ -75,6 +85,8 @@ impl Default for ScanToMapConfig {
             huber_k: 1.345,
             outlier_m: 0.3,
             min_matched: 20,
+            min_matched_share: 0.5,
+            gate_sigmas: 3.0,
             max_correction_m: 0.25,
             max_correction_rad: 0.2,
             iterations: 10,
@@ -87,6 +99,8 @@ impl ScanToMapConfig {
         positive("scan_to_map sigma_m", self.sigma_m)?;
         positive("scan_to_map huber_k", self.huber_k)?;
         positive("scan_to_map outlier_m", self.outlier_m)?;
+        non_negative("scan_to_map min_matched_share", self.min_matched_share)?;
+        positive("scan_to_map gate_sigmas", self.gate_sigmas)?;
         non_negative("scan_to_map max_correction_m", self.max_correction_m)?;
         non_negative("scan_to_map max_correction_rad", self.max_correction_rad)?;
         if self.max_beams < 3 {
@@ -231,8 +245,9 @@ impl ScanToMap {
         let sigma = self.sigma_total_m;
         // Prior information, floored so a collapsed cloud still lets the
         // scan move it.
-        let info_xy = 1.0 / std_xy_m.max(sigma).powi(2);
-        let info_a = 1.0 / std_yaw_rad.max(sigma).powi(2);
+        let (sd_xy, sd_a) = (std_xy_m.max(sigma), std_yaw_rad.max(sigma));
+        let info_xy = 1.0 / (sd_xy * sd_xy);
+        let info_a = 1.0 / (sd_a * sd_a);
         let g0 = self.to_grid.compose(prior);
         let mut g = g0;
         let inv_s2 = 1.0 / (sigma * sigma);
@@ -265,7 +280,9 @@ impl ScanToMap {
                     }
                 }
             }
-            if matched < cfg.min_matched {
+            if matched < cfg.min_matched
+                || (matched as f64) < cfg.min_matched_share * points.len() as f64
+            {
                 return None;
             }
             let e = [g.x - g0.x, g.y - g0.y, normalize_angle(g.yaw - g0.yaw)];
@@ -282,7 +299,9 @@ impl ScanToMap {
         let pose = self.origin.compose(&g);
         let moved = pose.distance(prior);
         let turned = normalize_angle(pose.yaw - prior.yaw).abs();
-        if !(moved <= cfg.max_correction_m && turned <= cfg.max_correction_rad) {
+        let bound_m = cfg.max_correction_m.min(cfg.gate_sigmas * sd_xy);
+        let bound_rad = cfg.max_correction_rad.min(cfg.gate_sigmas * sd_a);
+        if !(moved <= bound_m && turned <= bound_rad) {
             return None;
         }
         Some(Refinement {
@@ -421,6 +440,11 @@ mod tests {
         let pts = scan_points(&g, &truth, 360);
         // The filter is not yet confident.
         assert!(m.refine(&pts, &truth, 0.4, 0.1).is_none());
+        // The match lies 0.2 m off a filter sure to 3 cm: more than three
+        // of its (floored) standard deviations.
+        let guess = Pose2::new(1.46, 1.48, 0.4);
+        assert!(m.refine(&pts, &guess, 0.15, 0.1).is_some());
+        assert!(m.refine(&pts, &guess, 0.03, 0.1).is_none());
         // Clutter the map lacks all round, 0.8 m away: every endpoint 0.45 m
         // or more from the map's faces.
         let short: Vec<(f64, f64)> = (0..360)

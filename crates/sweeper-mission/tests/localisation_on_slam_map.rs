@@ -98,8 +98,12 @@ struct LocRun {
 /// best maps `a` onto `b` (least squares, closed form).
 fn aligned_rmse(a: &[(f64, f64)], b: &[(f64, f64)]) -> f64 {
     let n = a.len().max(1) as f64;
-    let ca = a.iter().fold((0.0, 0.0), |s, p| (s.0 + p.0 / n, s.1 + p.1 / n));
-    let cb = b.iter().fold((0.0, 0.0), |s, p| (s.0 + p.0 / n, s.1 + p.1 / n));
+    let ca = a
+        .iter()
+        .fold((0.0, 0.0), |s, p| (s.0 + p.0 / n, s.1 + p.1 / n));
+    let cb = b
+        .iter()
+        .fold((0.0, 0.0), |s, p| (s.0 + p.0 / n, s.1 + p.1 / n));
     let (mut dot, mut cross) = (0.0, 0.0);
     for (p, q) in a.iter().zip(b) {
         let (ax, ay, bx, by) = (p.0 - ca.0, p.1 - ca.1, q.0 - cb.0, q.1 - cb.1);
@@ -178,7 +182,11 @@ fn localise_on_slam_map(demo: &DemoRun, seed: u64, limit_m: f64, cfg: AmclConfig
     let route = route_through(true_world, &demo.plan.poses, radius, limit_m);
     let start_true = route.start_pose();
     let last_true = demo.lap.truth.last().map(|t| t.1).expect("a lap");
-    let last_est = demo.estimate.last().map(|p| p.1).expect("a SLAM trajectory");
+    let last_est = demo
+        .estimate
+        .last()
+        .map(|p| p.1)
+        .expect("a SLAM trajectory");
     let start_est = start_true.compose(&last_true.between(&last_est));
 
     let sim_cfg = SimConfig {
@@ -199,8 +207,11 @@ fn localise_on_slam_map(demo: &DemoRun, seed: u64, limit_m: f64, cfg: AmclConfig
     let mut amcl = Amcl::new(map, cfg, start_est, sim.odom_pose()).expect("amcl");
     let mut trace = std::env::var("SWEEPER_LOC_TRACE").ok().map(|p| {
         let mut f = std::io::BufWriter::new(std::fs::File::create(p).expect("trace file"));
-        writeln!(f, "t,tx,ty,tyaw,ex,ey,eyaw,err_m,particles,std_xy,correction_m")
-            .expect("trace");
+        writeln!(
+            f,
+            "t,tx,ty,tyaw,ex,ey,eyaw,err_m,particles,std_xy,correction_m"
+        )
+        .expect("trace");
         f
     });
     let (mut sq, mut sq_settled, mut n_settled, mut sq_yaw, mut max_m, mut max_corr) =

@@ -61,13 +61,15 @@ fn warped_map(amplitude_m: f64, seed: u64) -> OccupancyGrid {
     for row in 1..h - 1 {
         for col in 1..w - 1 {
             let here = before.get(GridCell { col, row });
-            let edge = [(0i64, 1i64), (1, 0), (0, -1), (-1, 0)].iter().any(|&(a, b)| {
-                let n = GridCell {
-                    col: (col as i64 + a) as usize,
-                    row: (row as i64 + b) as usize,
-                };
-                before.get(n) != here
-            });
+            let edge = [(0i64, 1i64), (1, 0), (0, -1), (-1, 0)]
+                .iter()
+                .any(|&(a, b)| {
+                    let n = GridCell {
+                        col: (col as i64 + a) as usize,
+                        row: (row as i64 + b) as usize,
+                    };
+                    before.get(n) != here
+                });
             if edge && here != Some(CellState::Unknown) && rng.random_bool(0.1) {
                 let flip = if here == Some(CellState::Occupied) {
                     CellState::Free

@@ -291,7 +291,11 @@ impl ScanToMap {
                 b[r] += info * e[r];
             }
             let step = solve3(&h, &b)?;
-            g = Pose2::new(g.x - step[0], g.y - step[1], normalize_angle(g.yaw - step[2]));
+            g = Pose2::new(
+                g.x - step[0],
+                g.y - step[1],
+                normalize_angle(g.yaw - step[2]),
+            );
             if step[0].hypot(step[1]) < 1e-4 && step[2].abs() < 1e-4 {
                 break;
             }

@@ -59,6 +59,17 @@ pub struct SlamConfig {
     /// bends the building by tens of degrees (4.0 m mean error even with
     /// loop closure); with scan-matched odometry 0.050 m.
     pub scan_odometry: bool,
+    /// Ours (true): each particle is matched from two starts, its motion
+    /// sample and the noise-free odometry prediction (its last matched
+    /// pose carried by the odometry since), and keeps the better-scoring
+    /// match (see [`crate::params`], `odomStart`).
+    pub odometry_start: bool,
+    /// Ours (true): the filter's scan match maximises the scan likelihood
+    /// times the motion prior (GMapping's proposal) rather than the
+    /// likelihood alone ([`crate::matcher::PosePrior`]), when fed wheel
+    /// odometry (not scan-matched odometry, which is a match of the same
+    /// scans: [`crate::filter::ParticleFilter::odometry_is_scan_matched`]).
+    pub motion_prior: bool,
     /// Output map: occupied above this probability (map_server's
     /// occupied_thresh 0.65).
     pub occupied_thresh: f64,
@@ -103,6 +114,8 @@ impl SlamConfig {
         track_linear_m: 0.0,
         track_angular_rad: 0.0,
         scan_odometry: false,
+        odometry_start: false,
+        motion_prior: false,
         occupied_thresh: 0.0,
         free_thresh: 0.0,
         loop_closure: LoopClosureConfig::ZERO,

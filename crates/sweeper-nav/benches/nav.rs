@@ -15,7 +15,9 @@ use sweeper_map::io::map_server::read_map_server;
 use sweeper_map::Pose2;
 use sweeper_nav::costmap::{LocalCostmap, LocalCostmapConfig, ObstacleObservation};
 use sweeper_nav::localization::LikelihoodFieldConfig;
-use sweeper_nav::{Amcl, AmclConfig, RegulatedPurePursuit, RppConfig};
+use sweeper_nav::{
+    Amcl, AmclConfig, GlobalCostmap, GlobalCostmapConfig, RegulatedPurePursuit, RppConfig,
+};
 use sweeper_sim::worlds::{conference_room, ConferenceRoomConfig};
 use sweeper_sim::{SensorConfig, SimConfig, Simulator};
 
@@ -94,6 +96,28 @@ fn controller(c: &mut Criterion) {
         b.iter(|| {
             rpp.set_current_velocity(sweeper_nav::VelocityCommand::new(0.3, 0.0));
             black_box(rpp.step(black_box(&pose), Some(local.costmap())))
+        })
+    });
+    // As the navigator steps it: a lane (corner stops) in the conference
+    // room, checked against the local costmap (odometry frame) and the
+    // global one (the saved map, map frame).
+    let map_path =
+        PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../maps/conference_room.yaml");
+    let map = read_map_server(&map_path).expect("maps/conference_room.yaml");
+    let global = GlobalCostmap::new(&map, GlobalCostmapConfig::default()).expect("global");
+    let lane: Vec<Pose2> = (0..=100)
+        .map(|i| Pose2::new(1.5 + 0.05 * i as f64, 3.0, 0.0))
+        .collect();
+    rpp.set_lane(&lane, RppConfig::CLEANING_SPEED_MPS)
+        .expect("lane");
+    let map_pose = Pose2::new(2.0, 3.02, 0.05);
+    g.bench_function("rpp_step_with_local_and_global_costmaps", |b| {
+        b.iter(|| {
+            rpp.set_current_velocity(sweeper_nav::VelocityCommand::new(0.3, 0.0));
+            black_box(rpp.step_in(
+                black_box(&map_pose),
+                &[(local.costmap(), pose), (global.costmap(), map_pose)],
+            ))
         })
     });
     g.finish();

@@ -423,24 +423,23 @@ impl Navigator {
         }
         let new_bump = bumper && !self.was_bumped;
         self.was_bumped = bumper;
-        let (hits, hits_odom): (Vec<(f64, f64)>, Vec<(f64, f64)>) = if new_bump {
+        let cell = self.cfg.local_costmap.resolution_m;
+        let r = self.cfg.body_radius_m;
+        let (hits, hits_odom) = if new_bump {
             self.bumps += 1;
-            let cell = self.cfg.local_costmap.resolution_m;
-            let r = self.cfg.body_radius_m;
-            (
-                bumper_points(&pose, r, cell).to_vec(),
-                bumper_points(&odom, r, cell).to_vec(),
-            )
+            (bumper_points(&pose, r, cell), bumper_points(&odom, r, cell))
         } else {
-            (Vec::new(), Vec::new())
+            ([(0.0, 0.0); 3], [(0.0, 0.0); 3])
         };
+        let n = if new_bump { 3 } else { 0 };
+        let (hits, hits_odom) = (&hits[..n], &hits_odom[..n]);
         // The local costmap rebuilds every step; the global one on demand.
-        let _ = self.local.update(&odom, obs_odom.as_ref(), &hits_odom);
+        let _ = self.local.update(&odom, obs_odom.as_ref(), hits_odom);
         if let Some(o) = &obs {
             self.global.add_scan(o);
         }
         if !hits.is_empty() {
-            self.global.add_bumper_hits(&hits);
+            self.global.add_bumper_hits(hits);
         }
         if new_bump && self.status == NavStatus::Active {
             return self.on_bump();

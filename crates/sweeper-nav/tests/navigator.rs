@@ -132,7 +132,7 @@ fn replans_around_an_unmapped_box() {
 }
 
 #[test]
-#[ignore = "not met yet: after the bump and back-off the plan goes round the three bump marks, but the robot stops at the edge of their inscribed zone (the arc to the carrot cuts into it: collision ahead) until the recoveries run out; retrying with nearer carrots when the arc collides did not get round it either (3 bumps, recoveries exhausted after 104 s)"]
+#[ignore = "not met yet: the bump is marked (three points across the bumper) and the robot backs off on an escape arc, but the plan then runs along the rest of the 0.6 m box, which only those three marks represent, and the controller finds every arc into the inflated zone of the box face it scrapes (collision ahead) until the recoveries run out (1 bump, 76 s)"]
 fn bumper_finds_a_low_obstacle_and_the_robot_goes_around() {
     // 0.1 m high: below the Kinect's scan plane (0.287 m), only the bumper finds it.
     let world = room_with_box(4.2, 2.7, 4.6, 3.3, 0.1);

@@ -239,7 +239,8 @@ impl ScanToMap {
         std_yaw_rad: f64,
     ) -> Option<Refinement> {
         let cfg = &self.cfg;
-        if !cfg.enabled || !(std_xy_m <= cfg.max_correction_m) || points.len() < cfg.min_matched {
+        let too_spread = std_xy_m.is_nan() || std_xy_m > cfg.max_correction_m;
+        if !cfg.enabled || too_spread || points.len() < cfg.min_matched {
             return None;
         }
         let sigma = self.sigma_total_m;
@@ -324,11 +325,11 @@ fn solve3(h: &[[f64; 3]; 3], b: &[f64; 3]) -> Option<[f64; 3]> {
     for i in 0..3 {
         for j in 0..=i {
             let mut sum = h[i][j];
-            for kk in 0..j {
-                sum -= l[i][kk] * l[j][kk];
+            for (a, b) in l[i][..j].iter().zip(&l[j][..j]) {
+                sum -= a * b;
             }
             if i == j {
-                if !(sum > 0.0) {
+                if sum.is_nan() || sum <= 0.0 {
                     return None;
                 }
                 l[i][i] = sum.sqrt();

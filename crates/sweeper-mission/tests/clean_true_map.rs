@@ -154,9 +154,10 @@ fn small_world(seed: u64) -> World {
 }
 
 /// What the navigator cleans of a small generated world (6 m × 7.5 m, four
-/// rooms) on the exact map, no hidden obstacles: measured 0.722 (issue 15's
-/// target for the whole mission is 0.97). Guarded here a little below the
-/// measured value; raise it as the navigator improves.
+/// rooms) on the exact map, no hidden obstacles: measured 0.732 (issue 15's
+/// target for the whole mission is 0.97; BENCHMARKS.md, "The demo").
+/// Guarded here a little below the measured value; raise it as the
+/// navigator improves.
 const SMALL_WORLD_TRUE_MAP_COVERAGE_FLOOR: f64 = 0.70;
 
 #[test]

@@ -6,7 +6,8 @@
 //! 1. localises ([`Amcl`]) and updates both costmaps with the scan and any
 //!    bumper contact;
 //! 2. drives the current goal with Regulated Pure Pursuit on the local
-//!    costmap:
+//!    costmap (kept in the odometry frame, as costmap_2d's local costmap
+//!    is, so a localisation correction does not move what was seen):
 //!    - a **point goal** ([`Navigator::navigate_to`]) follows an A*/JPS plan
 //!      on the global costmap ([`GridPlanner`]), re-planned when the rest of
 //!      the plan runs into an inscribed cell (checked at 1 Hz, Nav2's
@@ -53,6 +54,9 @@ pub struct NavigatorConfig {
     /// Pose of the range sensor in the robot frame (the mission sets it
     /// from the robot's description). Default: at the robot's centre.
     pub sensor_offset: Pose2,
+    /// Radius of the robot's round body, m: where a bumper contact is
+    /// marked. Default 0.177 (Kobuki).
+    pub body_radius_m: f64,
     /// Check the plan ahead and re-plan this often, s. Nav2's default
     /// navigation tree re-plans at 1 Hz.
     pub replan_period_s: f64,
@@ -108,6 +112,7 @@ impl Default for NavigatorConfig {
             planner: PlannerConfig::default(),
             algorithm: Algorithm::default(),
             sensor_offset: Pose2::IDENTITY,
+            body_radius_m: 0.177,
             replan_period_s: 1.0,
             progress_radius_m: 0.5,
             progress_time_s: 10.0,
@@ -130,6 +135,7 @@ impl NavigatorConfig {
     pub fn check(&self) -> Result<(), NavError> {
         self.controller.check()?;
         self.localization.check()?;
+        positive("body_radius_m", self.body_radius_m)?;
         positive("replan_period_s", self.replan_period_s)?;
         positive("progress_radius_m", self.progress_radius_m)?;
         positive("progress_time_s", self.progress_time_s)?;
@@ -208,7 +214,16 @@ enum Task {
 
 #[derive(Debug, Clone, Copy, PartialEq)]
 enum Recovery {
-    BackUp { dist_m: f64 },
+    BackUp {
+        dist_m: f64,
+    },
+    /// After a bumper hit: drive `dist_m` on the arc (v, w) that takes the
+    /// body away from what it touches.
+    Escape {
+        v_mps: f64,
+        w_radps: f64,
+        dist_m: f64,
+    },
     Spin,
     Wait,
 }
@@ -266,7 +281,7 @@ impl Navigator {
         Ok(Navigator {
             amcl: Amcl::new(map, cfg.localization, initial, odom)?,
             global: GlobalCostmap::new(map, cfg.global_costmap)?,
-            local: LocalCostmap::new(cfg.local_costmap, &initial)?,
+            local: LocalCostmap::new(cfg.local_costmap, &odom)?,
             controller: RegulatedPurePursuit::new(cfg.controller)?,
             cfg,
             task: Task::None,
@@ -319,7 +334,7 @@ impl Navigator {
     /// Follow `path` (map frame, e.g. a cleaning lane) as given at up to
     /// `speed_mps`; an obstacle on it ends it partly done.
     pub fn follow_path(&mut self, path: &[Pose2], speed_mps: f64) -> Result<(), NavError> {
-        self.controller.set_path(path, speed_mps)?;
+        self.controller.set_lane(path, speed_mps)?;
         self.cancel_keep_path();
         self.task = Task::Lane {
             path: path.to_vec(),
@@ -378,31 +393,49 @@ impl Navigator {
             self.odom = *odometry;
             self.pose = self.follow_correction(carried, self.amcl.pose(odometry), dt);
         }
-        let pose = self.pose;
-        let obs = scan.map(|s| {
-            ObstacleObservation::from_scan(
-                &pose,
-                &self.cfg.sensor_offset,
-                s,
-                &self.cfg.local_costmap.observation,
-            )
-        });
+        let (pose, odom) = (self.pose, self.odom);
+        let observe = |at: &Pose2| {
+            scan.map(|s| {
+                ObstacleObservation::from_scan(
+                    at,
+                    &self.cfg.sensor_offset,
+                    s,
+                    &self.cfg.local_costmap.observation,
+                )
+            })
+        };
+        // The global costmap in the map frame; the local one in the
+        // odometry frame.
+        let (obs, mut obs_odom) = (observe(&pose), observe(&odom));
+        // What the saved map explains is checked on the global costmap,
+        // where the map has it exactly; the local costmap keeps the rest.
+        // Marked there too, a wall's noisy returns (a cell or two short of
+        // it) would stop the robot on plans and lanes the global costmap
+        // keeps just clear of that wall.
+        if let (Some(m), Some(o)) = (&obs, &mut obs_odom) {
+            let keep: Vec<bool> = m
+                .marks
+                .iter()
+                .map(|&(x, y)| !self.global.explains(x, y))
+                .collect();
+            let mut k = keep.iter();
+            o.marks.retain(|_| *k.next().unwrap_or(&true));
+        }
         let new_bump = bumper && !self.was_bumped;
         self.was_bumped = bumper;
-        let hits: Vec<(f64, f64)> = if new_bump {
+        let (hits, hits_odom): (Vec<(f64, f64)>, Vec<(f64, f64)>) = if new_bump {
             self.bumps += 1;
             let cell = self.cfg.local_costmap.resolution_m;
-            bumper_points(
-                &pose,
-                self.cfg.global_costmap.inflation.robot_radius_m,
-                cell,
+            let r = self.cfg.body_radius_m;
+            (
+                bumper_points(&pose, r, cell).to_vec(),
+                bumper_points(&odom, r, cell).to_vec(),
             )
-            .to_vec()
         } else {
-            Vec::new()
+            (Vec::new(), Vec::new())
         };
         // The local costmap rebuilds every step; the global one on demand.
-        let _ = self.local.update(&pose, obs.as_ref(), &hits);
+        let _ = self.local.update(&odom, obs_odom.as_ref(), &hits_odom);
         if let Some(o) = &obs {
             self.global.add_scan(o);
         }
@@ -413,7 +446,7 @@ impl Navigator {
             return self.on_bump();
         }
         match self.mode {
-            Mode::Idle => self.controller.step(&pose, None).cmd,
+            Mode::Idle => self.controller.step_in(&pose, &[]).cmd,
             Mode::Driving => self.drive(),
             Mode::Recovering { .. } => self.recover(),
         }
@@ -437,17 +470,103 @@ impl Navigator {
 
     fn on_bump(&mut self) -> VelocityCommand {
         self.controller.set_current_velocity(VelocityCommand::STOP);
+        // A back-off is a recovery too: a robot pinned against something it
+        // keeps touching (rotating in contact presses the bumper again)
+        // gives up after `max_recoveries` like any other.
+        if self.recoveries >= self.cfg.max_recoveries {
+            let done_m = self.done_m();
+            let reason = StopReason::Bumped;
+            self.finish(if done_m > 0.0 {
+                NavStatus::PartlyDone { reason, done_m }
+            } else {
+                NavStatus::Unreachable { reason }
+            });
+            return VelocityCommand::STOP;
+        }
+        self.recoveries += 1;
         let then_end = match self.task {
             Task::Lane { .. } => Some(StopReason::Bumped),
             _ => None,
         };
+        let (v_mps, w_radps) = self.escape_arc();
         self.start_recovery(
-            Recovery::BackUp {
+            Recovery::Escape {
+                v_mps,
+                w_radps,
                 dist_m: self.cfg.bump_backoff_m,
             },
             then_end,
         );
         VelocityCommand::STOP
+    }
+
+    /// The arc that backs the body off what it touches: away from the
+    /// obstacles known within a body radius and a cell of the body (the
+    /// bumper's own marks in front included), in the robot frame. A
+    /// straight back-off would keep a body touching a wall at its side in
+    /// contact (a differential drive cannot move sideways), so the arc
+    /// turns away from that side as it goes.
+    fn escape_arc(&self) -> (f64, f64) {
+        let reach = self.cfg.body_radius_m + 2.0 * self.cfg.local_costmap.resolution_m;
+        let (mut ax, mut ay) = (0.0, 0.0);
+        let mut push = |robot: &Pose2, x: f64, y: f64| {
+            let (s, c) = robot.yaw.sin_cos();
+            let (dx, dy) = (x - robot.x, y - robot.y);
+            let d2 = dx * dx + dy * dy;
+            if d2 > 1e-12 && d2 <= reach * reach {
+                // Away from the obstacle, weighted by nearness.
+                ax -= (c * dx + s * dy) / d2;
+                ay -= (-s * dx + c * dy) / d2;
+            }
+        };
+        let grid = self.global.grid();
+        let res = grid.resolution_m();
+        let k = (reach / res).ceil() as i64;
+        let (gx, gy) = grid.world_to_grid_f(self.pose.x, self.pose.y);
+        if gx.is_finite() && gy.is_finite() {
+            let (c0, r0) = (gx.floor() as i64, gy.floor() as i64);
+            for r in r0 - k..=r0 + k {
+                for c in c0 - k..=c0 + k {
+                    if c < 0 || r < 0 {
+                        continue;
+                    }
+                    let cell = sweeper_map::GridCell {
+                        col: c as usize,
+                        row: r as usize,
+                    };
+                    if grid.get(cell) == Some(sweeper_map::CellState::Occupied) {
+                        let (x, y) = grid.cell_center(cell);
+                        push(&self.pose, x, y);
+                    }
+                }
+            }
+        }
+        let lres = self.cfg.local_costmap.resolution_m;
+        let kl = (reach / lres).ceil() as i64;
+        let o = self.odom;
+        for j in -kl..=kl {
+            for i in -kl..=kl {
+                let (x, y) = (o.x + i as f64 * lres, o.y + j as f64 * lres);
+                if self.local.is_obstacle(x, y) {
+                    let (cx, cy) = (
+                        ((x / lres).floor() + 0.5) * lres,
+                        ((y / lres).floor() + 0.5) * lres,
+                    );
+                    push(&o, cx, cy);
+                }
+            }
+        }
+        let v = self.cfg.backup_speed_mps;
+        // Nothing known around: straight back (the bumper is in front).
+        if ax.hypot(ay) < 1e-9 {
+            return (-v, 0.0);
+        }
+        let v = if ax > 0.0 { v } else { -v };
+        // Radius of the arc: two body radii, enough to take the side off a
+        // wall within the back-off distance.
+        let turn = (ay / ax.hypot(ay)) * v.abs() / (2.0 * self.cfg.body_radius_m);
+        // Lateral motion towards +y needs w > 0 forwards, w < 0 backwards.
+        (v, if v > 0.0 { turn } else { -turn })
     }
 
     fn drive(&mut self) -> VelocityCommand {
@@ -474,7 +593,13 @@ impl Navigator {
             self.progress_t = self.t_s;
             return self.recovery_or_give_up();
         }
-        let out = self.controller.step(&pose, Some(self.local.costmap()));
+        let out = self.controller.step_in(
+            &pose,
+            &[
+                (self.local.costmap(), self.odom),
+                (self.global.costmap(), pose),
+            ],
+        );
         match out.state {
             ControlState::GoalReached => {
                 self.finish(NavStatus::Reached);
@@ -620,17 +745,27 @@ impl Navigator {
         let cmd = match action {
             Recovery::BackUp { dist_m } => {
                 // Nothing behind us that we know of.
-                let behind = self.pose.compose(&Pose2::new(
-                    -(moved.x.abs() + 0.1).min(dist_m + 0.1),
-                    0.0,
-                    0.0,
-                ));
-                let clear =
-                    cost_at(self.local.costmap(), behind.x, behind.y).is_none_or(|c| c < INSCRIBED);
+                let back = Pose2::new(-(moved.x.abs() + 0.1).min(dist_m + 0.1), 0.0, 0.0);
+                let (behind, behind_map) = (self.odom.compose(&back), self.pose.compose(&back));
+                let clear = cost_at(self.local.costmap(), behind.x, behind.y)
+                    .is_none_or(|c| c < INSCRIBED)
+                    && cost_at(self.global.costmap(), behind_map.x, behind_map.y)
+                        .is_none_or(|c| c < INSCRIBED);
                 if moved.x.hypot(moved.y) >= dist_m || !clear || timed_out {
                     None
                 } else {
                     Some(VelocityCommand::new(-self.cfg.backup_speed_mps, 0.0))
+                }
+            }
+            Recovery::Escape {
+                v_mps,
+                w_radps,
+                dist_m,
+            } => {
+                if moved.x.hypot(moved.y) >= dist_m || timed_out {
+                    None
+                } else {
+                    Some(VelocityCommand::new(v_mps, w_radps))
                 }
             }
             Recovery::Spin => {
@@ -725,6 +860,12 @@ impl Navigator {
         self.pose
     }
 
+    /// The last valid odometry reading: the robot's pose in the local
+    /// costmap's frame.
+    pub fn odometry(&self) -> Pose2 {
+        self.odom
+    }
+
     /// The localisation filter's last estimate, with its spread.
     pub fn localization(&self) -> PoseEstimate {
         self.amcl.estimate()
@@ -734,6 +875,8 @@ impl Navigator {
         &self.global
     }
 
+    /// The rolling local costmap, in the odometry frame (see
+    /// [`Navigator::odometry`]).
     pub fn local_costmap(&self) -> &LocalCostmap {
         &self.local
     }

@@ -143,10 +143,10 @@ fn mit_csail_full_log_at_the_defaults() {
     check(&Measured {
         name: "mit-csail",
         params: &[],
-        trans_mean_m: 0.0308,
-        rot_mean_deg: 0.493,
-        worst_m: 0.522,
-        over_half_m: 1,
+        trans_mean_m: 0.0300,
+        rot_mean_deg: 0.471,
+        worst_m: 0.295,
+        over_half_m: 0,
     });
 }
 

@@ -216,23 +216,30 @@ impl ParticleFilter {
                 let odom_yaw = f.odom.yaw;
                 self.particles.par_iter_mut().for_each(|p| {
                     let guess = p.pose.compose(&off);
+                    // The noise-free prediction: the last matched pose
+                    // carried by the odometry since, the motion prior's
+                    // mean.
+                    let pred = p
+                        .anchor
+                        .compose(&p.anchor_odom.between(&odom))
+                        .compose(&off);
                     let prior = cfg
                         .motion_prior
                         .then(|| {
-                            let c = cov.at_offset(p.pose.yaw - odom_yaw, p.pose.yaw, &off);
-                            PosePrior::new(guess, &c.0)
+                            let c = cov.at_offset(pred.yaw - odom_yaw, pred.yaw, &off);
+                            PosePrior::new(pred, &c.0)
                         })
                         .flatten();
                     let mut m = match_scan(&p.map, &cfg.matcher, &pts, &guess, prior.as_ref());
                     if cfg.odometry_start {
-                        // The noise-free prediction: the last matched pose
-                        // carried by the odometry since.
-                        let pred = p
-                            .anchor
-                            .compose(&p.anchor_odom.between(&odom))
-                            .compose(&off);
                         let m2 = match_scan(&p.map, &cfg.matcher, &pts, &pred, prior.as_ref());
-                        if m2.score > m.score {
+                        // Both starts climb the same objective: keep the
+                        // match that scores higher with the prior's cost
+                        // counted (the score alone without a prior).
+                        let value = |r: &crate::matcher::MatchResult| {
+                            r.score - prior.as_ref().map_or(0.0, |q| q.cost(&r.pose))
+                        };
+                        if value(&m2) > value(&m) {
                             m = m2;
                         }
                     }

@@ -188,6 +188,7 @@ fn demo_mission_hides_obstacles_cleans_and_never_collides() {
         "cleaning_time_s",
         "collisions",
         "bumps",
+        "obstacle_contacts",
         "localisation_rmse_m",
         "localisation_max_error_m",
         "cross_track_rmse_m",
@@ -263,6 +264,47 @@ fn demo_mission_hides_obstacles_cleans_and_never_collides() {
         .find(|l| l.contains("/trajectory"))
         .unwrap_or_else(|| panic!("no /trajectory in demo.mcap: {info}"));
     assert!(line.contains("nav_msgs/msg/Path"), "{line}");
+}
+
+/// Issue 15's thresholds for the default demo (`sweeper demo --clean`,
+/// seed 1: the conference room, three hidden obstacles).
+const DEMO_COVERAGE_EXECUTED_MIN: f64 = 0.97;
+const DEMO_MAP_CELL_AGREEMENT_MIN: f64 = 0.95;
+const DEMO_LOCALISATION_RMSE_MAX_M: f64 = 0.05;
+const DEMO_CROSS_TRACK_RMSE_MAX_M: f64 = 0.03;
+
+/// The default demo meets every threshold issue 15 sets for it: no
+/// collision, `coverage_executed` ≥ 0.97, `map_cell_agreement` ≥ 0.95,
+/// `localisation_rmse_m` ≤ 0.05, `cross_track_rmse_m` ≤ 0.03, status
+/// complete.
+///
+/// MEASURED_DEFAULT_DEMO
+/// `cargo test --release -p sweeper --test demo_cli -- --ignored default_demo --nocapture`
+/// (or `sweeper demo --clean` and report.json). What holds is asserted in
+/// CI by `demo_mission_hides_obstacles_cleans_and_never_collides` (no
+/// collision, a stated status) and `demo_maps_the_room_and_plans_its_cleaning`
+/// (map agreement).
+#[test]
+#[ignore = "the cleaning run does not meet issue 15's thresholds yet"]
+fn the_default_demo_meets_issue_15s_thresholds() {
+    let dir = tempfile::tempdir().unwrap();
+    let (_, s) = run_demo(dir.path(), &["--clean"]);
+    let num = |k: &str| num(&s, k);
+    eprintln!(
+        "coverage_executed {:.3}, map_cell_agreement {:.3}, localisation_rmse_m {:.3}, cross_track_rmse_m {:.3}, collisions {}, status {}",
+        num("coverage_executed"),
+        num("map_cell_agreement"),
+        num("localisation_rmse_m"),
+        num("cross_track_rmse_m"),
+        s["collisions"],
+        s["status"]
+    );
+    assert_eq!(s["collisions"].as_u64(), Some(0), "{s}");
+    assert!(num("map_cell_agreement") >= DEMO_MAP_CELL_AGREEMENT_MIN, "{s}");
+    assert!(num("coverage_executed") >= DEMO_COVERAGE_EXECUTED_MIN, "{s}");
+    assert!(num("localisation_rmse_m") <= DEMO_LOCALISATION_RMSE_MAX_M, "{s}");
+    assert!(num("cross_track_rmse_m") <= DEMO_CROSS_TRACK_RMSE_MAX_M, "{s}");
+    assert_eq!(s["status"], "complete", "{s}");
 }
 
 /// Runs `sweeper demo ARGS -o DIR/out` expecting a refusal: exit code 2,

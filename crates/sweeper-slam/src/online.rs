@@ -236,6 +236,9 @@ impl OnlineSlam {
                 }),
             }
         });
+        if first && stages.scan_odometry.is_some() {
+            self.filter.odometry_is_scan_matched();
+        }
         let odom = match &mut stages.scan_odometry {
             Some(so) => so.push(scan, &off, wheel),
             None => wheel,
@@ -333,7 +336,7 @@ impl OnlineSlam {
         };
         be.feed(&self.filter, None);
         drop(self);
-        let r = be.lc.finish();
+        let r = be.lc.into_result();
         SlamResult {
             graph_nodes: r.nodes.iter().map(|p| (p.x, p.y)).collect(),
             graph_closures: r.closures,

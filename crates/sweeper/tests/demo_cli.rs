@@ -225,7 +225,14 @@ fn demo_mission_hides_obstacles_cleans_and_never_collides() {
         status == "complete" || status.starts_with("partly done: "),
         "status {status:?}"
     );
+    // What holds of issue 15's thresholds for the default demo
+    // (the_default_demo_meets_issue_15s_thresholds; the low objects change
+    // only the cleaning run): no collision, the map agrees.
     assert_eq!(s["collisions"].as_u64(), Some(0), "{s}");
+    assert!(
+        num(&s, "map_cell_agreement") >= DEMO_MAP_CELL_AGREEMENT_MIN,
+        "{s}"
+    );
     // The thesis's leg: at least the straight line between its pixels.
     let straight = 100.0 * 2f64.sqrt() * 0.05;
     assert!(num(&s, "astar_length_m") >= straight - 1e-6, "{s}");
@@ -300,7 +307,12 @@ const DEMO_CROSS_TRACK_RMSE_MAX_M: f64 = 0.03;
 /// `localisation_rmse_m` ≤ 0.05, `cross_track_rmse_m` ≤ 0.03, status
 /// complete.
 ///
-/// MEASURED_DEFAULT_DEMO
+/// Not met yet. Measured at seed 1 on main at 73dc9a3 + h-mission (issue
+/// 15's session 8): collisions 0, map_cell_agreement 0.960 (met),
+/// coverage_executed 0.294, localisation_rmse_m 1.470 (max 4.75 m),
+/// cross_track_rmse_m 0.199, status "partly done: 6 skipped stretches
+/// still blocked at the revisit; did not get back to the start"
+/// (BENCHMARKS.md, The demo). Run it with
 /// `cargo test --release -p sweeper --test demo_cli -- --ignored default_demo --nocapture`
 /// (or `sweeper demo --clean` and report.json). What holds is asserted in
 /// CI by `demo_mission_hides_obstacles_cleans_and_never_collides` (no
@@ -322,10 +334,22 @@ fn the_default_demo_meets_issue_15s_thresholds() {
         s["status"]
     );
     assert_eq!(s["collisions"].as_u64(), Some(0), "{s}");
-    assert!(num("map_cell_agreement") >= DEMO_MAP_CELL_AGREEMENT_MIN, "{s}");
-    assert!(num("coverage_executed") >= DEMO_COVERAGE_EXECUTED_MIN, "{s}");
-    assert!(num("localisation_rmse_m") <= DEMO_LOCALISATION_RMSE_MAX_M, "{s}");
-    assert!(num("cross_track_rmse_m") <= DEMO_CROSS_TRACK_RMSE_MAX_M, "{s}");
+    assert!(
+        num("map_cell_agreement") >= DEMO_MAP_CELL_AGREEMENT_MIN,
+        "{s}"
+    );
+    assert!(
+        num("coverage_executed") >= DEMO_COVERAGE_EXECUTED_MIN,
+        "{s}"
+    );
+    assert!(
+        num("localisation_rmse_m") <= DEMO_LOCALISATION_RMSE_MAX_M,
+        "{s}"
+    );
+    assert!(
+        num("cross_track_rmse_m") <= DEMO_CROSS_TRACK_RMSE_MAX_M,
+        "{s}"
+    );
     assert_eq!(s["status"], "complete", "{s}");
 }
 

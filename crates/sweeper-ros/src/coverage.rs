@@ -27,6 +27,7 @@ use sweeper_map::OccupancyGrid;
 use crate::args::NodeArgs;
 use crate::convert;
 use crate::error::RosError;
+use crate::lifecycle::{fatal, Lifecycle};
 use crate::msgs::nav_msgs;
 use crate::node;
 use crate::params::{ParamClient, ParamValue, Params};
@@ -236,11 +237,9 @@ pub fn run(args: &NodeArgs) -> Result<String, RosError> {
 }
 
 async fn run_async(args: &NodeArgs) -> Result<String, RosError> {
-    let shutdown = node::shutdown_signal();
-    tokio::pin!(shutdown);
-    let nh = tokio::select! {
-        nh = node::connect(args) => nh?,
-        _ = &mut shutdown => return Ok("stopped before the master was reached".into()),
+    let mut life = Lifecycle::new();
+    let Some(nh) = life.connect(args).await? else {
+        return Ok("stopped before the master was reached".into());
     };
     let params = ParamClient::new(&args.master_uri, &args.name)
         .node_params(&args.name, &args.params)
@@ -276,8 +275,7 @@ async fn run_async(args: &NodeArgs) -> Result<String, RosError> {
         .await
         .map_err(|e| mw("serving make_coverage_plan", e))?;
 
-    let (err_tx, mut err_rx) = tokio::sync::mpsc::unbounded_channel::<RosError>();
-    node::on_md5_mismatch(err_tx.clone());
+    let err_tx = life.fatal_tx();
     let mut tasks = tokio::task::JoinSet::new();
     let map_topic = args.resolve("map");
     let mut maps = nh
@@ -298,9 +296,7 @@ async fn run_async(args: &NodeArgs) -> Result<String, RosError> {
                         let _ = tokio::task::spawn_blocking(move || node.on_map(&m)).await;
                     }
                     Err(e) if node::lagged_count(&e).is_some() => {}
-                    Err(e) => {
-                        let _ = tx.send(RosError::middleware("a map message", e));
-                    }
+                    Err(e) => fatal(&tx, RosError::middleware("a map message", e)),
                 }
             }
         });
@@ -308,17 +304,17 @@ async fn run_async(args: &NodeArgs) -> Result<String, RosError> {
     {
         let (nh, tx, topic) = (nh.clone(), err_tx.clone(), map_topic.clone());
         tasks.spawn(async move {
-            let _ = tx.send(node::watch_topic_type::<nav_msgs::OccupancyGrid>(&nh, &topic).await);
+            fatal(
+                &tx,
+                node::watch_topic_type::<nav_msgs::OccupancyGrid>(&nh, &topic).await,
+            );
         });
     }
     eprintln!(
         "note: {} ready: map on {map_topic}, service {service}, coverage path on {plan_topic}",
         args.name
     );
-    let result = tokio::select! {
-        _ = &mut shutdown => Ok(()),
-        e = node::first_error(&mut err_rx) => e.map_or(Ok(()), Err),
-    };
+    let result = life.until_stopped().await;
     tasks.abort_all();
     drop(nh);
     result.map(|()| node.summary())

@@ -1,7 +1,7 @@
 //! ROS 1 nodes over sweeper's libraries, speaking the interfaces of the
 //! packages they replace on a TurtleBot: `slam_gmapping` ([`slam`]),
-//! `depthimage_to_laserscan`, a global planner, and sweeper's coverage
-//! planner ([`coverage`]).
+//! `depthimage_to_laserscan` ([`depth2scan`]), move_base's global planner
+//! ([`planner`]) and sweeper's coverage planner ([`coverage`]).
 //!
 //! The middleware is roslibrust's native ROS 1 client (XML-RPC to the
 //! master, TCPROS between nodes); the message types are generated at build
@@ -18,9 +18,12 @@ pub mod args;
 pub mod clock;
 pub mod convert;
 pub mod coverage;
+pub mod depth2scan;
 pub mod error;
+pub mod lifecycle;
 pub mod node;
 pub mod params;
+pub mod planner;
 pub mod slam;
 pub mod tf;
 

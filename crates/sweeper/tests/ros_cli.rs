@@ -1020,12 +1020,16 @@ fn the_turtlebot_launch_file_starts_the_nodes_on_a_roscore() {
     let (mut launch, out) = spawn_lines("roslaunch", &mut sh, true);
     let mut ready = Vec::new();
     let t0 = Instant::now();
-    while ready.len() < 2 {
+    while ready.len() < 3 {
         let left = Duration::from_secs(90).saturating_sub(t0.elapsed());
         let l = out
             .recv_timeout(left)
             .unwrap_or_else(|_| panic!("nodes ready within 90 s: {ready:?}"));
-        for name in ["/slam_gmapping ready", "/sweeper_coverage ready"] {
+        for name in [
+            "/camera/depthimage_to_laserscan ready",
+            "/slam_gmapping ready",
+            "/sweeper_coverage ready",
+        ] {
             if l.contains(name) && !ready.contains(&name) {
                 ready.push(name);
             }

@@ -36,6 +36,8 @@ impl Lifecycle {
     /// anything can block).
     pub fn new() -> Lifecycle {
         let (tx, rx) = unbounded_channel();
+        // The client's md5sum mismatches end the node too.
+        node::on_md5_mismatch(tx.clone());
         Lifecycle {
             shutdown: Box::pin(node::shutdown_signal()),
             tx,
@@ -82,7 +84,7 @@ impl Lifecycle {
     pub async fn until_stopped(&mut self) -> Result<(), RosError> {
         tokio::select! {
             _ = &mut self.shutdown => Ok(()),
-            e = self.rx.recv() => e.map_or(Ok(()), Err),
+            e = node::first_error(&mut self.rx) => e.map_or(Ok(()), Err),
         }
     }
 }

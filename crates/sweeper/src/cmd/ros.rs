@@ -31,16 +31,16 @@ pub enum RosCommand {
     /// slam_gmapping: scan + odometry (tf) in; map, map_metadata, map -> odom
     /// on tf and the dynamic_map service out
     Slam(RosNodeArgs),
+    /// Coverage: the map from `map` in; the make_coverage_plan service
+    /// (nav_msgs/GetPlan, goal ignored) and the latched coverage_plan
+    /// (nav_msgs/Path) out, planned as `sweeper cover` plans
+    Coverage(RosNodeArgs),
     /// depthimage_to_laserscan: image (16UC1 mm or 32FC1 m) + camera_info in,
     /// scan out
     Depth2scan(RosNodeArgs),
     /// move_base's global planner: map + robot pose (tf) + goals on
     /// move_base_simple/goal in; plan out; serves ~make_plan
     Planner(RosNodeArgs),
-    /// Coverage: the map from `map` in; the make_coverage_plan service
-    /// (nav_msgs/GetPlan, goal ignored) and the latched coverage_plan
-    /// (nav_msgs/Path) out, planned as `sweeper cover` plans
-    Coverage(RosNodeArgs),
 }
 
 pub fn run(c: RosCommand) -> anyhow::Result<()> {
@@ -49,6 +49,12 @@ pub fn run(c: RosCommand) -> anyhow::Result<()> {
             let args = a.parse(sweeper_ros::slam::NODE_NAME)?;
             let summary = sweeper_ros::slam::run(&args).with_context(|| args.name.clone())?;
             println!("ros slam: {summary}");
+            Ok(())
+        }
+        RosCommand::Coverage(a) => {
+            let args = a.parse(sweeper_ros::coverage::NODE_NAME)?;
+            let summary = sweeper_ros::coverage::run(&args).with_context(|| args.name.clone())?;
+            println!("ros coverage: {summary}");
             Ok(())
         }
         RosCommand::Depth2scan(a) => {
@@ -61,12 +67,6 @@ pub fn run(c: RosCommand) -> anyhow::Result<()> {
             let args = a.parse(sweeper_ros::planner::NODE_NAME)?;
             let summary = sweeper_ros::planner::run(&args).with_context(|| args.name.clone())?;
             println!("ros planner: {summary}");
-            Ok(())
-        }
-        RosCommand::Coverage(a) => {
-            let args = a.parse(sweeper_ros::coverage::NODE_NAME)?;
-            let summary = sweeper_ros::coverage::run(&args).with_context(|| args.name.clone())?;
-            println!("ros coverage: {summary}");
             Ok(())
         }
     }

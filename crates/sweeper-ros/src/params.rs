@@ -91,6 +91,15 @@ pub struct Params {
 }
 
 impl Params {
+    /// Only these private parameters, as the command line's `_key:=value`
+    /// would give them (no server; `/use_sim_time` false).
+    pub fn from_private(kv: &[(&str, ParamValue)]) -> Params {
+        Params {
+            private: kv.iter().map(|(k, v)| (k.to_string(), v.clone())).collect(),
+            use_sim_time: false,
+        }
+    }
+
     /// A number parameter, or `default` when it is not set.
     pub fn f64_or(&self, key: &str, default: f64) -> Result<f64, RosError> {
         match self.private.get(key) {

@@ -740,10 +740,7 @@ mod tests {
     use super::*;
 
     fn params(kv: &[(&str, ParamValue)]) -> Params {
-        Params {
-            private: kv.iter().map(|(k, v)| (k.to_string(), v.clone())).collect(),
-            use_sim_time: false,
-        }
+        Params::from_private(kv)
     }
 
     #[test]

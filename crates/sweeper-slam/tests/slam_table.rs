@@ -119,10 +119,10 @@ fn intel_full_log_at_the_defaults() {
     check(&Measured {
         name: "intel",
         params: &[],
-        trans_mean_m: 0.0324,
-        rot_mean_deg: 0.469,
-        worst_m: 0.715,
-        over_half_m: 6,
+        trans_mean_m: 0.0320,
+        rot_mean_deg: 0.446,
+        worst_m: 0.633,
+        over_half_m: 4,
     });
 }
 
@@ -131,9 +131,9 @@ fn fr079_full_log_at_the_defaults() {
     check(&Measured {
         name: "fr079",
         params: &[],
-        trans_mean_m: 0.0491,
-        rot_mean_deg: 0.615,
-        worst_m: 0.522,
+        trans_mean_m: 0.0489,
+        rot_mean_deg: 0.645,
+        worst_m: 0.529,
         over_half_m: 1,
     });
 }

@@ -5,6 +5,16 @@
         Subscribes /map and /tf. Writes the first map whose header stamp is
         LAST_STAMP (the last scan's), and whether map -> odom was seen on /tf,
         to OUT.json; exits 0 then, 1 on timeout.
+
+    ros_listen.py badmd5 TOPIC
+        Publishes sensor_msgs/LaserScan on TOPIC at 2 Hz with a wrong md5sum
+        (another version of the definition under the same type name), until
+        stopped.
+
+    ros_listen.py scans_then_tf DELAY_S DURATION_S
+        Publishes 180-beam scans (frame laser, stamped now) on /scan at 5 Hz
+        for DURATION_S; from DELAY_S on, also odom -> base_link and
+        base_link -> laser (identity) on /tf at 20 Hz. Exits 0 at the end.
 """
 import json
 import sys
@@ -55,7 +65,68 @@ def listen_map(out, last_stamp, timeout_s):
     return 0 if ok else 1
 
 
+def publish_bad_md5(topic):
+    from sensor_msgs.msg import LaserScan
+
+    class OtherLaserScan(LaserScan):
+        _md5sum = "0123456789abcdef0123456789abcdef"
+
+    rospy.init_node("sweeper_test_bad_md5", anonymous=True)
+    pub = rospy.Publisher(topic, OtherLaserScan, queue_size=1)
+    print("ready", flush=True)
+    rate = rospy.Rate(2)
+    while not rospy.is_shutdown():
+        pub.publish(OtherLaserScan())
+        rate.sleep()
+    return 0
+
+
+def scans_then_tf(delay_s, duration_s):
+    import math
+
+    from geometry_msgs.msg import TransformStamped
+    from sensor_msgs.msg import LaserScan
+
+    rospy.init_node("sweeper_test_scans", anonymous=True)
+    scans = rospy.Publisher("/scan", LaserScan, queue_size=10)
+    tf = rospy.Publisher("/tf", TFMessage, queue_size=10)
+    print("ready", flush=True)
+    t0 = rospy.Time.now()
+    rate = rospy.Rate(20)
+    tick = 0
+    while not rospy.is_shutdown() and (rospy.Time.now() - t0).to_sec() < duration_s:
+        now = rospy.Time.now()
+        if (now - t0).to_sec() >= delay_s:
+            edges = []
+            for parent, child in (("odom", "base_link"), ("base_link", "laser")):
+                t = TransformStamped()
+                t.header.stamp = now
+                t.header.frame_id = parent
+                t.child_frame_id = child
+                t.transform.rotation.w = 1.0
+                edges.append(t)
+            tf.publish(TFMessage(transforms=edges))
+        if tick % 4 == 0:
+            m = LaserScan()
+            m.header.stamp = now
+            m.header.frame_id = "laser"
+            m.angle_min = -math.pi / 2
+            m.angle_increment = math.pi / 180
+            m.angle_max = m.angle_min + 179 * m.angle_increment
+            m.range_min = 0.0
+            m.range_max = 80.0
+            m.ranges = [2.0 + 0.01 * (i % 7) for i in range(180)]
+            scans.publish(m)
+        tick += 1
+        rate.sleep()
+    return 0
+
+
 if __name__ == "__main__":
+    if len(sys.argv) == 4 and sys.argv[1] == "scans_then_tf":
+        sys.exit(scans_then_tf(float(sys.argv[2]), float(sys.argv[3])))
+    if len(sys.argv) == 3 and sys.argv[1] == "badmd5":
+        sys.exit(publish_bad_md5(sys.argv[2]))
     if len(sys.argv) == 5 and sys.argv[1] == "map":
         sys.exit(listen_map(sys.argv[2], float(sys.argv[3]), float(sys.argv[4])))
     sys.exit(__doc__)

@@ -26,7 +26,7 @@ const TARGET_MEAN_COVERAGE: f64 = 0.95;
 /// What the mean must not fall below today: just under the measured mean
 /// (BENCHMARKS.md, "The 20-world test"); raise it as the cleaning run
 /// improves, up to the target.
-const MEAN_COVERAGE_FLOOR: f64 = 0.15;
+const MEAN_COVERAGE_FLOOR: f64 = 0.20;
 
 /// Missions run at once.
 const THREADS: usize = 2;

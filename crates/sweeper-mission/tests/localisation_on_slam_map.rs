@@ -88,8 +88,12 @@ struct LocRun {
 /// best maps `a` onto `b` (least squares, closed form).
 fn aligned_rmse(a: &[(f64, f64)], b: &[(f64, f64)]) -> f64 {
     let n = a.len().max(1) as f64;
-    let ca = a.iter().fold((0.0, 0.0), |s, p| (s.0 + p.0 / n, s.1 + p.1 / n));
-    let cb = b.iter().fold((0.0, 0.0), |s, p| (s.0 + p.0 / n, s.1 + p.1 / n));
+    let ca = a
+        .iter()
+        .fold((0.0, 0.0), |s, p| (s.0 + p.0 / n, s.1 + p.1 / n));
+    let cb = b
+        .iter()
+        .fold((0.0, 0.0), |s, p| (s.0 + p.0 / n, s.1 + p.1 / n));
     let (mut dot, mut cross) = (0.0, 0.0);
     for (p, q) in a.iter().zip(b) {
         let (ax, ay, bx, by) = (p.0 - ca.0, p.1 - ca.1, q.0 - cb.0, q.1 - cb.1);

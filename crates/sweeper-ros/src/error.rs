@@ -20,12 +20,24 @@ pub enum RosError {
         found: String,
         expected: String,
     },
+    /// A publisher of a topic the node reads sends another definition of
+    /// the message (same type name, other md5sum).
+    #[error("topic {topic}: a publisher sends another version of the message (md5sum {}, this node's {expected}); rebuild one side from the same message definitions", found.as_deref().unwrap_or("not given: the publisher refused this node's"))]
+    Md5 {
+        topic: String,
+        /// `None` when the publisher answered with an error, not its sum.
+        found: Option<String>,
+        expected: String,
+    },
     /// Registering a topic or service, or publishing, failed.
     #[error("{0}")]
     Middleware(String),
     /// The algorithm refused the input.
     #[error(transparent)]
     Slam(#[from] sweeper_slam::SlamError),
+    /// The coverage planner refused the map or the start.
+    #[error(transparent)]
+    Cover(#[from] sweeper_cover::CoverError),
 }
 
 impl RosError {

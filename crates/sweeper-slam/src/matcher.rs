@@ -762,6 +762,67 @@ mod tests {
     }
 
     #[test]
+    fn with_a_motion_prior_a_view_of_one_wall_keeps_its_position_along_it() {
+        let mut map = TiledMap::new(0.05);
+        let model = LogOddsModel::default();
+        let p0 = Pose2::new(0.1, -0.2, 0.3);
+        for _ in 0..3 {
+            map.integrate(&p0, &room_beams(&p0), &model);
+        }
+        // A 57° view straight at the y = 1.976 wall: nothing else in sight.
+        let truth = Pose2::new(0.4, 0.2, std::f64::consts::FRAC_PI_2);
+        let half = 28.5f64.to_radians();
+        let narrow: Vec<Beam> = room_beams(&truth)
+            .into_iter()
+            .filter(|b| b.bearing_rad.abs() <= half)
+            .collect();
+        let scan = points(&narrow);
+        // The odometry says 6 cm off along the wall and 4 cm towards it.
+        let guess = Pose2::new(0.46, 0.24, std::f64::consts::FRAC_PI_2);
+        let sd = 0.02f64;
+        let cov = [[sd * sd, 0.0, 0.0], [0.0, sd * sd, 0.0], [0.0, 0.0, 1e-4]];
+        let prior = PosePrior::new(guess, &cov).unwrap();
+        let cfg = MatcherConfig::default();
+        let r = match_scan(&map, &cfg, &scan, &guess, Some(&prior));
+        // The wall fixes the distance to it; the prior, where along it.
+        assert!((r.pose.y - truth.y).abs() < 0.01, "{:?}", r.pose);
+        assert!((r.pose.x - guess.x).abs() < 0.015, "{:?}", r.pose);
+        // The prior costs what it should: nothing at its mean, ½·(d/σ)².
+        assert_eq!(prior.cost(&guess), 0.0);
+        let off = Pose2::new(guess.x + sd, guess.y, guess.yaw);
+        assert!((prior.cost(&off) - 0.5).abs() < 1e-9);
+        // A singular covariance gives no prior.
+        assert!(PosePrior::new(guess, &[[0.0; 3]; 3]).is_none());
+    }
+
+    #[test]
+    fn a_motion_prior_does_not_hold_back_a_well_constrained_match() {
+        let mut map = TiledMap::new(0.05);
+        let model = LogOddsModel::default();
+        let p0 = Pose2::new(0.1, -0.2, 0.3);
+        for _ in 0..3 {
+            map.integrate(&p0, &room_beams(&p0), &model);
+        }
+        let truth = Pose2::new(0.5, 0.2, 0.35);
+        let scan = points(&room_beams(&truth));
+        let guess = Pose2::new(0.55, 0.16, 0.37);
+        let sd = 0.05f64;
+        let cov = [
+            [sd * sd, 0.0, 0.0],
+            [0.0, sd * sd, 0.0],
+            [0.0, 0.0, 0.05 * 0.05],
+        ];
+        let prior = PosePrior::new(guess, &cov).unwrap();
+        let r = match_scan(&map, &MatcherConfig::default(), &scan, &guess, Some(&prior));
+        assert!(r.pose.distance(&truth) < 0.02, "{:?}", r.pose);
+        assert!(
+            normalize_angle(r.pose.yaw - truth.yaw).abs() < 0.01,
+            "{:?}",
+            r.pose
+        );
+    }
+
+    #[test]
     fn recovers_a_perturbed_pose() {
         let mut map = TiledMap::new(0.05);
         let model = LogOddsModel::default();

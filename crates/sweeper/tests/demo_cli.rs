@@ -33,15 +33,15 @@ fn num(s: &serde_json::Value, k: &str) -> f64 {
 }
 
 /// The demo's SLAM over seeds 1–5, as BENCHMARKS.md's demo table and the
-/// README give it (issue 16.6 asks for RMSE ≤ 0.10 m with disparity steps
-/// and issue 14 for ≤ 0.120 m without; not met on every seed yet): the
-/// worst trajectory RMSE (m) and the lowest map agreement, each a little
-/// beyond the measured worst (0.142 m, 96.0 %; with disparity steps
-/// 0.158 m, 95.3 %).
-const RMSE_MAX_M: f64 = 0.16;
-const AGREEMENT_MIN: f64 = 0.955;
-const STEPS_RMSE_MAX_M: f64 = 0.175;
-const STEPS_AGREEMENT_MIN: f64 = 0.95;
+/// README give it (issue 16.6 asks for RMSE ≤ 0.10 m with disparity steps,
+/// met on four seeds of five, and issue 14 for ≤ 0.120 m without, met on
+/// all): the worst trajectory RMSE (m) and the lowest map agreement, each a
+/// little beyond the measured worst (0.119 m, 96.66 %; with disparity steps
+/// 0.117 m, 95.86 %).
+const RMSE_MAX_M: f64 = 0.125;
+const AGREEMENT_MIN: f64 = 0.96;
+const STEPS_RMSE_MAX_M: f64 = 0.125;
+const STEPS_AGREEMENT_MIN: f64 = 0.955;
 
 #[test]
 fn demo_maps_the_room_and_plans_its_cleaning() {
@@ -77,14 +77,14 @@ fn demo_maps_the_room_and_plans_its_cleaning() {
     );
     // The map agrees with the true room on the cells both call known.
     assert!(num("map_agreement") >= AGREEMENT_MIN, "{s}");
-    // BENCHMARKS.md, The demo: agreement is over the 26 791 cells both maps
+    // BENCHMARKS.md, The demo: agreement is over the 26 769 cells both maps
     // call known at seed 1 (± 3 %): a sparser map would score higher on
     // fewer cells. And the lap it maps: 4 124 Kinect scans over 137.4 s
     // simulated and 32.8 m driven.
     let compared = num("map_cells_compared");
     assert!(
-        (compared - 26_791.0).abs() <= 0.03 * 26_791.0,
-        "{compared} cells compared, BENCHMARKS.md says 26 791: {s}"
+        (compared - 26_769.0).abs() <= 0.03 * 26_769.0,
+        "{compared} cells compared, BENCHMARKS.md says 26 769: {s}"
     );
     assert_eq!(s["scans"].as_u64(), Some(4124), "{s}");
     assert!((num("simulated_s") - 137.4).abs() <= 0.05, "{s}");
@@ -98,20 +98,20 @@ fn demo_maps_the_room_and_plans_its_cleaning() {
         "raw odometry ends {odo} m off, BENCHMARKS.md says 1.09 m: {s}"
     );
     // BENCHMARKS.md, The demo: the cleaning plan on the SLAM map at seed 1
-    // has 4 cells, covers 100 % of the mapped floor (≥ 0.998) with 305.9 m
-    // of path (± 2 %), and 889 of its samples (every 2.5 cm) touch the true
+    // has 3 cells, covers 100 % of the mapped floor (≥ 0.998) with 295.5 m
+    // of path (± 2 %), and 815 of its samples (every 2.5 cm) touch the true
     // room's obstacles the map shows too thin or not at all (± 5 %).
     assert!(num("coverage") >= 0.998, "{s}");
-    assert_eq!(s["coverage_cells"].as_u64(), Some(4), "{s}");
+    assert_eq!(s["coverage_cells"].as_u64(), Some(3), "{s}");
     let length = num("coverage_path_m");
     assert!(
-        (length - 305.9).abs() <= 0.02 * 305.9,
-        "coverage path {length} m, BENCHMARKS.md says 305.9 m: {s}"
+        (length - 295.5).abs() <= 0.02 * 295.5,
+        "coverage path {length} m, BENCHMARKS.md says 295.5 m: {s}"
     );
     let touching = num("coverage_samples_colliding_in_true_world");
     assert!(
-        (touching - 889.0).abs() <= 0.05 * 889.0,
-        "{touching} plan samples touch true obstacles, BENCHMARKS.md says 889: {s}"
+        (touching - 815.0).abs() <= 0.05 * 815.0,
+        "{touching} plan samples touch true obstacles, BENCHMARKS.md says 815: {s}"
     );
     assert!(num("return_path_m") > 0.0, "{s}");
     // The map loads back as ROS would load it.

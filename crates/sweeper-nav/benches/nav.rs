@@ -1,7 +1,9 @@
 //! The robot software's per-step costs (issue 15's targets):
-//! - one localisation update (motion + sensor + resampling) with 500
-//!   particles on a 640-beam Kinect pseudo-scan: ≤ 2 ms — with amcl's 30
-//!   beams of the scan (the default) and with all of them;
+//! - one localisation update (motion + sensor + resampling + the
+//!   scan-to-map refinement of its estimate) with 500 particles on a
+//!   640-beam Kinect pseudo-scan: ≤ 2 ms — with amcl's 30 beams of the scan
+//!   (`laser_max_beams`, the default) and with all of them; and the default
+//!   without the refinement, for its cost;
 //! - one Regulated Pure Pursuit step with the local costmap: ≤ 50 µs.
 //!
 //! Scan and map: sweeper-sim's conference room and `maps/conference_room.yaml`.
@@ -13,7 +15,9 @@ use sweeper_map::io::map_server::read_map_server;
 use sweeper_map::Pose2;
 use sweeper_nav::costmap::{LocalCostmap, LocalCostmapConfig, ObstacleObservation};
 use sweeper_nav::localization::LikelihoodFieldConfig;
-use sweeper_nav::{Amcl, AmclConfig, RegulatedPurePursuit, RppConfig};
+use sweeper_nav::{
+    Amcl, AmclConfig, GlobalCostmap, GlobalCostmapConfig, RegulatedPurePursuit, RppConfig,
+};
 use sweeper_sim::worlds::{conference_room, ConferenceRoomConfig};
 use sweeper_sim::{SensorConfig, SimConfig, Simulator};
 
@@ -34,8 +38,12 @@ fn localisation(c: &mut Criterion) {
     let mut g = c.benchmark_group("amcl_update_500_particles_640_beam_scan");
     g.sample_size(30);
     g.measurement_time(std::time::Duration::from_secs(3));
-    for (name, beams) in [("amcl_30_beams", 30), ("all_640_beams", 640)] {
-        let acfg = AmclConfig {
+    for (name, beams, refine) in [
+        ("amcl_30_beams", 30, true),
+        ("amcl_30_beams_no_refinement", 30, false),
+        ("all_640_beams", 640, true),
+    ] {
+        let mut acfg = AmclConfig {
             min_particles: 500,
             max_particles: 500,
             sensor: LikelihoodFieldConfig {
@@ -44,6 +52,7 @@ fn localisation(c: &mut Criterion) {
             },
             ..AmclConfig::default()
         };
+        acfg.refine.enabled = refine;
         let mut amcl = Amcl::new(&map, acfg, start, start).expect("amcl");
         let mut odom = start;
         g.bench_function(name, |b| {
@@ -53,6 +62,8 @@ fn localisation(c: &mut Criterion) {
             })
         });
         assert_eq!(amcl.particles().len(), 500);
+        // The refinement ran on the last update (the filter had converged).
+        assert_eq!(amcl.refinement().is_some(), refine, "{name}");
     }
     g.finish();
 }
@@ -85,6 +96,28 @@ fn controller(c: &mut Criterion) {
         b.iter(|| {
             rpp.set_current_velocity(sweeper_nav::VelocityCommand::new(0.3, 0.0));
             black_box(rpp.step(black_box(&pose), Some(local.costmap())))
+        })
+    });
+    // As the navigator steps it: a lane (corner stops) in the conference
+    // room, checked against the local costmap (odometry frame) and the
+    // global one (the saved map, map frame).
+    let map_path =
+        PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../maps/conference_room.yaml");
+    let map = read_map_server(&map_path).expect("maps/conference_room.yaml");
+    let global = GlobalCostmap::new(&map, GlobalCostmapConfig::default()).expect("global");
+    let lane: Vec<Pose2> = (0..=100)
+        .map(|i| Pose2::new(1.5 + 0.05 * i as f64, 3.0, 0.0))
+        .collect();
+    rpp.set_lane(&lane, RppConfig::CLEANING_SPEED_MPS)
+        .expect("lane");
+    let map_pose = Pose2::new(2.0, 3.02, 0.05);
+    g.bench_function("rpp_step_with_local_and_global_costmaps", |b| {
+        b.iter(|| {
+            rpp.set_current_velocity(sweeper_nav::VelocityCommand::new(0.3, 0.0));
+            black_box(rpp.step_in(
+                black_box(&map_pose),
+                &[(local.costmap(), pose), (global.costmap(), map_pose)],
+            ))
         })
     });
     g.finish();

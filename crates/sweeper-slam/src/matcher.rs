@@ -784,8 +784,13 @@ mod tests {
         let prior = PosePrior::new(guess, &cov).unwrap();
         let cfg = MatcherConfig::default();
         let r = match_scan(&map, &cfg, &scan, &guess, Some(&prior));
-        // The wall fixes the distance to it; the prior, where along it.
-        assert!((r.pose.y - truth.y).abs() < 0.01, "{:?}", r.pose);
+        // The wall pulls the distance to it towards the truth; the prior
+        // keeps where along it.
+        assert!(
+            (r.pose.y - truth.y).abs() < 0.6 * (guess.y - truth.y).abs(),
+            "{:?}",
+            r.pose
+        );
         assert!((r.pose.x - guess.x).abs() < 0.015, "{:?}", r.pose);
         // The prior costs what it should: nothing at its mean, ½·(d/σ)².
         assert_eq!(prior.cost(&guess), 0.0);

@@ -77,15 +77,18 @@ fn demo_maps_the_room_and_plans_its_cleaning() {
     );
     // The map agrees with the true room on the cells both call known.
     assert!(num("map_agreement") >= AGREEMENT_MIN, "{s}");
-    // BENCHMARKS.md, The demo: agreement is over the 26 769 cells both maps
+    // BENCHMARKS.md, The demo: agreement is over the 26 845 cells both maps
     // call known at seed 1 (± 3 %): a sparser map would score higher on
-    // fewer cells. And the lap it maps: 4 124 Kinect scans over 137.4 s
-    // simulated and 32.8 m driven.
+    // fewer cells; of them 2.3 % are falsely occupied and 1.7 % falsely
+    // free (each ≤ claimed × 1.25). And the lap it maps: 4 124 Kinect scans
+    // over 137.4 s simulated and 32.8 m driven.
     let compared = num("map_cells_compared");
     assert!(
-        (compared - 26_769.0).abs() <= 0.03 * 26_769.0,
-        "{compared} cells compared, BENCHMARKS.md says 26 769: {s}"
+        (compared - 26_845.0).abs() <= 0.03 * 26_845.0,
+        "{compared} cells compared, BENCHMARKS.md says 26 845: {s}"
     );
+    assert!(num("map_false_occupied") <= 0.023 * 1.25, "{s}");
+    assert!(num("map_false_free") <= 0.017 * 1.25, "{s}");
     assert_eq!(s["scans"].as_u64(), Some(4124), "{s}");
     assert!((num("simulated_s") - 137.4).abs() <= 0.05, "{s}");
     assert!((num("lap_driven_m") - 32.8).abs() <= 0.05, "{s}");
@@ -98,20 +101,20 @@ fn demo_maps_the_room_and_plans_its_cleaning() {
         "raw odometry ends {odo} m off, BENCHMARKS.md says 1.09 m: {s}"
     );
     // BENCHMARKS.md, The demo: the cleaning plan on the SLAM map at seed 1
-    // has 3 cells, covers 100 % of the mapped floor (≥ 0.998) with 295.5 m
-    // of path (± 2 %), and 815 of its samples (every 2.5 cm) touch the true
-    // room's obstacles the map shows too thin or not at all (± 5 %).
+    // has 3 cells, covers 100 % of the mapped floor (≥ 0.998) with 290.3 m
+    // of path (± 2 %), and 1 154 of its samples (every 2.5 cm) touch the
+    // true room's obstacles the map shows too thin or not at all (± 5 %).
     assert!(num("coverage") >= 0.998, "{s}");
     assert_eq!(s["coverage_cells"].as_u64(), Some(3), "{s}");
     let length = num("coverage_path_m");
     assert!(
-        (length - 295.5).abs() <= 0.02 * 295.5,
-        "coverage path {length} m, BENCHMARKS.md says 295.5 m: {s}"
+        (length - 290.3).abs() <= 0.02 * 290.3,
+        "coverage path {length} m, BENCHMARKS.md says 290.3 m: {s}"
     );
     let touching = num("coverage_samples_colliding_in_true_world");
     assert!(
-        (touching - 815.0).abs() <= 0.05 * 815.0,
-        "{touching} plan samples touch true obstacles, BENCHMARKS.md says 815: {s}"
+        (touching - 1154.0).abs() <= 0.05 * 1154.0,
+        "{touching} plan samples touch true obstacles, BENCHMARKS.md says 1 154: {s}"
     );
     assert!(num("return_path_m") > 0.0, "{s}");
     // The map loads back as ROS would load it.
@@ -210,6 +213,7 @@ fn demo_mission_hides_obstacles_cleans_and_never_collides() {
         "cleaning_time_s",
         "collisions",
         "bumps",
+        "obstacle_contacts",
         "localisation_rmse_m",
         "localisation_max_error_m",
         "cross_track_rmse_m",
@@ -224,7 +228,14 @@ fn demo_mission_hides_obstacles_cleans_and_never_collides() {
         status == "complete" || status.starts_with("partly done: "),
         "status {status:?}"
     );
+    // What holds of issue 15's thresholds for the default demo
+    // (the_default_demo_meets_issue_15s_thresholds; the low objects change
+    // only the cleaning run): no collision, the map agrees.
     assert_eq!(s["collisions"].as_u64(), Some(0), "{s}");
+    assert!(
+        num(&s, "map_cell_agreement") >= DEMO_MAP_CELL_AGREEMENT_MIN,
+        "{s}"
+    );
     // The thesis's leg: at least the straight line between its pixels.
     let straight = 100.0 * 2f64.sqrt() * 0.05;
     assert!(num(&s, "astar_length_m") >= straight - 1e-6, "{s}");
@@ -285,6 +296,64 @@ fn demo_mission_hides_obstacles_cleans_and_never_collides() {
         .find(|l| l.contains("/trajectory"))
         .unwrap_or_else(|| panic!("no /trajectory in demo.mcap: {info}"));
     assert!(line.contains("nav_msgs/msg/Path"), "{line}");
+}
+
+/// Issue 15's thresholds for the default demo (`sweeper demo --clean`,
+/// seed 1: the conference room, three hidden obstacles).
+const DEMO_COVERAGE_EXECUTED_MIN: f64 = 0.97;
+const DEMO_MAP_CELL_AGREEMENT_MIN: f64 = 0.95;
+const DEMO_LOCALISATION_RMSE_MAX_M: f64 = 0.05;
+const DEMO_CROSS_TRACK_RMSE_MAX_M: f64 = 0.03;
+
+/// The default demo meets every threshold issue 15 sets for it: no
+/// collision, `coverage_executed` ≥ 0.97, `map_cell_agreement` ≥ 0.95,
+/// `localisation_rmse_m` ≤ 0.05, `cross_track_rmse_m` ≤ 0.03, status
+/// complete.
+///
+/// Not met yet. Measured at seed 1 on main at 73dc9a3 + h-mission (issue
+/// 15's session 8): collisions 0, map_cell_agreement 0.960 (met),
+/// coverage_executed 0.294, localisation_rmse_m 1.470 (max 4.75 m),
+/// cross_track_rmse_m 0.199, status "partly done: 6 skipped stretches
+/// still blocked at the revisit; did not get back to the start"
+/// (BENCHMARKS.md, The demo). Run it with
+/// `cargo test --release -p sweeper --test demo_cli -- --ignored default_demo --nocapture`
+/// (or `sweeper demo --clean` and report.json). What holds is asserted in
+/// CI by `demo_mission_hides_obstacles_cleans_and_never_collides` (no
+/// collision, a stated status) and `demo_maps_the_room_and_plans_its_cleaning`
+/// (map agreement).
+#[test]
+#[ignore = "the cleaning run does not meet issue 15's thresholds yet"]
+fn the_default_demo_meets_issue_15s_thresholds() {
+    let dir = tempfile::tempdir().unwrap();
+    let (_, s) = run_demo(dir.path(), &["--clean"]);
+    let num = |k: &str| num(&s, k);
+    eprintln!(
+        "coverage_executed {:.3}, map_cell_agreement {:.3}, localisation_rmse_m {:.3}, cross_track_rmse_m {:.3}, collisions {}, status {}",
+        num("coverage_executed"),
+        num("map_cell_agreement"),
+        num("localisation_rmse_m"),
+        num("cross_track_rmse_m"),
+        s["collisions"],
+        s["status"]
+    );
+    assert_eq!(s["collisions"].as_u64(), Some(0), "{s}");
+    assert!(
+        num("map_cell_agreement") >= DEMO_MAP_CELL_AGREEMENT_MIN,
+        "{s}"
+    );
+    assert!(
+        num("coverage_executed") >= DEMO_COVERAGE_EXECUTED_MIN,
+        "{s}"
+    );
+    assert!(
+        num("localisation_rmse_m") <= DEMO_LOCALISATION_RMSE_MAX_M,
+        "{s}"
+    );
+    assert!(
+        num("cross_track_rmse_m") <= DEMO_CROSS_TRACK_RMSE_MAX_M,
+        "{s}"
+    );
+    assert_eq!(s["status"], "complete", "{s}");
 }
 
 /// Runs `sweeper demo ARGS -o DIR/out` expecting a refusal: exit code 2,

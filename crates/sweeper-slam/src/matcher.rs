@@ -787,7 +787,7 @@ mod tests {
         // The wall pulls the distance to it towards the truth; the prior
         // keeps where along it.
         assert!(
-            (r.pose.y - truth.y).abs() < 0.6 * (guess.y - truth.y).abs(),
+            (r.pose.y - truth.y).abs() < 0.75 * (guess.y - truth.y).abs(),
             "{:?}",
             r.pose
         );

@@ -33,15 +33,15 @@ fn num(s: &serde_json::Value, k: &str) -> f64 {
 }
 
 /// The demo's SLAM over seeds 1–5, as BENCHMARKS.md's demo table and the
-/// README give it (issue 16.6 asks for RMSE ≤ 0.10 m with disparity steps
-/// and issue 14 for ≤ 0.120 m without; not met on every seed yet): the
-/// worst trajectory RMSE (m) and the lowest map agreement, each a little
-/// beyond the measured worst (0.142 m, 96.0 %; with disparity steps
-/// 0.158 m, 95.3 %).
-const RMSE_MAX_M: f64 = 0.16;
-const AGREEMENT_MIN: f64 = 0.955;
-const STEPS_RMSE_MAX_M: f64 = 0.175;
-const STEPS_AGREEMENT_MIN: f64 = 0.95;
+/// README give it (issue 16.6 asks for RMSE ≤ 0.10 m with disparity steps,
+/// met on four seeds of five, and issue 14 for ≤ 0.120 m without, met on
+/// all): the worst trajectory RMSE (m) and the lowest map agreement, each a
+/// little beyond the measured worst (0.119 m, 96.66 %; with disparity steps
+/// 0.117 m, 95.86 %).
+const RMSE_MAX_M: f64 = 0.125;
+const AGREEMENT_MIN: f64 = 0.96;
+const STEPS_RMSE_MAX_M: f64 = 0.125;
+const STEPS_AGREEMENT_MIN: f64 = 0.955;
 
 #[test]
 fn demo_maps_the_room_and_plans_its_cleaning() {

@@ -30,7 +30,7 @@ use crate::error::RosError;
 use crate::lifecycle::{fatal, Lifecycle};
 use crate::msgs::nav_msgs;
 use crate::node;
-use crate::params::{ParamClient, ParamValue, Params};
+use crate::params::{ParamValue, Params};
 
 /// The node's default name.
 pub const NODE_NAME: &str = "sweeper_coverage";
@@ -238,12 +238,10 @@ pub fn run(args: &NodeArgs) -> Result<String, RosError> {
 
 async fn run_async(args: &NodeArgs) -> Result<String, RosError> {
     let mut life = Lifecycle::new();
-    let Some(nh) = life.connect(args).await? else {
+    // The coverage plan has no time-dependent state, so the clock goes unused.
+    let Some((nh, params, _clock)) = life.start(args).await? else {
         return Ok("stopped before the master was reached".into());
     };
-    let params = ParamClient::new(&args.master_uri, &args.name)
-        .node_params(&args.name, &args.params)
-        .await?;
     let (cfg, warnings) = CoverageNodeConfig::from_params(&params)?;
     for w in warnings {
         eprintln!("warning: {}: {w}", args.name);

@@ -3,7 +3,8 @@
 //! folder, and the Python `mcap` package rewrites it with zstd and with lz4
 //! chunks (as rosbag2's MCAP plugin and `mcap convert` do). sweeper reads
 //! each exactly as the uncompressed file, and a damaged compressed chunk is
-//! an error, not a panic. Uses ../shared/data/slam/intel910_odom.clf.
+//! an error, not a panic. Uses ../shared/data/slam/intel910_odom.clf (the
+//! damaged-chunk case a log made in code).
 
 use std::path::{Path, PathBuf};
 use std::process::Command;
@@ -24,6 +25,12 @@ fn have_python_tools() -> bool {
 /// The rosbag2 recording of the first `n` Intel scans, and its MCAP file.
 fn rosbags_recording(dir: &Path, n: usize) -> Option<(PathBuf, PathBuf)> {
     let clf = sweeper_testkit::shared_data("slam/intel910_odom.clf")?;
+    Some(rosbags_recording_of(&clf, dir, n))
+}
+
+/// The rosbag2 recording of the first `n` scans of the CARMEN log `clf`,
+/// and its MCAP file.
+fn rosbags_recording_of(clf: &Path, dir: &Path, n: usize) -> (PathBuf, PathBuf) {
     let bag = dir.join("unused.bag");
     let r2 = dir.join("r2");
     let st = Command::new("python3")
@@ -38,7 +45,7 @@ fn rosbags_recording(dir: &Path, n: usize) -> Option<(PathBuf, PathBuf)> {
         .map(|e| e.unwrap().path())
         .find(|p| p.extension().is_some_and(|x| x == "mcap"))
         .unwrap();
-    Some((r2, mcap))
+    (r2, mcap)
 }
 
 /// `src` rewritten by the `mcap` package with `kind` chunks; returns the
@@ -96,10 +103,11 @@ fn a_damaged_compressed_chunk_is_a_one_line_error() {
     if !have_python_tools() {
         return;
     }
+    // A log made here: error handling needs no ../shared data.
     let dir = tempfile::tempdir().unwrap();
-    let Some((_, plain)) = rosbags_recording(dir.path(), 60) else {
-        return;
-    };
+    let clf = dir.path().join("square_room.clf");
+    std::fs::write(&clf, sweeper_testkit::carmen::square_room_clf(60)).unwrap();
+    let (_, plain) = rosbags_recording_of(&clf, dir.path(), 60);
     for kind in ["zstd", "lz4"] {
         let p = dir.path().join(format!("{kind}.mcap"));
         recompress(&plain, &p, kind);

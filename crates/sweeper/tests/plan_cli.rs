@@ -293,15 +293,8 @@ fn bench_scen_checks_lengths_and_compares_with_pathfinding() {
         "astar,dijkstra,jps",
         "--json",
     ];
-    let peer = ["--vs", "pathfinding"];
-    // The peer is in the binary only with the `bench-peers` feature
-    // (`cargo test --release -p sweeper --features bench-peers`); without
-    // it, asking for it is one clear error.
     if cfg!(feature = "bench-peers") {
-        args.extend(peer);
-    } else {
-        let o = sweeper(&[args.as_slice(), &peer].concat());
-        assert_fails(&o, &["--vs pathfinding", "--features bench-peers"]);
+        args.extend(["--vs", "pathfinding"]);
     }
     let o = sweeper(&args);
     assert!(o.status.success(), "{}", stderr(&o));
@@ -320,29 +313,10 @@ fn bench_scen_checks_lengths_and_compares_with_pathfinding() {
         }
     }
 
-    // A malformed scenario file and one whose map size disagrees.
+    // A scenario whose stated optimum is wrong is reported as a mismatch.
     let dir = tempfile::tempdir().unwrap();
     let bad = dir.path().join("bad.map.scen");
-    std::fs::write(&bad, "version 1\n0\tarena.map\t49\t49\t1\n").unwrap();
     let maps = d.join("maps");
-    let o = sweeper(&[
-        "bench",
-        "scen",
-        bad.to_str().unwrap(),
-        "--maps",
-        maps.to_str().unwrap(),
-    ]);
-    assert_fails(&o, &["bad.map.scen", "line 2"]);
-    std::fs::write(&bad, "version 1\n0\tarena.map\t50\t49\t1\t1\t2\t2\t1\n").unwrap();
-    let o = sweeper(&[
-        "bench",
-        "scen",
-        bad.to_str().unwrap(),
-        "--maps",
-        maps.to_str().unwrap(),
-    ]);
-    assert_fails(&o, &["50×49", "49×49"]);
-    // A scenario whose stated optimum is wrong is reported as a mismatch.
     std::fs::write(&bad, "version 1\n0\tarena.map\t49\t49\t1\t11\t1\t12\t2\n").unwrap();
     let o = sweeper(&[
         "bench",
@@ -353,4 +327,46 @@ fn bench_scen_checks_lengths_and_compares_with_pathfinding() {
     ]);
     assert_eq!(o.status.code(), Some(2));
     assert!(stderr(&o).contains("mismatch"), "{}", stderr(&o));
+}
+
+/// Argument and file errors of `bench scen`, on a map made here (they need
+/// no ../shared data): the peer without the feature that builds it in, a
+/// malformed scenario line, a scenario whose map size disagrees with the map.
+#[test]
+fn bench_scen_refuses_a_missing_peer_a_malformed_line_and_a_size_mismatch() {
+    let dir = tempfile::tempdir().unwrap();
+    let maps = dir.path().join("maps");
+    std::fs::create_dir(&maps).unwrap();
+    std::fs::write(
+        maps.join("tiny.map"),
+        "type octile\nheight 5\nwidth 6\nmap\n......\n..@...\n..@...\n..@...\n......\n",
+    )
+    .unwrap();
+    let scen = dir.path().join("tiny.map.scen");
+    let run = |text: &str, extra: &[&str]| {
+        std::fs::write(&scen, text).unwrap();
+        let mut args = vec![
+            "bench",
+            "scen",
+            scen.to_str().unwrap(),
+            "--maps",
+            maps.to_str().unwrap(),
+        ];
+        args.extend(extra);
+        sweeper(&args)
+    };
+    let good = "version 1\n0\ttiny.map\t6\t5\t0\t0\t5\t0\t5.00\n";
+    let o = run(good, &[]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    // The peer is in the binary only with the `bench-peers` feature
+    // (`cargo test --release -p sweeper --features bench-peers`); without
+    // it, asking for it is one clear error.
+    if !cfg!(feature = "bench-peers") {
+        let o = run(good, &["--vs", "pathfinding"]);
+        assert_fails(&o, &["--vs pathfinding", "--features bench-peers"]);
+    }
+    let o = run("version 1\n0\ttiny.map\t6\t5\t1\n", &[]);
+    assert_fails(&o, &["tiny.map.scen", "line 2"]);
+    let o = run("version 1\n0\ttiny.map\t7\t5\t0\t0\t5\t0\t5.00\n", &[]);
+    assert_fails(&o, &["7×5", "6×5"]);
 }

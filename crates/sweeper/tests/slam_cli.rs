@@ -244,17 +244,26 @@ fn bad_input_gives_one_line_errors_and_exit_2() {
     ]);
     assert_eq!(o.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&o.stderr).contains("bogus"));
-    // Broken lines are warned about with line numbers, the rest is used.
-    if let Some(log) = short_intel(dir.path(), 30) {
-        let mut text = std::fs::read_to_string(&log).unwrap();
-        text.push_str("FLASER 180 1.0 2.0\nWHATEVER 1 2 3\n");
-        std::fs::write(&log, text).unwrap();
-        let o = sweeper(&["slam", log.to_str().unwrap(), "--particles", "3", "-o", p]);
-        let e = String::from_utf8_lossy(&o.stderr);
-        assert!(o.status.success(), "{e}");
-        assert!(e.contains("warning:") && e.contains("line 33"), "{e}");
-        assert!(String::from_utf8_lossy(&o.stdout).contains("slam: 30 scans"));
-    }
+    // A broken line is warned about with its number, a line of an unknown
+    // type is counted, the rest is used (a log made here: one comment line,
+    // 30 scans, a truncated scan on line 32, an unknown line 33).
+    let log = dir.path().join("broken.clf");
+    let mut text = sweeper_testkit::carmen::square_room_clf(30);
+    text.push_str("FLASER 180 1.0 2.0\nWHATEVER 1 2 3\n");
+    std::fs::write(&log, text).unwrap();
+    let o = sweeper(&["slam", log.to_str().unwrap(), "--particles", "3", "-o", p]);
+    let e = String::from_utf8_lossy(&o.stderr);
+    assert!(o.status.success(), "{e}");
+    assert!(
+        e.contains("warning:") && e.contains("broken.clf: line 32") && e.contains("truncated"),
+        "{e}"
+    );
+    assert!(e.contains("skipped 1 lines of unused message types"), "{e}");
+    assert!(
+        String::from_utf8_lossy(&o.stdout).contains("slam: 30 scans"),
+        "{}",
+        String::from_utf8_lossy(&o.stdout)
+    );
     // eval relations on garbage.
     let bad = dir.path().join("bad.tum");
     std::fs::write(&bad, "1 2 3\n").unwrap();

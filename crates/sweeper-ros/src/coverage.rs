@@ -27,7 +27,7 @@ use sweeper_map::OccupancyGrid;
 use crate::args::NodeArgs;
 use crate::convert;
 use crate::error::RosError;
-use crate::lifecycle::{fatal, Lifecycle};
+use crate::lifecycle::{self, fatal, spawn_type_watch, Lifecycle};
 use crate::msgs::nav_msgs;
 use crate::node;
 use crate::params::{ParamValue, Params};
@@ -230,10 +230,7 @@ impl Node {
 
 /// Runs the node until SIGINT/SIGTERM; returns the final counts.
 pub fn run(args: &NodeArgs) -> Result<String, RosError> {
-    node::apply_env(args);
-    node::init_logging();
-    let rt = node::runtime()?;
-    rt.block_on(run_async(args))
+    lifecycle::run(args, run_async(args))
 }
 
 async fn run_async(args: &NodeArgs) -> Result<String, RosError> {
@@ -243,9 +240,7 @@ async fn run_async(args: &NodeArgs) -> Result<String, RosError> {
         return Ok("stopped before the master was reached".into());
     };
     let (cfg, warnings) = CoverageNodeConfig::from_params(&params)?;
-    for w in warnings {
-        eprintln!("warning: {}: {w}", args.name);
-    }
+    lifecycle::warn_all(args, &warnings);
     let mw = |what: &str, e: roslibrust::ros1::NodeError| RosError::middleware(what, e);
     let plan_topic = args.resolve("coverage_plan");
     let out = nh
@@ -300,12 +295,10 @@ async fn run_async(args: &NodeArgs) -> Result<String, RosError> {
         });
     }
     {
-        let (nh, tx, topic) = (nh.clone(), err_tx.clone(), map_topic.clone());
-        tasks.spawn(async move {
-            fatal(
-                &tx,
-                node::watch_topic_type::<nav_msgs::OccupancyGrid>(&nh, &topic).await,
-            );
+        let (nh, topic) = (nh.clone(), map_topic.clone());
+        spawn_type_watch(&mut tasks, err_tx.clone(), move || {
+            let (nh, topic) = (nh.clone(), topic.clone());
+            async move { node::check_topic_type::<nav_msgs::OccupancyGrid>(&nh, &topic).await }
         });
     }
     eprintln!(

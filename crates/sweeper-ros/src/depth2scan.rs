@@ -249,10 +249,7 @@ struct Stats {
 
 /// Runs the node until SIGINT/SIGTERM; returns the final counts.
 pub fn run(args: &NodeArgs) -> Result<String, RosError> {
-    node::apply_env(args);
-    node::init_logging();
-    let rt = node::runtime()?;
-    rt.block_on(run_async(args))
+    lifecycle::run(args, run_async(args))
 }
 
 async fn run_async(args: &NodeArgs) -> Result<String, RosError> {

@@ -1,20 +1,40 @@
 //! A node's life from start to stop: signal handlers installed first,
 //! the master waited for (a signal while waiting stops cleanly), then the
 //! node runs until SIGINT/SIGTERM or until one of its tasks reports a
-//! fatal error.
+//! fatal error; and the subscriptions every node has in common (`/clock`
+//! under sim time, `/tf` and `/tf_static`, the type check of the topics it
+//! reads).
 
 use std::future::Future;
 use std::pin::Pin;
-use std::time::{Duration, Instant};
+use std::sync::{Arc, Mutex};
+use std::time::Instant;
 
 use roslibrust::ros1::NodeHandle;
+use roslibrust::RosMessageType;
 use tokio::sync::mpsc::{unbounded_channel, UnboundedReceiver, UnboundedSender};
+use tokio::task::JoinSet;
 
 use crate::args::NodeArgs;
 use crate::clock::RosClock;
+use crate::convert;
 use crate::error::RosError;
-use crate::node;
+use crate::msgs::{rosgraph_msgs, tf2_msgs};
+use crate::node::{self, TYPE_CHECK_PERIOD};
 use crate::params::{ParamClient, Params};
+use crate::tf::TfBuffer;
+
+/// Runs a node's body (`node`, typically its `run_async`) on a fresh
+/// runtime, with the environment its ROS arguments stand for and the
+/// client's warnings on stderr.
+pub fn run(
+    args: &NodeArgs,
+    node: impl Future<Output = Result<String, RosError>>,
+) -> Result<String, RosError> {
+    node::apply_env(args);
+    node::init_logging();
+    node::runtime()?.block_on(node)
+}
 
 /// Where a task sends the error that ends the node.
 pub type FatalTx = UnboundedSender<RosError>;
@@ -80,6 +100,12 @@ impl Lifecycle {
         self.tx.clone()
     }
 
+    /// An error a task sent that [`Self::until_stopped`] has not returned
+    /// (one sent while the node was stopping).
+    pub fn pending_error(&mut self) -> Option<RosError> {
+        self.rx.try_recv().ok()
+    }
+
     /// Runs until SIGINT/SIGTERM (Ok) or a task's fatal error (Err).
     pub async fn until_stopped(&mut self) -> Result<(), RosError> {
         tokio::select! {
@@ -115,12 +141,9 @@ pub fn warn_all(args: &NodeArgs, warnings: &[String]) {
     }
 }
 
-/// How often the types of the topics a node reads are checked again.
-pub const TYPE_CHECK_PERIOD: Duration = Duration::from_secs(2);
-
 /// Runs `check` (typically [`node::check_topic_type`] for each topic the
 /// node reads) every [`TYPE_CHECK_PERIOD`]; its first error ends the node.
-pub fn spawn_type_watch<F, Fut>(tasks: &mut tokio::task::JoinSet<()>, tx: FatalTx, check: F)
+pub fn spawn_type_watch<F, Fut>(tasks: &mut JoinSet<()>, tx: FatalTx, check: F)
 where
     F: Fn() -> Fut + Send + 'static,
     Fut: Future<Output = Result<(), RosError>> + Send,
@@ -134,4 +157,78 @@ where
             tokio::time::sleep(TYPE_CHECK_PERIOD).await;
         }
     });
+}
+
+/// Subscribes `topic` (queue `queue`) and runs `each` on every message in
+/// one of the node's tasks. Messages the client could not take (a buffer
+/// overflow, a broken one) are skipped: the type watch and the md5sum check
+/// report the mismatches that would make every message fail.
+pub async fn on_each<T: RosMessageType>(
+    nh: &NodeHandle,
+    tasks: &mut JoinSet<()>,
+    topic: &str,
+    queue: usize,
+    mut each: impl FnMut(T) + Send + 'static,
+) -> Result<(), RosError> {
+    let mut sub = nh
+        .subscribe::<T>(topic, queue)
+        .await
+        .map_err(|e| RosError::middleware(&format!("subscribing to {topic}"), e))?;
+    tasks.spawn(async move {
+        while let Some(m) = sub.next().await {
+            if let Ok(m) = m {
+                each(m);
+            }
+        }
+    });
+    Ok(())
+}
+
+/// Follows `/clock` when `clock` is simulated (`/use_sim_time`).
+pub async fn follow_clock(
+    nh: &NodeHandle,
+    args: &NodeArgs,
+    tasks: &mut JoinSet<()>,
+    clock: &RosClock,
+) -> Result<(), RosError> {
+    if !clock.is_simulated() {
+        return Ok(());
+    }
+    let c = clock.clone();
+    on_each(
+        nh,
+        tasks,
+        &args.resolve("/clock"),
+        10,
+        move |m: rosgraph_msgs::Clock| c.set(convert::stamp_s(&m.clock)),
+    )
+    .await
+}
+
+/// Feeds `tf` from `/tf` and `/tf_static`, running `then` after each
+/// message (to wake a thread waiting for a transform).
+pub async fn feed_tf(
+    nh: &NodeHandle,
+    args: &NodeArgs,
+    tasks: &mut JoinSet<()>,
+    tf: &Arc<Mutex<TfBuffer>>,
+    then: impl Fn() + Clone + Send + 'static,
+) -> Result<(), RosError> {
+    for (topic, is_static) in [("/tf", false), ("/tf_static", true)] {
+        let (tf, then) = (tf.clone(), then.clone());
+        on_each(
+            nh,
+            tasks,
+            &args.resolve(topic),
+            1000,
+            move |m: tf2_msgs::TFMessage| {
+                tf.lock()
+                    .unwrap_or_else(|p| p.into_inner())
+                    .insert_message(&m, is_static);
+                then();
+            },
+        )
+        .await?;
+    }
+    Ok(())
 }

@@ -177,20 +177,9 @@ pub async fn check_topic_type<T: RosMessageType>(
     }
 }
 
-/// How often a node checks the types of the topics it reads.
+/// How often a node checks the types of the topics it reads
+/// ([`crate::lifecycle::spawn_type_watch`]).
 pub const TYPE_CHECK_PERIOD: Duration = Duration::from_secs(2);
-
-/// Checks every [`TYPE_CHECK_PERIOD`] that `topic` is not published with
-/// another type than `T`; returns the error when it is (a publisher of
-/// another type is an error, not something to wait out).
-pub async fn watch_topic_type<T: RosMessageType>(nh: &NodeHandle, topic: &str) -> RosError {
-    loop {
-        if let Err(e) = check_topic_type::<T>(nh, topic).await {
-            return e;
-        }
-        tokio::time::sleep(TYPE_CHECK_PERIOD).await;
-    }
-}
 
 /// The messages a subscriber's buffer overflowed by, when `e` says so
 /// (the client's error type is not exported, only its message).

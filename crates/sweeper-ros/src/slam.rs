@@ -16,6 +16,15 @@
 //! push out the oldest, and those drops are counted and reported. Every
 //! scan processed is fed exactly as `sweeper slam` feeds a log (its
 //! odometry, then the scan), so the same messages give the same map.
+//!
+//! The map is built off the scan path: when one is due, the SLAM thread
+//! takes a snapshot of what it is made from ([`MapSnapshot`]: the back
+//! end with its pending scans fed, or the best particle's map) and a map
+//! thread settles the graph, rebuilds the grid and publishes it, while
+//! scans go on being processed. A map build costs more as the map grows,
+//! so the map thread's share of the wall time is bounded
+//! (`~map_time_share`), and a periodic snapshot is only taken when the map
+//! thread is free to build it.
 
 use std::collections::VecDeque;
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
@@ -25,15 +34,15 @@ use std::time::{Duration, Instant};
 use roslibrust::ros1::Publisher;
 use sweeper_map::Pose2;
 use sweeper_sense::LaserScan;
-use sweeper_slam::{OnlineSlam, SlamConfig};
+use sweeper_slam::{MapSnapshot, OnlineSlam, SlamConfig};
 
 use crate::args::NodeArgs;
-use crate::clock::RosClock;
 use crate::convert;
 use crate::error::RosError;
-use crate::msgs::{nav_msgs, rosgraph_msgs, sensor_msgs, tf2_msgs};
+use crate::lifecycle::{self, fatal, spawn_type_watch, Lifecycle, Throttle};
+use crate::msgs::{nav_msgs, sensor_msgs, tf2_msgs};
 use crate::node;
-use crate::params::{ParamClient, ParamValue, Params};
+use crate::params::{ParamValue, Params};
 use crate::tf::{TfBuffer, TfError};
 
 /// The node's default name, slam_gmapping's.
@@ -81,8 +90,8 @@ pub struct SlamNodeConfig {
     /// may take. A map costs more as the map grows (slam_gmapping, too,
     /// rebuilds it from the whole trajectory), so when scans come faster
     /// than `~map_update_interval` allows at that cost (a bag played fast,
-    /// a big building) the next map waits until this share is respected
-    /// rather than scans being dropped (sweeper's; 0.25).
+    /// a big building) the next map waits until this share is respected,
+    /// leaving the rest of a shared core to the scans (sweeper's; 0.25).
     pub map_time_share: f64,
     /// `~idle_map`: wall seconds with no scan waiting after which the map
     /// of every scan so far is published, if newer than the last one (so
@@ -232,7 +241,8 @@ pub struct SlamNodeStats {
     /// Older than the tf cache, or out of time order.
     pub skipped: AtomicU64,
     pub map_updates: AtomicU64,
-    /// Wall milliseconds per scan processed, and per map built.
+    /// Wall milliseconds per scan processed (all the SLAM thread does for
+    /// it, a map snapshot included), and per map built (on the map thread).
     pub scan_ms: Mutex<Vec<f64>>,
     pub map_ms: Mutex<Vec<f64>>,
 }
@@ -274,11 +284,37 @@ impl SlamNodeStats {
     }
 }
 
+/// A map to build: the snapshot, and the stamp of its last scan.
+struct MapJob {
+    snapshot: MapSnapshot,
+    stamp_s: f64,
+}
+
+/// The hand-over between the SLAM thread and the map thread.
+#[derive(Default)]
+struct MapState {
+    /// The newest snapshot not yet taken up (a newer one replaces it).
+    job: Option<MapJob>,
+    /// The map thread is building a map.
+    building: bool,
+    /// When the next periodic map may start (`~map_time_share`).
+    next_at: Option<Instant>,
+}
+
+impl MapState {
+    /// Whether a periodic snapshot would be built right away.
+    fn ready(&self) -> bool {
+        !self.building && self.job.is_none() && self.next_at.is_none_or(|t| Instant::now() >= t)
+    }
+}
+
 struct Shared {
     cfg: SlamNodeConfig,
     queue: Mutex<ScanQueue>,
     wake: Condvar,
-    tf: Mutex<TfBuffer>,
+    maps: Mutex<MapState>,
+    map_wake: Condvar,
+    tf: Arc<Mutex<TfBuffer>>,
     map_to_odom: Mutex<Option<Pose2>>,
     map: Mutex<Option<nav_msgs::OccupancyGrid>>,
     stop: AtomicBool,
@@ -290,6 +326,21 @@ fn lock<T>(m: &Mutex<T>) -> MutexGuard<'_, T> {
 }
 
 impl Shared {
+    fn new(cfg: SlamNodeConfig) -> Shared {
+        Shared {
+            cfg,
+            queue: Mutex::new(ScanQueue::default()),
+            wake: Condvar::new(),
+            maps: Mutex::new(MapState::default()),
+            map_wake: Condvar::new(),
+            tf: Arc::new(Mutex::new(TfBuffer::default())),
+            map_to_odom: Mutex::new(None),
+            map: Mutex::new(None),
+            stop: AtomicBool::new(false),
+            stats: SlamNodeStats::default(),
+        }
+    }
+
     fn push_scan(&self, s: QueuedScan) {
         self.stats.received.fetch_add(1, Ordering::Relaxed);
         let mut q = lock(&self.queue);
@@ -313,20 +364,16 @@ struct MapOut {
 }
 
 impl MapOut {
-    /// Builds and publishes the map; returns the wall time it took.
-    fn publish(
-        &self,
-        shared: &Shared,
-        slam: &OnlineSlam,
-        stamp_s: f64,
-    ) -> Result<Duration, RosError> {
+    /// Builds and publishes the map of `job`; returns the wall time the
+    /// build took.
+    fn publish(&self, shared: &Shared, job: MapJob) -> Result<Duration, RosError> {
         let t0 = Instant::now();
-        let Some(grid) = slam.map() else {
+        let Some(grid) = job.snapshot.build() else {
             return Ok(t0.elapsed());
         };
         let took = t0.elapsed();
         lock(&shared.stats.map_ms).push(1e3 * took.as_secs_f64());
-        let msg = convert::grid_msg(&grid, &shared.cfg.map_frame, stamp_s);
+        let msg = convert::grid_msg(&grid, &shared.cfg.map_frame, job.stamp_s);
         self.rt
             .block_on(self.metadata.publish(&msg.info))
             .map_err(|e| RosError::middleware("publishing map_metadata", e))?;
@@ -352,29 +399,55 @@ fn scan_tf(shared: &Shared, s: &QueuedScan) -> Result<(Pose2, Pose2), TfError> {
     Ok((odom, laser))
 }
 
-/// Says something at most every [`node::WAIT_REPORT`].
-struct Throttle(Option<Instant>);
-
-impl Throttle {
-    fn say(&mut self, msg: impl FnOnce() -> String) {
-        if self.0.is_none_or(|t| t.elapsed() >= node::WAIT_REPORT) {
-            eprintln!("{}", msg());
-            self.0 = Some(Instant::now());
-        }
+/// The map thread: builds and publishes each snapshot handed over, then
+/// waits as `~map_time_share` asks before the next periodic one.
+fn mapper(shared: &Shared, out: &MapOut) -> Result<(), RosError> {
+    loop {
+        let mut st = lock(&shared.maps);
+        let job = loop {
+            if shared.stop.load(Ordering::Relaxed) {
+                return Ok(());
+            }
+            if let Some(job) = st.job.take() {
+                break job;
+            }
+            st = shared
+                .map_wake
+                .wait_timeout(st, Duration::from_millis(50))
+                .unwrap_or_else(|p| p.into_inner())
+                .0;
+        };
+        st.building = true;
+        drop(st);
+        let built = out.publish(shared, job);
+        let mut st = lock(&shared.maps);
+        st.building = false;
+        let took = built?;
+        st.next_at = Some(Instant::now() + took.mul_f64(1.0 / shared.cfg.map_time_share - 1.0));
     }
 }
 
+/// Hands the map of everything `slam` has seen (its last scan at
+/// `stamp_s`) to the map thread.
+fn hand_over(shared: &Shared, slam: &OnlineSlam, stamp_s: f64) {
+    let job = MapJob {
+        snapshot: slam.map_snapshot(),
+        stamp_s,
+    };
+    lock(&shared.maps).job = Some(job);
+    shared.map_wake.notify_one();
+}
+
 /// The SLAM thread: takes scans in order once their tf is there, runs the
-/// filter, keeps map → odom current and publishes the map.
-fn worker(shared: &Shared, out: &MapOut) -> Result<(), RosError> {
+/// filter, keeps map → odom current and hands maps to the map thread.
+fn worker(shared: &Shared) -> Result<(), RosError> {
     let cfg = &shared.cfg;
     let mut slam = OnlineSlam::new(cfg.slam.clone(), cfg.seed);
     let mut last_scan_s: Option<f64> = None;
+    // The stamp of the last scan whose map was handed over.
     let mut last_map_s: Option<f64> = None;
-    // When the next map may be built at the earliest (`~map_time_share`).
-    let mut next_map_at = Instant::now();
-    let mut tf_wait = Throttle(None);
-    let mut drop_report = Throttle(None);
+    let mut tf_wait = Throttle::default();
+    let mut drop_report = Throttle::default();
     let mut reported_drops = 0;
     loop {
         let mut q = lock(&shared.queue);
@@ -387,7 +460,7 @@ fn worker(shared: &Shared, out: &MapOut) -> Result<(), RosError> {
                 if let Some(t) = last_scan_s {
                     if last_map_s != Some(t) && idle.elapsed().as_secs_f64() >= cfg.idle_map_s {
                         drop(q);
-                        out.publish(shared, &slam, t)?;
+                        hand_over(shared, &slam, t);
                         last_map_s = Some(t);
                         q = lock(&shared.queue);
                         continue;
@@ -447,16 +520,15 @@ fn worker(shared: &Shared, out: &MapOut) -> Result<(), RosError> {
         slam.set_laser_offset(laser);
         slam.push_odometry(s.stamp_s, odom)?;
         let pose = slam.push_scan(s.stamp_s, &s.scan)?;
-        lock(&shared.stats.scan_ms).push(1e3 * t0.elapsed().as_secs_f64());
         last_scan_s = Some(s.stamp_s);
-        shared.stats.processed.fetch_add(1, Ordering::Relaxed);
         *lock(&shared.map_to_odom) = Some(pose.compose(&odom.inverse()));
         let due = last_map_s.is_none_or(|t| s.stamp_s - t > cfg.map_update_interval_s);
-        if due && Instant::now() >= next_map_at {
-            let took = out.publish(shared, &slam, s.stamp_s)?;
-            next_map_at = Instant::now() + took.mul_f64(1.0 / cfg.map_time_share - 1.0);
+        if due && lock(&shared.maps).ready() {
+            hand_over(shared, &slam, s.stamp_s);
             last_map_s = Some(s.stamp_s);
         }
+        lock(&shared.stats.scan_ms).push(1e3 * t0.elapsed().as_secs_f64());
+        shared.stats.processed.fetch_add(1, Ordering::Relaxed);
         let dropped = SlamNodeStats::get(&shared.stats.dropped);
         if dropped > reported_drops {
             drop_report.say(|| {
@@ -467,78 +539,23 @@ fn worker(shared: &Shared, out: &MapOut) -> Result<(), RosError> {
     }
 }
 
-/// A transform read from a message: `child`'s pose in `parent` at `t_s`.
-struct TfEdge {
-    parent: String,
-    child: String,
-    t_s: f64,
-    pose: Pose2,
-}
-
-/// Feeds the tf buffer from a subscription (`/tf`, `/tf_static`, or
-/// `odom` standing for odom → base), waking the SLAM thread after each
-/// message. `edges` reads the transforms a message carries.
-async fn feed_tf<T: roslibrust::RosMessageType>(
-    mut sub: roslibrust::ros1::Subscriber<T>,
-    sh: Arc<Shared>,
-    is_static: bool,
-    edges: impl Fn(&T, &SlamNodeConfig) -> Vec<TfEdge> + Send + 'static,
-) {
-    while let Some(m) = sub.next().await {
-        let Ok(m) = m else { continue };
-        let mut tf = lock(&sh.tf);
-        for e in edges(&m, &sh.cfg) {
-            tf.insert(&e.parent, &e.child, e.t_s, e.pose, is_static);
-        }
-        drop(tf);
-        sh.wake.notify_one();
-    }
-}
+/// What the SLAM thread and the map thread run.
+type ThreadBody = dyn FnOnce(&Shared) -> Result<(), RosError> + Send;
 
 /// Runs the node until SIGINT/SIGTERM; returns the final counts.
 pub fn run(args: &NodeArgs) -> Result<String, RosError> {
-    node::apply_env(args);
-    node::init_logging();
-    let rt = node::runtime()?;
-    rt.block_on(run_async(args))
-}
-
-fn fatal(tx: &tokio::sync::mpsc::UnboundedSender<RosError>, e: RosError) {
-    let _ = tx.send(e);
+    lifecycle::run(args, run_async(args))
 }
 
 async fn run_async(args: &NodeArgs) -> Result<String, RosError> {
-    // One signal stream for the whole run, so a SIGINT is never missed.
-    let shutdown = node::shutdown_signal();
-    tokio::pin!(shutdown);
-    let nh = tokio::select! {
-        nh = node::connect(args) => nh?,
-        _ = &mut shutdown => return Ok("stopped before the master was reached".into()),
+    let mut life = Lifecycle::new();
+    let Some((nh, params, clock)) = life.start(args).await? else {
+        return Ok("stopped before the master was reached".into());
     };
-    let params = ParamClient::new(&args.master_uri, &args.name)
-        .node_params(&args.name, &args.params)
-        .await?;
     let (cfg, warnings) = SlamNodeConfig::from_params(&params)?;
-    for w in warnings {
-        eprintln!("warning: {}: {w}", args.name);
-    }
-    let clock = if params.use_sim_time {
-        RosClock::simulated()
-    } else {
-        RosClock::wall()
-    };
-    let shared = Arc::new(Shared {
-        cfg: cfg.clone(),
-        queue: Mutex::new(ScanQueue::default()),
-        wake: Condvar::new(),
-        tf: Mutex::new(TfBuffer::default()),
-        map_to_odom: Mutex::new(None),
-        map: Mutex::new(None),
-        stop: AtomicBool::new(false),
-        stats: SlamNodeStats::default(),
-    });
-    let (err_tx, mut err_rx) = tokio::sync::mpsc::unbounded_channel::<RosError>();
-    node::on_md5_mismatch(err_tx.clone());
+    lifecycle::warn_all(args, &warnings);
+    let shared = Arc::new(Shared::new(cfg.clone()));
+    let err_tx = life.fatal_tx();
     let mw = |what: &str, e: roslibrust::ros1::NodeError| RosError::middleware(what, e);
 
     let map_topic = args.resolve("map");
@@ -569,51 +586,34 @@ async fn run_async(args: &NodeArgs) -> Result<String, RosError> {
         .map_err(|e| mw("serving dynamic_map", e))?;
 
     let mut tasks = tokio::task::JoinSet::new();
-    for (topic, is_static) in [("/tf", false), ("/tf_static", true)] {
-        let sub = nh
-            .subscribe::<tf2_msgs::TFMessage>(&args.resolve(topic), 1000)
-            .await
-            .map_err(|e| mw("subscribing to tf", e))?;
-        tasks.spawn(feed_tf(sub, shared.clone(), is_static, |m, _| {
-            m.transforms
-                .iter()
-                .map(|t| TfEdge {
-                    parent: t.header.frame_id.clone(),
-                    child: t.child_frame_id.clone(),
-                    t_s: convert::stamp_s(&t.header.stamp),
-                    pose: convert::transform_of(&t.transform),
-                })
-                .collect()
-        }));
-    }
-    if clock.is_simulated() {
-        let mut sub = nh
-            .subscribe::<rosgraph_msgs::Clock>(&args.resolve("/clock"), 10)
-            .await
-            .map_err(|e| mw("subscribing to /clock", e))?;
-        let c = clock.clone();
-        tasks.spawn(async move {
-            while let Some(m) = sub.next().await {
-                if let Ok(m) = m {
-                    c.set(convert::stamp_s(&m.clock));
-                }
-            }
-        });
-    }
+    // Each transform wakes the SLAM thread: a scan may be waiting for it.
+    let wake = {
+        let sh = shared.clone();
+        move || sh.wake.notify_one()
+    };
+    lifecycle::feed_tf(&nh, args, &mut tasks, &shared.tf, wake.clone()).await?;
+    lifecycle::follow_clock(&nh, args, &mut tasks, &clock).await?;
     let odom_topic = args.resolve("odom");
     if cfg.odom_from_topic {
-        let sub = nh
-            .subscribe::<nav_msgs::Odometry>(&odom_topic, 1000)
-            .await
-            .map_err(|e| mw("subscribing to odom", e))?;
-        tasks.spawn(feed_tf(sub, shared.clone(), false, |m, c| {
-            vec![TfEdge {
-                parent: c.odom_frame.clone(),
-                child: c.base_frame.clone(),
-                t_s: convert::stamp_s(&m.header.stamp),
-                pose: convert::pose_of(&m.pose.pose),
-            }]
-        }));
+        // The odometry topic stands for odom -> base on tf.
+        let (tf, c) = (shared.tf.clone(), cfg.clone());
+        lifecycle::on_each(
+            &nh,
+            &mut tasks,
+            &odom_topic,
+            1000,
+            move |m: nav_msgs::Odometry| {
+                lock(&tf).insert(
+                    &c.odom_frame,
+                    &c.base_frame,
+                    convert::stamp_s(&m.header.stamp),
+                    convert::pose_of(&m.pose.pose),
+                    false,
+                );
+                wake();
+            },
+        )
+        .await?;
     }
     let scan_topic = args.resolve("scan");
     let mut scans = nh
@@ -644,21 +644,17 @@ async fn run_async(args: &NodeArgs) -> Result<String, RosError> {
     }
     // A publisher of another type on the topics read is an error, not a wait.
     {
-        let (nh, tx, topic) = (nh.clone(), err_tx.clone(), scan_topic.clone());
-        tasks.spawn(async move {
-            fatal(
-                &tx,
-                node::watch_topic_type::<sensor_msgs::LaserScan>(&nh, &topic).await,
-            );
-        });
-    }
-    if cfg.odom_from_topic {
-        let (nh, tx, topic) = (nh.clone(), err_tx.clone(), odom_topic.clone());
-        tasks.spawn(async move {
-            fatal(
-                &tx,
-                node::watch_topic_type::<nav_msgs::Odometry>(&nh, &topic).await,
-            );
+        let (nh, st, ot) = (nh.clone(), scan_topic.clone(), odom_topic.clone());
+        let odom = cfg.odom_from_topic;
+        spawn_type_watch(&mut tasks, err_tx.clone(), move || {
+            let (nh, st, ot) = (nh.clone(), st.clone(), ot.clone());
+            async move {
+                node::check_topic_type::<sensor_msgs::LaserScan>(&nh, &st).await?;
+                if odom {
+                    node::check_topic_type::<nav_msgs::Odometry>(&nh, &ot).await?;
+                }
+                Ok(())
+            }
         });
     }
     if cfg.transform_publish_period_s > 0.0 {
@@ -691,18 +687,22 @@ async fn run_async(args: &NodeArgs) -> Result<String, RosError> {
         });
     }
 
-    let work = {
+    let spawn = |name: &str, f: Box<ThreadBody>| {
         let sh = shared.clone();
         let tx = err_tx.clone();
         std::thread::Builder::new()
-            .name("slam".into())
+            .name(name.into())
             .spawn(move || {
-                if let Err(e) = worker(&sh, &out) {
+                if let Err(e) = f(&sh) {
                     fatal(&tx, e);
                 }
             })
-            .map_err(|e| RosError::middleware("starting the SLAM thread", e))?
+            .map_err(|e| RosError::middleware(&format!("starting the {name} thread"), e))
     };
+    let work = [
+        spawn("slam", Box::new(worker))?,
+        spawn("map", Box::new(move |sh| mapper(sh, &out)))?,
+    ];
     eprintln!(
         "note: {} ready: scans on {scan_topic}, odometry from {}, map on {map_topic}{}",
         args.name,
@@ -718,19 +718,20 @@ async fn run_async(args: &NodeArgs) -> Result<String, RosError> {
         }
     );
 
-    let result = tokio::select! {
-        _ = &mut shutdown => Ok(()),
-        e = node::first_error(&mut err_rx) => e.map_or(Ok(()), Err),
-    };
+    let result = life.until_stopped().await;
     shared.stop.store(true, Ordering::Relaxed);
     shared.wake.notify_all();
+    shared.map_wake.notify_all();
     tasks.abort_all();
-    let joined = tokio::task::spawn_blocking(move || work.join()).await;
-    if !matches!(joined, Ok(Ok(()))) {
-        return Err(RosError::Middleware("the SLAM thread panicked".into()));
+    let joined =
+        tokio::task::spawn_blocking(move || work.into_iter().all(|t| t.join().is_ok())).await;
+    if !matches!(joined, Ok(true)) {
+        return Err(RosError::Middleware(
+            "the SLAM or map thread panicked".into(),
+        ));
     }
-    // Errors the thread sent while stopping.
-    let result = result.and_then(|()| err_rx.try_recv().map_or(Ok(()), Err));
+    // Errors the threads sent while stopping.
+    let result = result.and_then(|()| life.pending_error().map_or(Ok(()), Err));
     drop(nh);
     result.map(|()| shared.stats.summary())
 }
@@ -789,16 +790,7 @@ mod tests {
             scan_queue: 2,
             ..SlamNodeConfig::default()
         };
-        let sh = Shared {
-            cfg,
-            queue: Mutex::new(ScanQueue::default()),
-            wake: Condvar::new(),
-            tf: Mutex::new(TfBuffer::default()),
-            map_to_odom: Mutex::new(None),
-            map: Mutex::new(None),
-            stop: AtomicBool::new(false),
-            stats: SlamNodeStats::default(),
-        };
+        let sh = Shared::new(cfg);
         for t in 0..5 {
             sh.push_scan(QueuedScan {
                 stamp_s: t as f64,

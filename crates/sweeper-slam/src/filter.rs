@@ -353,6 +353,12 @@ impl ParticleFilter {
             .to_grid(self.cfg.occupied_thresh, self.cfg.free_thresh)
     }
 
+    /// A copy of the best particle's map (it shares the particle's tiles,
+    /// so it is cheap), to turn into a grid elsewhere.
+    pub fn best_tiled_map(&self) -> TiledMap {
+        self.particles[self.best_index()].map.clone()
+    }
+
     /// Distinct map tiles held by all particles, and their bytes.
     pub fn map_memory(&self) -> (usize, usize) {
         let ids: std::collections::HashMap<usize, usize> = self

@@ -33,7 +33,7 @@ pub mod trajectory;
 pub use config::SlamConfig;
 pub use error::SlamError;
 pub use filter::{ParticleFilter, SlamFrame, SlamStats, StepInfo};
-pub use online::{OnlineSlam, SlamResult};
+pub use online::{MapSnapshot, OnlineSlam, SlamResult};
 pub use relations::{evaluate, read_relations, Relation, RelationReport};
 pub use scan_geometry::ScanGeometry;
 pub use trajectory::{TimedPose, Trajectory};

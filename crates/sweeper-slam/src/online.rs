@@ -21,6 +21,7 @@ use crate::error::SlamError;
 use crate::filter::{ParticleFilter, SlamFrame, SlamStats, StepInfo};
 use crate::loop_closure::{is_wide, LoopCloser, LoopClosureStats};
 use crate::scan_odometry::ScanOdometry;
+use crate::tiled_map::TiledMap;
 use crate::trajectory::Trajectory;
 
 /// Odometry samples kept for interpolation at scan stamps.
@@ -358,9 +359,52 @@ impl OnlineSlam {
 
     /// The map so far (None before a usable scan).
     pub fn map(&self) -> Option<OccupancyGrid> {
+        self.map_snapshot().build()
+    }
+
+    /// What the map so far is built from, taken now and built later
+    /// ([`MapSnapshot::build`]), possibly on another thread while scans
+    /// keep coming: the back end with every pending scan fed (its settling
+    /// and the map's rebuild, the expensive part, happen in `build`), or
+    /// the best particle's map. `snapshot.build()` is what [`Self::map`]
+    /// returns at the moment the snapshot was taken.
+    pub fn map_snapshot(&self) -> MapSnapshot {
         match self.settled_back_end() {
-            Some(lc) => lc.finish().map,
-            None => self.filter.best_map(),
+            Some(lc) => MapSnapshot(Snapshot::Graph(Box::new(lc))),
+            None => MapSnapshot(Snapshot::Particle {
+                map: self.filter.best_tiled_map(),
+                occupied_thresh: self.cfg.occupied_thresh,
+                free_thresh: self.cfg.free_thresh,
+            }),
+        }
+    }
+}
+
+/// The inputs of the map at one moment of an [`OnlineSlam`] run
+/// ([`OnlineSlam::map_snapshot`]), independent of the run from then on.
+pub struct MapSnapshot(Snapshot);
+
+enum Snapshot {
+    Graph(Box<LoopCloser>),
+    Particle {
+        map: TiledMap,
+        occupied_thresh: f64,
+        free_thresh: f64,
+    },
+}
+
+impl MapSnapshot {
+    /// The map (None before a usable scan): for a run with a back end the
+    /// graph's settling and the rebuild from the node scans, as
+    /// [`LoopCloser::finish`]; otherwise the best particle's grid.
+    pub fn build(self) -> Option<OccupancyGrid> {
+        match self.0 {
+            Snapshot::Graph(lc) => lc.into_result().map,
+            Snapshot::Particle {
+                map,
+                occupied_thresh,
+                free_thresh,
+            } => map.to_grid(occupied_thresh, free_thresh),
         }
     }
 }
@@ -400,6 +444,7 @@ mod tests {
         let truth = ring_lap(0.1).repeat(2);
         let odom = heading_biased(&truth, 0.02);
         let run = |query_at: Option<usize>| {
+            let mut snapshot = None;
             let mut s = OnlineSlam::new(SlamConfig::default(), 7);
             for (k, (t, o)) in truth.iter().zip(&odom).enumerate() {
                 let stamp = k as f64 * 0.1;
@@ -407,8 +452,18 @@ mod tests {
                 s.push_scan(stamp, &cast(&world, t)).unwrap();
                 if Some(k) == query_at {
                     assert_eq!(s.trajectory().len(), k + 1);
-                    assert!(s.map().is_some());
+                    let now = s.map();
+                    assert!(now.is_some());
+                    snapshot = Some((s.map_snapshot(), now));
                 }
+            }
+            // A snapshot built after more scans came is the map of its moment.
+            if let Some((snap, then)) = snapshot {
+                assert!(
+                    snap.build() == then,
+                    "the snapshot's map is not the map when taken"
+                );
+                assert!(s.map_snapshot().build() == s.map());
             }
             s.result()
         };

@@ -211,7 +211,7 @@ fn localise_on_slam_map(demo: &DemoRun, seed: u64, limit_m: f64, cfg: AmclConfig
         let mut f = std::io::BufWriter::new(std::fs::File::create(p).expect("trace file"));
         writeln!(
             f,
-            "t,tx,ty,tyaw,ex,ey,eyaw,err_m,particles,std_xy,correction_m"
+            "t,tx,ty,tyaw,ex,ey,eyaw,err_m,particles,std_xy,correction_m,hits,oracle,refined"
         )
         .expect("trace");
         f
@@ -243,6 +243,11 @@ fn localise_on_slam_map(demo: &DemoRun, seed: u64, limit_m: f64, cfg: AmclConfig
             .expect("amcl update");
         let est = amcl.pose(&obs.odom_pose);
         let corr = if updated { before.distance(&est) } else { 0.0 };
+        let hits = obs
+            .scan
+            .as_ref()
+            .map_or(0, |s| (0..s.ranges.len()).filter(|&i| s.is_hit(i)).count());
+        let mut oracle_hit = false;
         if let (true, Some(scan)) = (updated, obs.scan.as_ref()) {
             let pts = oracle.robot_points(scan, &offset);
             if let Some(r) = oracle.refine(&pts, &obs.true_pose, 0.5, 0.3) {
@@ -251,6 +256,7 @@ fn localise_on_slam_map(demo: &DemoRun, seed: u64, limit_m: f64, cfg: AmclConfig
                 matched_at.push((r.pose.x, r.pose.y));
                 truth_at.push((obs.true_pose.x, obs.true_pose.y));
                 floor_n += 1;
+                oracle_hit = true;
             }
         }
         max_corr = max_corr.max(corr);
@@ -269,7 +275,7 @@ fn localise_on_slam_map(demo: &DemoRun, seed: u64, limit_m: f64, cfg: AmclConfig
             let t = obs.true_pose;
             writeln!(
                 f,
-                "{:.3},{:.4},{:.4},{:.4},{:.4},{:.4},{:.4},{:.4},{},{:.4},{:.4}",
+                "{:.3},{:.4},{:.4},{:.4},{:.4},{:.4},{:.4},{:.4},{},{:.4},{:.4},{},{},{}",
                 obs.time_s,
                 t.x,
                 t.y,
@@ -280,7 +286,10 @@ fn localise_on_slam_map(demo: &DemoRun, seed: u64, limit_m: f64, cfg: AmclConfig
                 e,
                 s.particles,
                 s.std_xy_m,
-                corr
+                corr,
+                hits,
+                u8::from(oracle_hit),
+                u8::from(updated && amcl.refinement().is_some())
             )
             .expect("trace");
         }

@@ -232,3 +232,124 @@ fn kinect_tracks_a_lap_on_a_warped_map() {
     );
     assert!(r <= WARPED_RMSE_BOUND_M, "rmse {r}");
 }
+
+/// What spinning in place did to the filter at one spot.
+struct Spin {
+    max_error_m: f64,
+    final_error_m: f64,
+    max_yaw_error_rad: f64,
+    updates: usize,
+}
+
+/// Two full turns in place at `at` (true pose), at the controller's
+/// rotate-to-heading rate (Nav2's 1.8 rad/s), with the Kinect and the
+/// `kobuki` noise, on `map`. The filter starts there with the spread of a
+/// converged filter on a SLAM map (0.1 m, 0.05 rad).
+fn spin_in_place(map: &OccupancyGrid, acfg: AmclConfig, at: Pose2, seed: u64) -> Spin {
+    let world = conference_room(&ConferenceRoomConfig::default()).unwrap();
+    let cfg = SimConfig {
+        sensor: SensorConfig::Kinect(Default::default()),
+        noise: NoiseConfig::preset("kobuki").unwrap(),
+        seed,
+        ..SimConfig::default()
+    };
+    let mut sim = Simulator::new(world, cfg, at).unwrap();
+    let acfg = AmclConfig {
+        seed,
+        initial_std_xy_m: 0.1,
+        initial_std_yaw_rad: 0.05,
+        ..acfg
+    };
+    let mut amcl = Amcl::new(map, acfg, at, sim.odom_pose()).unwrap();
+    let rate = 1.8;
+    let mut spin = Spin {
+        max_error_m: 0.0,
+        final_error_m: 0.0,
+        max_yaw_error_rad: 0.0,
+        updates: 0,
+    };
+    let turn_s = 2.0 * std::f64::consts::TAU / rate;
+    // The turn, then a second at rest (the filter's pose as the robot
+    // sets off again).
+    while sim.time_s() < turn_s + 1.0 {
+        let cmd = if sim.time_s() < turn_s {
+            sweeper_sim::Command::Velocity {
+                v_mps: 0.0,
+                w_radps: rate,
+            }
+        } else {
+            sweeper_sim::Command::STOP
+        };
+        let obs = sim.step(cmd, 0.05).unwrap();
+        amcl.update(&obs.odom_pose, obs.scan.as_ref(), &obs.sensor_offset)
+            .unwrap();
+        let est = amcl.pose(&obs.odom_pose);
+        let e = est.distance(&obs.true_pose);
+        spin.max_error_m = spin.max_error_m.max(e);
+        spin.final_error_m = e;
+        spin.max_yaw_error_rad = spin
+            .max_yaw_error_rad
+            .max(sweeper_map::normalize_angle(est.yaw - obs.true_pose.yaw).abs());
+    }
+    spin.updates = amcl.updates();
+    spin
+}
+
+/// Spots where a spin sees little: 0.3 m from a wall (inside the Kinect's
+/// 0.8 m minimum range for a third of the turn), in a corner, beside the
+/// cabinet, and in the 1.5 m corridor, where both walls are closer than
+/// 0.8 m and only the view along it returns.
+const SPIN_SPOTS: [(f64, f64, f64); 5] = [
+    (0.65, 3.0, 0.0),
+    (0.65, 2.35, 1.0),
+    (9.45, 5.0, 3.0),
+    (5.0, 9.65, -1.5),
+    (3.0, 1.05, 0.0),
+];
+
+/// A spin in place must not move the estimate: the robot does not
+/// translate. Measured worst 0.048 m over these spots and seeds; before
+/// the turn in place was told apart (amcl's α4 translation noise and the
+/// full refinement at each update), 0.214 m (a spin beside a wall moved
+/// the estimate 0.7 m in the closed loop, on a SLAM map).
+const SPIN_MAX_ERROR_M: f64 = 0.07;
+
+#[test]
+fn kinect_holds_through_spins_in_place() {
+    let map = saved_map();
+    // As before the turn in place was told apart, for the record: amcl's
+    // motion model (its translation noise from rotation walks the cloud)
+    // and the full scan-to-map refinement at every update of the spin.
+    let amcl_model = AmclConfig {
+        in_place_max_translation_m: 0.0,
+        ..AmclConfig::default()
+    };
+    let (mut worst, mut worst_amcl): (f64, f64) = (0.0, 0.0);
+    for (k, &(x, y, yaw)) in SPIN_SPOTS.iter().enumerate() {
+        for seed in [11, 12] {
+            let at = Pose2::new(x, y, yaw);
+            let s = spin_in_place(&map, AmclConfig::default(), at, seed);
+            let a = spin_in_place(&map, amcl_model, at, seed);
+
+            eprintln!(
+                "spin at ({x}, {y}) seed {seed}: {} updates, max error {:.3} m, final {:.3} m, \
+                 max yaw {:.3} rad; before: max {:.3} m, final {:.3} m",
+                s.updates,
+                s.max_error_m,
+                s.final_error_m,
+                s.max_yaw_error_rad,
+                a.max_error_m,
+                a.final_error_m
+            );
+            assert!(s.updates >= 20, "spot {k}: {} updates", s.updates);
+            worst = worst.max(s.max_error_m);
+            worst_amcl = worst_amcl.max(a.max_error_m);
+        }
+    }
+    eprintln!("worst spin error {worst:.3} m (before: {worst_amcl:.3} m)");
+    assert!(
+        worst <= SPIN_MAX_ERROR_M,
+        "a spin moved the estimate {worst:.3} m"
+    );
+    assert!(worst < worst_amcl, "{worst} vs {worst_amcl} before");
+}

@@ -13,7 +13,12 @@
 //! cluster of occupied bins, as amcl publishes. That estimate is then
 //! refined against the map with many more of the scan's beams
 //! ([`super::scan_to_map`]), bounded, and the particles move with the
-//! correction. Between updates the pose follows the odometry (amcl's
+//! correction. An update after a turn in place (less translation than
+//! `in_place_max_translation_m`) moves the particles without amcl's
+//! translation noise from rotation and refines the heading only: the
+//! Kinect's 57° view sees one wall or nothing for much of a spin, and
+//! amcl's model then walked the cloud, and the matcher the estimate, by
+//! 0.2 m while the robot stood still. Between updates the pose follows the odometry (amcl's
 //! map → odom correction).
 
 use super::likelihood_field::{BeamCombination, LikelihoodField, LikelihoodFieldConfig};
@@ -44,6 +49,12 @@ pub struct AmclConfig {
     pub update_min_d_m: f64,
     /// Update after this much rotation, rad. Nav2 amcl `update_min_a` 0.2.
     pub update_min_a_rad: f64,
+    /// Motion since the last update with less translation than this is a
+    /// turn in place, m: it is sampled without amcl's translation noise
+    /// from rotation ([`OdometryIncrement::in_place`]), so a spin cannot
+    /// walk the cloud off the robot's spot. Default 0.05: a cell of the
+    /// 5 cm maps, less than the likelihood field can see.
+    pub in_place_max_translation_m: f64,
     /// Resample every this many updates. `resample_interval` 1.
     pub resample_interval: usize,
     /// Initial spread, m and rad (standard deviations): `initial_cov_xx` =
@@ -73,6 +84,7 @@ impl Default for AmclConfig {
             kld_z: 0.99,
             update_min_d_m: 0.25,
             update_min_a_rad: 0.2,
+            in_place_max_translation_m: 0.05,
             resample_interval: 1,
             initial_std_xy_m: 0.5,
             initial_std_yaw_rad: std::f64::consts::PI / 12.0,
@@ -99,6 +111,10 @@ impl AmclConfig {
         positive("kld_z", self.kld_z)?;
         non_negative("update_min_d_m", self.update_min_d_m)?;
         non_negative("update_min_a_rad", self.update_min_a_rad)?;
+        non_negative(
+            "in_place_max_translation_m",
+            self.in_place_max_translation_m,
+        )?;
         if self.resample_interval == 0 {
             return Err(NavError::BadParameter {
                 name: "resample_interval",
@@ -284,7 +300,13 @@ impl Amcl {
     /// Runs one motion + sensor update (and resampling) now, however little
     /// the robot moved.
     pub fn force_update(&mut self, odom: &Pose2, scan: &LaserScan, sensor_offset: &Pose2) {
-        let inc = OdometryIncrement::new(&self.odom_at_update, odom, &self.cfg.motion);
+        let from = &self.odom_at_update;
+        let in_place = from.distance(odom) < self.cfg.in_place_max_translation_m;
+        let inc = if in_place {
+            OdometryIncrement::in_place(from, odom, &self.cfg.motion)
+        } else {
+            OdometryIncrement::new(from, odom, &self.cfg.motion)
+        };
         for p in &mut self.particles {
             p.pose = inc.sample(&p.pose, &mut self.rng);
         }
@@ -295,7 +317,7 @@ impl Amcl {
         if self.updates.is_multiple_of(self.cfg.resample_interval) {
             self.resample();
         }
-        self.refine(scan, sensor_offset);
+        self.refine(scan, sensor_offset, in_place);
         self.map_from_odom = self.estimate.pose.compose(&odom.inverse());
     }
 
@@ -397,12 +419,21 @@ impl Amcl {
     /// Refines the estimate against the map and moves every particle by the
     /// same rigid correction, so the cloud keeps its shape and the next
     /// update starts from the refined pose.
-    fn refine(&mut self, scan: &LaserScan, sensor_offset: &Pose2) {
+    ///
+    /// After a turn in place only the heading is refined: the robot has
+    /// not moved, and the views of one wall or a corner that a spin gives
+    /// moved the matched position by up to 0.2 m from one update to the
+    /// next, where the filter alone held it within 4 cm
+    /// (`kinect_holds_through_spins_in_place`).
+    fn refine(&mut self, scan: &LaserScan, sensor_offset: &Pose2, heading_only: bool) {
         let points = self.matcher.robot_points(scan, sensor_offset);
         let est = self.estimate;
-        self.refinement = self
-            .matcher
-            .refine(&points, &est.pose, est.std_xy_m, est.std_yaw_rad);
+        let (sd_xy, sd_a) = (est.std_xy_m, est.std_yaw_rad);
+        self.refinement = if heading_only {
+            self.matcher.refine_heading(&points, &est.pose, sd_xy, sd_a)
+        } else {
+            self.matcher.refine(&points, &est.pose, sd_xy, sd_a)
+        };
         let Some(r) = self.refinement else {
             return;
         };

@@ -9,6 +9,13 @@
 //! translation from rotation). As amcl, the rotations' noise is taken from
 //! the smaller of the angle and its supplement, so driving backwards is not
 //! mistaken for a half turn.
+//!
+//! A turn in place ([`OdometryIncrement::in_place`]) leaves out α4's
+//! translation: amcl draws it along the particle's heading, so each 0.2 rad
+//! of a spin pushes every particle ±9 cm (σ = √α4 · 0.2 rad with the
+//! default α4) back or forth, and two turns random-walk the cloud by
+//! 0.7 m, while a differential drive turning on the spot stays where it is
+//! (its wheels' errors turn it by a wrong angle: α1's term, kept).
 
 use crate::error::{non_negative, NavError};
 use rand::Rng;
@@ -79,6 +86,14 @@ impl OdometryIncrement {
         }
     }
 
+    /// The motion from `from` to `to` when it is a turn in place: as
+    /// [`Self::new`], without the translation noise from rotation (α4).
+    pub fn in_place(from: &Pose2, to: &Pose2, cfg: &OdometryMotionConfig) -> Self {
+        let mut inc = Self::new(from, to, cfg);
+        inc.sd_trans = cfg.alpha3.sqrt() * inc.trans;
+        inc
+    }
+
     /// A sample of where a particle at `pose` ends up.
     pub fn sample<R: Rng + ?Sized>(&self, pose: &Pose2, rng: &mut R) -> Pose2 {
         let draw = |sd: f64, rng: &mut R| {
@@ -121,6 +136,31 @@ mod tests {
         let q = inc.sample(&p, &mut rng);
         let expect = p.compose(&Pose2::new(0.4, 0.1, 0.2));
         assert!(q.distance(&expect) < 1e-12 && (q.yaw - expect.yaw).abs() < 1e-12);
+    }
+
+    #[test]
+    fn a_turn_in_place_does_not_spread_the_position() {
+        let cfg = OdometryMotionConfig::default();
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(3);
+        let to = Pose2::new(0.0, 0.0, 0.2);
+        let amcl = OdometryIncrement::new(&Pose2::IDENTITY, &to, &cfg);
+        let spin = OdometryIncrement::in_place(&Pose2::IDENTITY, &to, &cfg);
+        let spread = |inc: &OdometryIncrement, rng: &mut rand_chacha::ChaCha8Rng| {
+            let (mut sq, mut sq_yaw) = (0.0, 0.0);
+            for _ in 0..2000 {
+                let p = inc.sample(&Pose2::IDENTITY, rng);
+                sq += p.x * p.x + p.y * p.y;
+                sq_yaw += (p.yaw - 0.2).powi(2);
+            }
+            ((sq / 2000.0).sqrt(), (sq_yaw / 2000.0).sqrt())
+        };
+        let (d_amcl, a_amcl) = spread(&amcl, &mut rng);
+        let (d_spin, a_spin) = spread(&spin, &mut rng);
+        // amcl: σ = √0.2 · 0.2 = 0.089 m of translation; in place: none.
+        assert!((d_amcl - 0.089).abs() < 0.01, "{d_amcl}");
+        assert!(d_spin < 1e-9, "{d_spin}");
+        // The rotation noise is amcl's in both (σ = 0.089 rad).
+        assert!((a_amcl - 0.089).abs() < 0.01 && (a_spin - 0.089).abs() < 0.01);
     }
 
     #[test]

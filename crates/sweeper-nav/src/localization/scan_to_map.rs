@@ -238,6 +238,29 @@ impl ScanToMap {
         std_xy_m: f64,
         std_yaw_rad: f64,
     ) -> Option<Refinement> {
+        self.solve(points, prior, std_xy_m, std_yaw_rad, false)
+    }
+
+    /// As [`Self::refine`], the heading only: the position stays the
+    /// prior's (a turn in place, where the robot has not moved).
+    pub fn refine_heading(
+        &self,
+        points: &[(f64, f64)],
+        prior: &Pose2,
+        std_xy_m: f64,
+        std_yaw_rad: f64,
+    ) -> Option<Refinement> {
+        self.solve(points, prior, std_xy_m, std_yaw_rad, true)
+    }
+
+    fn solve(
+        &self,
+        points: &[(f64, f64)],
+        prior: &Pose2,
+        std_xy_m: f64,
+        std_yaw_rad: f64,
+        heading_only: bool,
+    ) -> Option<Refinement> {
         let cfg = &self.cfg;
         let too_spread = std_xy_m.is_nan() || std_xy_m > cfg.max_correction_m;
         if !cfg.enabled || too_spread || points.len() < cfg.min_matched {
@@ -291,7 +314,15 @@ impl ScanToMap {
                 h[r][r] += info;
                 b[r] += info * e[r];
             }
-            let step = solve3(&h, &b)?;
+            let step = if heading_only {
+                // The yaw row alone: x and y held at the prior's.
+                if !(h[2][2] > 0.0) {
+                    return None;
+                }
+                [0.0, 0.0, b[2] / h[2][2]]
+            } else {
+                solve3(&h, &b)?
+            };
             g = Pose2::new(
                 g.x - step[0],
                 g.y - step[1],

@@ -207,7 +207,11 @@ fn localise_on_slam_map(demo: &DemoRun, seed: u64, limit_m: f64, cfg: AmclConfig
         },
     );
     let mut amcl = Amcl::new(map, cfg, start_est, sim.odom_pose()).expect("amcl");
-    let mut trace = std::env::var("SWEEPER_LOC_TRACE").ok().map(|p| {
+    // The trace is of the default filter's run (the one with the refinement).
+    let traced = std::env::var("SWEEPER_LOC_TRACE")
+        .ok()
+        .filter(|_| cfg.refine.enabled);
+    let mut trace = traced.map(|p| {
         let mut f = std::io::BufWriter::new(std::fs::File::create(p).expect("trace file"));
         writeln!(
             f,

@@ -22,7 +22,10 @@
 //!   simulated or floor-plan world has, amcl's field lets an endpoint sink
 //!   into the wall for free while one short of it costs, which pulls a
 //!   forward-looking sensor's estimate forwards: with perfect odometry and
-//!   depth the Kinect's lap estimate ran a median 0.09 m ahead.
+//!   depth the Kinect's lap estimate ran a median 0.09 m ahead. An unknown
+//!   cell nearer an obstacle cell than any free one lies behind a wall (a
+//!   SLAM map's walls are one or two cells thick, unexplored behind) and
+//!   counts as inside it; other unknown cells score as `max_dist` away.
 
 use crate::error::{non_negative, positive, NavError};
 use sweeper_map::distance::distance_transform;
@@ -156,6 +159,9 @@ impl LikelihoodField {
             .enumerate()
             .map(|(i, &s)| {
                 let d = match s {
+                    // Behind a wall (nearer its cells than any free one):
+                    // inside it. Elsewhere unexplored: as far as can be.
+                    CellState::Unknown if to_occupied[i] < to_free[i] => to_free[i],
                     CellState::Unknown => return gauss_far,
                     CellState::Free => to_occupied[i],
                     CellState::Occupied => to_free[i],

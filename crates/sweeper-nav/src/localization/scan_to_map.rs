@@ -137,7 +137,7 @@ pub struct ScanToMap {
     origin: Pose2,
     to_grid: Pose2,
     /// Signed distance to the nearest obstacle face per cell, m (NaN:
-    /// unknown), clamped to ±(outlier_m + 2 cells).
+    /// unknown, unless behind a wall), clamped to ±(outlier_m + 2 cells).
     sdf: Vec<f32>,
     sigma_total_m: f64,
 }
@@ -155,6 +155,11 @@ impl ScanToMap {
             .iter()
             .enumerate()
             .map(|(i, &s)| match s {
+                // Behind a wall (nearer its cells than any free one): inside
+                // it, as the likelihood field counts it.
+                CellState::Unknown if to_occupied[i] < to_free[i] => {
+                    (-(to_free[i] - half) * res as f32).max(-cap)
+                }
                 CellState::Unknown => f32::NAN,
                 // The face lies half a cell from the centre of the
                 // obstacle cell next to it.

@@ -22,13 +22,18 @@
 //! route's true start composed with the SLAM estimate's error at the end
 //! of the lap (the demo hands the navigator that estimate).
 //!
-//! `SWEEPER_LOC_TRACE=FILE` writes the time series (time, true and
-//! estimated pose, error, particles, spread, correction at each update);
+//! `SWEEPER_LOC_TRACE=FILE` writes the default filter's time series
+//! (time, true and estimated pose, error, particles, spread, correction at
+//! each update, the scan's returns, whether the map-floor match and the
+//! filter's refinement were used);
 //! `SWEEPER_LOC_ROUTE_M=M` drives M metres of the plan (default
 //! [`ROUTE_M`]; `0` = all of it); `SWEEPER_LOC_SEED=N` maps with seed N;
 //! `SWEEPER_LOC_TRUE_MAP=1` localises on the true world's grid instead (a
 //! diagnostic: at seed 1 the filter did worse on it, 0.61 m, running
 //! ahead along the first lane before it locked on; not yet understood).
+//! Diagnostics that override the filter's defaults:
+//! `SWEEPER_LOC_INITIAL_STD_M` (initial spread), `SWEEPER_LOC_BEAMS`
+//! (`laser_max_beams`), `SWEEPER_LOC_SIGMA_M` (`laser_sigma_hit`).
 //! `cargo test --release -p sweeper-mission --test localisation_on_slam_map -- --nocapture`
 //! prints the figures (also without the scan-to-map refinement).
 
@@ -49,19 +54,22 @@ use sweeper_sim::{NoiseConfig, SimConfig, Simulator, World};
 const ROUTE_M: f64 = 60.0;
 
 /// Issue 15's target: `localisation_rmse_m` ≤ 0.05 on the default demo.
-/// Not met on the demo's SLAM map. Matched from the TRUE pose, the scans
-/// land 0.06–0.11 m from the truth on it (`map_floor_rmse_m`: 0.058 m at
-/// seed 1, 0.114 m at seed 2 on the final map of session 8), and the
-/// filter stays well above that floor. The test holds what the filter
-/// reaches at seed 1 ([`RMSE_BOUND_M`], measured 0.150 m, × 1.25) and that
-/// the scan-to-map refinement beats amcl alone (0.190 m).
+/// Not met on the demo's SLAM map, and not within reach of a filter on it:
+/// matched from the TRUE pose, the scans land 0.08–0.12 m from the truth
+/// (`map_floor_rmse_m` over 190–255 of the ~330 updates: 0.118 m at seed 1,
+/// 0.115 m at seed 2, 0.080 m at seed 3; 0.05–0.07 m after one rigid
+/// alignment of the whole map). The test holds what the filter reaches at
+/// seed 1 ([`RMSE_BOUND_M`]: measured 0.131 m, × 1.25; seeds 2 and 3:
+/// 0.181 m and 0.255 m, most of it a wrong mode in the first 10 s by the
+/// door, 0.115 m and 0.148 m after) and that the scan-to-map refinement
+/// beats amcl alone (0.140 m at seed 1).
 const ISSUE_TARGET_RMSE_M: f64 = 0.05;
-const RMSE_BOUND_M: f64 = 0.19;
-/// The largest error allowed at seed 1: measured 0.346 m, × 1.3. Errors
+const RMSE_BOUND_M: f64 = 0.165;
+/// The largest error allowed at seed 1: measured 0.339 m, × 1.3. Errors
 /// above 0.3 m put a lane of the plan (0.6 m apart at the tool's 0.3 m
 /// radius) on the wrong side, so this bound guards a failure of the
 /// localisation, not a success; the issue's target needs it well below.
-const MAX_ERROR_M: f64 = 0.45;
+const MAX_ERROR_M: f64 = 0.44;
 
 /// One control step of the harness: the Kinect's 30 Hz.
 const DT_S: f64 = 1.0 / 30.0;
@@ -206,6 +214,16 @@ fn localise_on_slam_map(demo: &DemoRun, seed: u64, limit_m: f64, cfg: AmclConfig
             ..FollowerConfig::default()
         },
     );
+    let mut cfg = AmclConfig {
+        initial_std_xy_m: env_f64("SWEEPER_LOC_INITIAL_STD_M").unwrap_or(cfg.initial_std_xy_m),
+        ..cfg
+    };
+    if let Some(b) = env_f64("SWEEPER_LOC_BEAMS") {
+        cfg.sensor.max_beams = b as usize;
+    }
+    if let Some(s) = env_f64("SWEEPER_LOC_SIGMA_M") {
+        cfg.sensor.sigma_hit_m = s;
+    }
     let mut amcl = Amcl::new(map, cfg, start_est, sim.odom_pose()).expect("amcl");
     // The trace is of the default filter's run (the one with the refinement).
     let traced = std::env::var("SWEEPER_LOC_TRACE")
@@ -230,6 +248,7 @@ fn localise_on_slam_map(demo: &DemoRun, seed: u64, limit_m: f64, cfg: AmclConfig
             max_correction_rad: 0.3,
             iterations: 30,
             enabled: true,
+            behind_walls_inside: true,
             ..cfg.refine
         },
     )
@@ -330,6 +349,7 @@ fn amcl_tracks_the_cleaning_route_on_the_slam_map() {
     let seed = env_f64("SWEEPER_LOC_SEED").map_or(1, |s| s as u64);
     let limit = env_f64("SWEEPER_LOC_ROUTE_M").unwrap_or(ROUTE_M);
     let demo = mapping(seed);
+    eprintln!("hidden obstacles: {:?}", demo.hidden.obstacles);
     let r = localise_on_slam_map(&demo, seed, limit, AmclConfig::default());
     eprintln!("seed {seed} (issue target {ISSUE_TARGET_RMSE_M} m): {r:#?}");
     let mut plain = AmclConfig::default();

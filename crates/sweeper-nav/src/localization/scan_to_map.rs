@@ -74,6 +74,14 @@ pub struct ScanToMapConfig {
     /// Gauss–Newton iterations at most. Default 10 (it converges in 3–5
     /// from within the bound).
     pub iterations: usize,
+    /// Count an unknown cell nearer an obstacle cell than any free one
+    /// (behind a SLAM map's one- or two-cell wall) as inside the wall, as
+    /// the likelihood field does, instead of unusable. Default false: on,
+    /// the matcher took 192 of the 337 updates of the seed-1 open-loop run
+    /// instead of 30, but over seeds 1–3 the filter did no better (mean
+    /// RMSE 0.201 m against 0.189 m). The open-loop harness's map-floor
+    /// measurement turns it on, so that the floor covers most of the route.
+    pub behind_walls_inside: bool,
 }
 
 impl Default for ScanToMapConfig {
@@ -90,6 +98,7 @@ impl Default for ScanToMapConfig {
             max_correction_m: 0.25,
             max_correction_rad: 0.2,
             iterations: 10,
+            behind_walls_inside: false,
         }
     }
 }
@@ -137,7 +146,7 @@ pub struct ScanToMap {
     origin: Pose2,
     to_grid: Pose2,
     /// Signed distance to the nearest obstacle face per cell, m (NaN:
-    /// unknown, unless behind a wall), clamped to ±(outlier_m + 2 cells).
+    /// unknown, unless behind a wall and so configured), clamped to ±(outlier_m + 2 cells).
     sdf: Vec<f32>,
     sigma_total_m: f64,
 }
@@ -156,8 +165,8 @@ impl ScanToMap {
             .enumerate()
             .map(|(i, &s)| match s {
                 // Behind a wall (nearer its cells than any free one): inside
-                // it, as the likelihood field counts it.
-                CellState::Unknown if to_occupied[i] < to_free[i] => {
+                // it, as the likelihood field counts it, when configured.
+                CellState::Unknown if cfg.behind_walls_inside && to_occupied[i] < to_free[i] => {
                     (-(to_free[i] - half) * res as f32).max(-cap)
                 }
                 CellState::Unknown => f32::NAN,

@@ -50,6 +50,9 @@ fn localisation(c: &mut Criterion) {
                 max_beams: beams,
                 ..LikelihoodFieldConfig::default()
             },
+            // Each iteration moves 1 cm: costed as a regular update, not
+            // as a turn in place (which refines the heading only).
+            in_place_max_translation_m: 0.0,
             ..AmclConfig::default()
         };
         acfg.refine.enabled = refine;

@@ -33,7 +33,8 @@
 //! ahead along the first lane before it locked on; not yet understood).
 //! Diagnostics that override the filter's defaults:
 //! `SWEEPER_LOC_INITIAL_STD_M` (initial spread), `SWEEPER_LOC_BEAMS`
-//! (`laser_max_beams`), `SWEEPER_LOC_SIGMA_M` (`laser_sigma_hit`).
+//! (`laser_max_beams`), `SWEEPER_LOC_SIGMA_M` (`laser_sigma_hit`),
+//! `SWEEPER_LOC_ODOM_ALPHA` (all four `odom_alpha`s).
 //! `cargo test --release -p sweeper-mission --test localisation_on_slam_map -- --nocapture`
 //! prints the figures (also without the scan-to-map refinement).
 
@@ -41,7 +42,7 @@ use std::io::Write;
 use sweeper_map::Pose2;
 use sweeper_mission::demo::{run, DemoConfig, DemoRun};
 use sweeper_mission::eval::trajectory_error;
-use sweeper_nav::localization::{ScanToMap, ScanToMapConfig};
+use sweeper_nav::localization::{OdometryMotionConfig, ScanToMap, ScanToMapConfig};
 use sweeper_nav::{Amcl, AmclConfig};
 use sweeper_sim::follower::{Follower, FollowerConfig};
 use sweeper_sim::route::{plan_waypoints, Route};
@@ -223,6 +224,14 @@ fn localise_on_slam_map(demo: &DemoRun, seed: u64, limit_m: f64, cfg: AmclConfig
     }
     if let Some(s) = env_f64("SWEEPER_LOC_SIGMA_M") {
         cfg.sensor.sigma_hit_m = s;
+    }
+    if let Some(a) = env_f64("SWEEPER_LOC_ODOM_ALPHA") {
+        cfg.motion = OdometryMotionConfig {
+            alpha1: a,
+            alpha2: a,
+            alpha3: a,
+            alpha4: a,
+        };
     }
     let mut amcl = Amcl::new(map, cfg, start_est, sim.odom_pose()).expect("amcl");
     // The trace is of the default filter's run (the one with the refinement).

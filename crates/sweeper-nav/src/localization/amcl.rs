@@ -18,8 +18,8 @@
 //! translation noise from rotation and refines the heading only: the
 //! Kinect's 57° view sees one wall or nothing for much of a spin, and
 //! amcl's model then walked the cloud, and the matcher the estimate, by
-//! 0.2 m while the robot stood still. Between updates the pose follows the odometry (amcl's
-//! map → odom correction).
+//! 0.2 m while the robot stood still. Between updates the pose follows
+//! the odometry (amcl's map → odom correction).
 
 use super::likelihood_field::{BeamCombination, LikelihoodField, LikelihoodFieldConfig};
 use super::motion_model::{OdometryIncrement, OdometryMotionConfig};

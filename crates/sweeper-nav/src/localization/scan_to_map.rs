@@ -77,9 +77,9 @@ pub struct ScanToMapConfig {
     /// Count an unknown cell nearer an obstacle cell than any free one
     /// (behind a SLAM map's one- or two-cell wall) as inside the wall, as
     /// the likelihood field does, instead of unusable. Default false: on,
-    /// the matcher took 192 of the 337 updates of the seed-1 open-loop run
-    /// instead of 30, but over seeds 1–3 the filter did no better (mean
-    /// RMSE 0.201 m against 0.189 m). The open-loop harness's map-floor
+    /// a match from the true pose succeeded at 192 of the 337 updates of
+    /// the seed-1 open-loop run instead of 30, but over seeds 1–3 the
+    /// filter did no better with it (mean RMSE 0.201 m against 0.189 m). The open-loop harness's map-floor
     /// measurement turns it on, so that the floor covers most of the route.
     pub behind_walls_inside: bool,
 }
@@ -146,7 +146,8 @@ pub struct ScanToMap {
     origin: Pose2,
     to_grid: Pose2,
     /// Signed distance to the nearest obstacle face per cell, m (NaN:
-    /// unknown, unless behind a wall and so configured), clamped to ±(outlier_m + 2 cells).
+    /// unknown, unless behind a wall and so configured), clamped to
+    /// ±(outlier_m + 2 cells).
     sdf: Vec<f32>,
     sigma_total_m: f64,
 }
@@ -459,6 +460,26 @@ mod tests {
         assert!(r.pose.distance(&truth) < 0.01, "{:?}", r.pose);
         assert!(normalize_angle(r.pose.yaw - truth.yaw).abs() < 0.01);
         assert!(r.matched > 300 && r.rms_m < 0.01, "{r:?}");
+    }
+
+    #[test]
+    fn refines_the_heading_alone_after_a_turn_in_place() {
+        let g = room();
+        let m = ScanToMap::new(&g, ScanToMapConfig::default()).unwrap();
+        let truth = Pose2::new(1.3, 1.6, 0.4);
+        let pts = scan_points(&g, &truth, 360);
+        // The position 3 cm off, the heading 0.05 rad off: the heading is
+        // corrected (to what the offset position allows), the position
+        // stays exactly the prior's.
+        let guess = Pose2::new(1.33, 1.6, 0.45);
+        let r = m.refine_heading(&pts, &guess, 0.1, 0.1).expect("a heading");
+        assert_eq!((r.pose.x, r.pose.y), (guess.x, guess.y));
+        assert!(
+            normalize_angle(r.pose.yaw - truth.yaw).abs() < 0.02,
+            "{r:?}"
+        );
+        let full = m.refine(&pts, &guess, 0.1, 0.1).expect("a refinement");
+        assert!(full.pose.distance(&truth) < 0.01, "{full:?}");
     }
 
     #[test]

@@ -410,66 +410,63 @@ mod tests {
         assert_eq!(field.beams(&scan).points.len(), 29);
     }
 
-    #[test]
-    fn a_thin_wall_with_unknown_behind_scores_as_a_wall() {
-        // A SLAM map's wall: one cell (x 2.5..2.55), unexplored behind it.
+    /// An 80 × 20 grid at 5 cm whose column `col` is `state(col)`.
+    fn strip(state: impl Fn(usize) -> CellState) -> OccupancyGrid {
         let mut g = OccupancyGrid::new(80, 20, 0.05, Pose2::IDENTITY, CellState::Free).unwrap();
         for row in 0..20 {
-            g.set(GridCell { col: 50, row }, CellState::Occupied);
-            for col in 51..80 {
-                g.set(GridCell { col, row }, CellState::Unknown);
+            for col in 0..80 {
+                g.set(GridCell { col, row }, state(col));
             }
         }
-        // Far from any wall, unexplored space stays as far as can be.
-        for row in 0..20 {
-            for col in 0..10 {
-                g.set(GridCell { col, row }, CellState::Unknown);
-            }
-        }
-        let field = LikelihoodField::new(&g, LikelihoodFieldConfig::default()).unwrap();
-        let scan = LaserScan {
+        g
+    }
+
+    /// One beam straight ahead, 1.5 m.
+    fn ahead_1_5_m() -> LaserScan {
+        LaserScan {
             angle_min: 0.0,
             angle_max: 0.0,
             angle_increment: 0.1,
             range_min: 0.1,
             range_max: 6.0,
             ranges: vec![1.5],
-        };
-        let beams = field.beams(&scan);
+        }
+    }
+
+    #[test]
+    fn a_thin_wall_with_unknown_behind_scores_as_a_wall() {
+        // A SLAM map's wall: one cell (x 2.5..2.55), unexplored behind it,
+        // and an unexplored strip far from it (x < 0.5).
+        let g = strip(|col| match col {
+            50 => CellState::Occupied,
+            0..10 | 51.. => CellState::Unknown,
+            _ => CellState::Free,
+        });
+        let field = LikelihoodField::new(&g, LikelihoodFieldConfig::default()).unwrap();
+        let beams = field.beams(&ahead_1_5_m());
         let at = |x: f64| field.log_score(&Pose2::new(x, 0.5, 0.0), &beams);
         // Endpoints 0.075 m short of the face and 0.075 m past it (in the
         // unknown cell behind the wall): scored alike, not as max_dist.
-        assert!(
-            (at(0.925) - at(1.075)).abs() < 1e-6,
-            "{} {}",
-            at(0.925),
-            at(1.075)
-        );
-        // An endpoint in the unexplored strip by the far wall: max_dist.
+        let (short, past) = (at(0.925), at(1.075));
+        assert!((short - past).abs() < 1e-6, "{short} {past}");
+        // An endpoint in the unexplored strip: max_dist away.
         let far = field.log_score(&Pose2::new(1.5, 0.5, std::f64::consts::PI), &beams);
-        assert!(at(1.075) > far + 0.1 && far < at(0.5));
+        assert!(past > far + 0.1 && far < at(0.5));
     }
 
     #[test]
     fn thick_walls_cost_as_much_inside_as_in_front() {
         // A wall 10 cells thick (x 2.5..3.0): an endpoint 0.2 m inside it
         // scores as one 0.2 m in front of it (amcl would score it perfect).
-        let mut g = OccupancyGrid::new(80, 20, 0.05, Pose2::IDENTITY, CellState::Free).unwrap();
-        for row in 0..20 {
-            for col in 50..60 {
-                g.set(GridCell { col, row }, CellState::Occupied);
+        let g = strip(|col| {
+            if (50..60).contains(&col) {
+                CellState::Occupied
+            } else {
+                CellState::Free
             }
-        }
+        });
         let field = LikelihoodField::new(&g, LikelihoodFieldConfig::default()).unwrap();
-        let scan = LaserScan {
-            angle_min: 0.0,
-            angle_max: 0.0,
-            angle_increment: 0.1,
-            range_min: 0.1,
-            range_max: 6.0,
-            ranges: vec![1.5],
-        };
-        let beams = field.beams(&scan);
+        let beams = field.beams(&ahead_1_5_m());
         let at = |x: f64| field.log_score(&Pose2::new(x, 0.5, 0.0), &beams);
         // Endpoints at x 2.5 (the face), 2.725 (0.225 m in), 2.275 (0.225 m short).
         assert!(at(1.0) > at(1.225) + 0.1);

@@ -449,12 +449,21 @@ mod tests {
             .collect()
     }
 
-    #[test]
-    fn pulls_an_offset_estimate_onto_the_map() {
+    /// The room's matcher, a true pose and its 360-beam scan.
+    fn room_view() -> (ScanToMap, Pose2, Vec<(f64, f64)>) {
         let g = room();
-        let m = ScanToMap::new(&g, ScanToMapConfig::default()).unwrap();
         let truth = Pose2::new(1.3, 1.6, 0.4);
         let pts = scan_points(&g, &truth, 360);
+        (
+            ScanToMap::new(&g, ScanToMapConfig::default()).unwrap(),
+            truth,
+            pts,
+        )
+    }
+
+    #[test]
+    fn pulls_an_offset_estimate_onto_the_map() {
+        let (m, truth, pts) = room_view();
         let guess = Pose2::new(1.42, 1.5, 0.45);
         let r = m.refine(&pts, &guess, 0.15, 0.1).expect("a refinement");
         assert!(r.pose.distance(&truth) < 0.01, "{:?}", r.pose);
@@ -464,10 +473,7 @@ mod tests {
 
     #[test]
     fn refines_the_heading_alone_after_a_turn_in_place() {
-        let g = room();
-        let m = ScanToMap::new(&g, ScanToMapConfig::default()).unwrap();
-        let truth = Pose2::new(1.3, 1.6, 0.4);
-        let pts = scan_points(&g, &truth, 360);
+        let (m, truth, pts) = room_view();
         // The position 3 cm off, the heading 0.05 rad off: the heading is
         // corrected (to what the offset position allows), the position
         // stays exactly the prior's.

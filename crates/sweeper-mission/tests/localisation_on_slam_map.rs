@@ -386,3 +386,67 @@ fn amcl_tracks_the_cleaning_route_on_the_slam_map() {
         p.rmse_m
     );
 }
+
+/// The closed loop, for diagnosis: the default demo with cleaning at
+/// `SWEEPER_LOC_SEED` (default 1), the localisation error over the run
+/// (the navigator's estimate against the truth at each control step) in
+/// 60 s windows, and the first moments it exceeds 0.3 m and 1 m;
+/// `SWEEPER_LOC_TRACE=FILE` writes `t,tx,ty,tyaw,ex,ey,eyaw,err_m`.
+/// `cargo test --release -p sweeper-mission --test localisation_on_slam_map -- --ignored --nocapture`
+#[test]
+#[ignore = "diagnostic: minutes of CPU"]
+fn diagnostic_closed_loop_localisation() {
+    let seed = env_f64("SWEEPER_LOC_SEED").map_or(1, |s| s as u64);
+    let world = conference_room(&ConferenceRoomConfig::default()).expect("the conference room");
+    let demo = run(
+        &world,
+        &DemoConfig {
+            seed,
+            clean: true,
+            ..DemoConfig::default()
+        },
+        |_, _, _| {},
+    )
+    .expect("the demo");
+    let clean = demo.clean.as_ref().expect("the demo cleans");
+    let mut trace = std::env::var("SWEEPER_LOC_TRACE").ok().map(|p| {
+        let mut f = std::io::BufWriter::new(std::fs::File::create(p).expect("trace file"));
+        writeln!(f, "t,tx,ty,tyaw,ex,ey,eyaw,err_m").expect("trace");
+        f
+    });
+    let (mut window, mut sq, mut n) = (0usize, 0.0, 0usize);
+    let (mut first_03, mut first_1) = (None, None);
+    for ((t, truth), (_, est)) in clean.truth.iter().zip(&clean.estimate) {
+        let e = est.distance(truth);
+        if e > 0.3 && first_03.is_none() {
+            first_03 = Some((*t, *truth, *est));
+        }
+        if e > 1.0 && first_1.is_none() {
+            first_1 = Some((*t, *truth, *est));
+        }
+        let w = (*t / 60.0) as usize;
+        if w != window && n > 0 {
+            eprintln!(
+                "{:5.0} s: rmse {:.3} m",
+                window as f64 * 60.0,
+                (sq / n as f64).sqrt()
+            );
+            (sq, n) = (0.0, 0);
+        }
+        window = w;
+        sq += e * e;
+        n += 1;
+        if let Some(f) = trace.as_mut() {
+            writeln!(
+                f,
+                "{t:.3},{:.4},{:.4},{:.4},{:.4},{:.4},{:.4},{e:.4}",
+                truth.x, truth.y, truth.yaw, est.x, est.y, est.yaw
+            )
+            .expect("trace");
+        }
+    }
+    eprintln!(
+        "seed {seed}: rmse {:.3} m, max {:.3} m, coverage {:.3}; first > 0.3 m: {first_03:?}; first > 1 m: {first_1:?}",
+        clean.localisation_rmse_m, clean.localisation_max_error_m, clean.coverage_executed
+    );
+}

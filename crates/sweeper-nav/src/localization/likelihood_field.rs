@@ -22,7 +22,10 @@
 //!   simulated or floor-plan world has, amcl's field lets an endpoint sink
 //!   into the wall for free while one short of it costs, which pulls a
 //!   forward-looking sensor's estimate forwards: with perfect odometry and
-//!   depth the Kinect's lap estimate ran a median 0.09 m ahead.
+//!   depth the Kinect's lap estimate ran a median 0.09 m ahead. An unknown
+//!   cell nearer an obstacle cell than any free one lies behind a wall (a
+//!   SLAM map's walls are one or two cells thick, unexplored behind) and
+//!   counts as inside it; other unknown cells score as `max_dist` away.
 
 use crate::error::{non_negative, positive, NavError};
 use sweeper_map::distance::distance_transform;
@@ -156,6 +159,9 @@ impl LikelihoodField {
             .enumerate()
             .map(|(i, &s)| {
                 let d = match s {
+                    // Behind a wall (nearer its cells than any free one):
+                    // inside it. Elsewhere unexplored: as far as can be.
+                    CellState::Unknown if to_occupied[i] < to_free[i] => to_free[i],
                     CellState::Unknown => return gauss_far,
                     CellState::Free => to_occupied[i],
                     CellState::Occupied => to_free[i],
@@ -404,26 +410,63 @@ mod tests {
         assert_eq!(field.beams(&scan).points.len(), 29);
     }
 
-    #[test]
-    fn thick_walls_cost_as_much_inside_as_in_front() {
-        // A wall 10 cells thick (x 2.5..3.0): an endpoint 0.2 m inside it
-        // scores as one 0.2 m in front of it (amcl would score it perfect).
+    /// An 80 × 20 grid at 5 cm whose column `col` is `state(col)`.
+    fn strip(state: impl Fn(usize) -> CellState) -> OccupancyGrid {
         let mut g = OccupancyGrid::new(80, 20, 0.05, Pose2::IDENTITY, CellState::Free).unwrap();
         for row in 0..20 {
-            for col in 50..60 {
-                g.set(GridCell { col, row }, CellState::Occupied);
+            for col in 0..80 {
+                g.set(GridCell { col, row }, state(col));
             }
         }
-        let field = LikelihoodField::new(&g, LikelihoodFieldConfig::default()).unwrap();
-        let scan = LaserScan {
+        g
+    }
+
+    /// One beam straight ahead, 1.5 m.
+    fn ahead_1_5_m() -> LaserScan {
+        LaserScan {
             angle_min: 0.0,
             angle_max: 0.0,
             angle_increment: 0.1,
             range_min: 0.1,
             range_max: 6.0,
             ranges: vec![1.5],
-        };
-        let beams = field.beams(&scan);
+        }
+    }
+
+    #[test]
+    fn a_thin_wall_with_unknown_behind_scores_as_a_wall() {
+        // A SLAM map's wall: one cell (x 2.5..2.55), unexplored behind it,
+        // and an unexplored strip far from it (x < 0.5).
+        let g = strip(|col| match col {
+            50 => CellState::Occupied,
+            0..10 | 51.. => CellState::Unknown,
+            _ => CellState::Free,
+        });
+        let field = LikelihoodField::new(&g, LikelihoodFieldConfig::default()).unwrap();
+        let beams = field.beams(&ahead_1_5_m());
+        let at = |x: f64| field.log_score(&Pose2::new(x, 0.5, 0.0), &beams);
+        // Endpoints 0.075 m short of the face and 0.075 m past it (in the
+        // unknown cell behind the wall): scored alike, not as max_dist.
+        let (short, past) = (at(0.925), at(1.075));
+        assert!((short - past).abs() < 1e-6, "{short} {past}");
+        // An endpoint in the unexplored strip: max_dist away.
+        let far = field.log_score(&Pose2::new(1.5, 0.5, std::f64::consts::PI), &beams);
+        assert!(past > far + 0.1 && far < at(0.5));
+    }
+
+    #[test]
+    fn thick_walls_cost_as_much_inside_as_in_front() {
+        // A wall 10 cells thick (x 2.5..3.0): an endpoint 0.2 m inside it
+        // scores as one 0.2 m in front of it (amcl would score it perfect).
+        let g = strip(|col| {
+            if (50..60).contains(&col) {
+                CellState::Occupied
+            } else {
+                CellState::Free
+            }
+        });
+        let field = LikelihoodField::new(&g, LikelihoodFieldConfig::default()).unwrap();
+        let beams = field.beams(&ahead_1_5_m());
         let at = |x: f64| field.log_score(&Pose2::new(x, 0.5, 0.0), &beams);
         // Endpoints at x 2.5 (the face), 2.725 (0.225 m in), 2.275 (0.225 m short).
         assert!(at(1.0) > at(1.225) + 0.1);

@@ -101,6 +101,10 @@ pub struct CleanRun {
     pub localisation_rmse_m: f64,
     pub localisation_max_error_m: f64,
     pub cross_track_rmse_m: f64,
+    /// The cross-track RMSE over cleaning pieces (lanes, links, edge pass)
+    /// only, and over the planned transits only, m.
+    pub lane_cross_track_rmse_m: f64,
+    pub plan_cross_track_rmse_m: f64,
     /// Cleaning pieces done in one go, stretches left undone after the
     /// revisit, stretches revisited successfully, and skipped stretches
     /// the robot's own costmap shows to be unreachable (under or behind
@@ -526,6 +530,8 @@ pub fn execute(
         localisation_rmse_m: (errs.iter().map(|e| e * e).sum::<f64>() / n).sqrt(),
         localisation_max_error_m: errs.iter().copied().fold(0.0, f64::max),
         cross_track_rmse_m: lp.nav.cross_track().rmse_m(),
+        lane_cross_track_rmse_m: lp.nav.lane_cross_track().rmse_m(),
+        plan_cross_track_rmse_m: lp.nav.plan_cross_track().rmse_m(),
         bumps: lp.nav.bumps(),
         collisions: lp.collisions,
         pieces_done: done,

@@ -67,18 +67,75 @@ fn clean_on_true_map(world: &World, hidden: usize, low: usize, seed: u64) -> Out
     let wall = t.elapsed().as_secs_f64();
     let cov = executed_coverage(&hw.world, world.grid(), &run.truth, r, r).unwrap();
     report(&run, cov.coverage, wall);
+    if let Ok(dir) = std::env::var("CLEAN_PNG") {
+        picture(
+            &hw,
+            &plan,
+            &run,
+            &cov,
+            &format!("{dir}/clean_true_map_{seed}.png"),
+        );
+    }
     Outcome {
         coverage: cov.coverage,
         run,
     }
 }
 
+/// Saves the run as a picture (`CLEAN_PNG=DIR`): missed scored floor in
+/// red, cleaned floor blue, the plan grey, the true trajectory black, where
+/// each piece ended that was not reached as an orange dot, hidden obstacles
+/// magenta.
+fn picture(
+    hw: &sweeper_sim::worlds::HiddenWorld,
+    plan: &sweeper_cover::CoveragePlan,
+    run: &CleanRun,
+    cov: &sweeper_mission::eval::ExecutedCoverage,
+    path: &str,
+) {
+    use sweeper_map::render::Picture;
+    let grid = hw.world.grid();
+    let mut pic = Picture::from_grid(grid, 8.0).unwrap();
+    pic.tint_cells(grid, |i| cov.passes[i] > 0, [150, 200, 255], 1.0);
+    pic.tint_cells(
+        grid,
+        |i| cov.scored[i] && cov.passes[i] == 0,
+        [230, 30, 30],
+        1.0,
+    );
+    let plan_xy: Vec<(f64, f64)> = plan.poses.iter().map(|p| (p.x, p.y)).collect();
+    pic.polyline(&plan_xy, [150, 150, 150], 1.0);
+    let truth: Vec<(f64, f64)> = run.truth.iter().map(|(_, p)| (p.x, p.y)).collect();
+    pic.polyline(&truth, [0, 0, 0], 1.0);
+    for p in &run.log {
+        if p.status != NavStatus::Reached {
+            if let Some((_, q)) = run.truth.iter().find(|(t, _)| *t >= p.end_time_s) {
+                pic.disc(q.x, q.y, 3.0, [255, 140, 0]);
+            }
+        }
+    }
+    for ob in &hw.obstacles {
+        let (hx, hy) = (ob.size_x_m / 2.0, ob.size_y_m / 2.0);
+        let c = [
+            (ob.x_m - hx, ob.y_m - hy),
+            (ob.x_m + hx, ob.y_m - hy),
+            (ob.x_m + hx, ob.y_m + hy),
+            (ob.x_m - hx, ob.y_m + hy),
+            (ob.x_m - hx, ob.y_m - hy),
+        ];
+        pic.polyline(&c, [255, 0, 255], 2.0);
+    }
+    pic.save_png(std::path::Path::new(path)).unwrap();
+}
+
 /// Prints the run's figures and the pieces ranked by how they ended.
 fn report(run: &CleanRun, coverage: f64, wall_s: f64) {
     eprintln!(
-        "coverage {coverage:.3}  cross-track {:.3} m  loc rmse {:.3} m  sim {:.0} s  wall {wall_s:.1} s  \
+        "coverage {coverage:.3}  cross-track {:.3} m (lanes {:.3}, transits {:.3})  loc rmse {:.3} m  sim {:.0} s  wall {wall_s:.1} s  \
          bumps {}  collisions {}  done {} left {} revisited {} unreachable {}  {}",
         run.cross_track_rmse_m,
+        run.lane_cross_track_rmse_m,
+        run.plan_cross_track_rmse_m,
         run.localisation_rmse_m,
         run.cleaning_time_s,
         run.bumps,
@@ -98,7 +155,7 @@ fn report(run: &CleanRun, coverage: f64, wall_s: f64) {
                 .map(|(_, q)| *q)
                 .unwrap_or_default();
             eprintln!(
-                "  #{:<3} {} {:?} start_fail {} t {:.0} at ({:.2}, {:.2}) len {:.1}",
+                "  #{:<3} {} {:?} start_fail {} t {:.0} at ({:.2}, {:.2}) len {:.1} loc_err {:.2}",
                 p.index,
                 p.cleaning,
                 p.status,
@@ -106,7 +163,8 @@ fn report(run: &CleanRun, coverage: f64, wall_s: f64) {
                 p.end_time_s,
                 at.x,
                 at.y,
-                p.length_m
+                p.length_m,
+                p.localisation_error_m
             );
         }
     }
@@ -190,7 +248,12 @@ fn diagnostic_conference_room_on_the_true_map() {
     if world.start().is_none() {
         world.set_start(Some(Pose2::new(1.5, 3.0, 0.0)));
     }
-    for seed in [1, 2] {
+    // `CLEAN_SEEDS=1,3` runs other seeds.
+    let seeds: Vec<u64> = std::env::var("CLEAN_SEEDS")
+        .ok()
+        .map(|s| s.split(',').filter_map(|x| x.trim().parse().ok()).collect())
+        .unwrap_or_else(|| vec![1, 2]);
+    for seed in seeds {
         eprintln!("conference room, true map, seed {seed}:");
         clean_on_true_map(&world, 3, 0, seed);
     }

@@ -68,8 +68,11 @@ pub struct NavigatorConfig {
     /// 0.05 m/s... we back at 0.1 m/s, the Kobuki bumper's safe creep).
     pub backup_dist_m: f64,
     pub backup_speed_mps: f64,
-    /// After a bumper hit, back off this far before re-planning, m (one
-    /// body radius clears the bumper from the contact).
+    /// After a bumper hit, back off this far before re-planning, m.
+    /// Default 0.3: Nav2's back-up recovery distance. What the bumper
+    /// marks is only the stretch of the face it touched; from a body
+    /// radius off, the new plan has to start along that face, and the
+    /// controller, stopped by the marks' inflation, cannot turn out of it.
     pub bump_backoff_m: f64,
     /// Spin recovery angle, rad (Nav2's tree: 1.57).
     pub spin_rad: f64,
@@ -118,7 +121,7 @@ impl Default for NavigatorConfig {
             progress_time_s: 10.0,
             backup_dist_m: 0.3,
             backup_speed_mps: 0.1,
-            bump_backoff_m: 0.15,
+            bump_backoff_m: 0.3,
             spin_rad: std::f64::consts::FRAC_PI_2,
             wait_s: 5.0,
             max_recoveries: 6,
@@ -263,6 +266,11 @@ pub struct Navigator {
     /// Lane length driven before the current stretch (for PartlyDone).
     lane_done_m: f64,
     cross_track: CrossTrackStats,
+    /// The same over lanes only, and over planned paths only.
+    lane_cross_track: CrossTrackStats,
+    plan_cross_track: CrossTrackStats,
+    /// The last command sent: a bump while backing is behind the robot.
+    last_cmd: VelocityCommand,
     bumps: usize,
     replans: usize,
     was_bumped: bool,
@@ -297,6 +305,9 @@ impl Navigator {
             next_recovery: 0,
             lane_done_m: 0.0,
             cross_track: CrossTrackStats::default(),
+            lane_cross_track: CrossTrackStats::default(),
+            plan_cross_track: CrossTrackStats::default(),
+            last_cmd: VelocityCommand::STOP,
             bumps: 0,
             replans: 0,
             was_bumped: false,
@@ -319,6 +330,23 @@ impl Navigator {
         self.global.refresh()?;
         match self.replan() {
             Ok(()) => Ok(()),
+            // The estimate sits where the planner has no free cell near
+            // (in the inflated zone of what the bumper or a scan marked
+            // around it): move off it first, away from what is known
+            // around, and plan from there (bounded by `max_recoveries`).
+            Err(PlanError::Blocked { what: "start", .. }) => {
+                self.recoveries += 1;
+                let (v_mps, w_radps) = self.escape_arc();
+                self.start_recovery(
+                    Recovery::Escape {
+                        v_mps,
+                        w_radps,
+                        dist_m: self.cfg.backup_dist_m,
+                    },
+                    None,
+                );
+                Ok(())
+            }
             Err(e) => {
                 self.finish(NavStatus::Unreachable {
                     reason: match e {
@@ -381,6 +409,18 @@ impl Navigator {
         scan: Option<&LaserScan>,
         bumper: bool,
     ) -> VelocityCommand {
+        let cmd = self.step_inner(t_s, odometry, scan, bumper);
+        self.last_cmd = cmd;
+        cmd
+    }
+
+    fn step_inner(
+        &mut self,
+        t_s: f64,
+        odometry: &Pose2,
+        scan: Option<&LaserScan>,
+        bumper: bool,
+    ) -> VelocityCommand {
         let dt = (t_s - self.t_s).clamp(0.0, 1.0);
         let carried = self.pose.compose(&self.odom.between(odometry));
         self.t_s = t_s;
@@ -427,7 +467,21 @@ impl Navigator {
         let r = self.cfg.body_radius_m;
         let (hits, hits_odom) = if new_bump {
             self.bumps += 1;
-            (bumper_points(&pose, r, cell), bumper_points(&odom, r, cell))
+            // The contact is on the side the body was moving to: behind a
+            // robot that was backing (a recovery or an escape), in front
+            // otherwise. Marked in front, a wall touched while backing
+            // would put an obstacle on the floor the robot came from.
+            let facing = |p: &Pose2| {
+                if self.last_cmd.v_mps < -1e-3 {
+                    Pose2::new(p.x, p.y, normalize_angle(p.yaw + std::f64::consts::PI))
+                } else {
+                    *p
+                }
+            };
+            (
+                bumper_points(&facing(&pose), r, cell),
+                bumper_points(&facing(&odom), r, cell),
+            )
         } else {
             ([(0.0, 0.0); 3], [(0.0, 0.0); 3])
         };
@@ -616,6 +670,11 @@ impl Navigator {
             }
             ControlState::Following => {
                 self.cross_track.add(out.cross_track_m);
+                if is_lane {
+                    self.lane_cross_track.add(out.cross_track_m);
+                } else {
+                    self.plan_cross_track.add(out.cross_track_m);
+                }
                 out.cmd
             }
             _ => out.cmd,
@@ -888,6 +947,18 @@ impl Navigator {
     /// Cross-track error statistics over every following step so far.
     pub fn cross_track(&self) -> CrossTrackStats {
         self.cross_track
+    }
+
+    /// Cross-track error statistics over the steps following a lane
+    /// ([`Navigator::follow_path`]) only.
+    pub fn lane_cross_track(&self) -> CrossTrackStats {
+        self.lane_cross_track
+    }
+
+    /// Cross-track error statistics over the steps following a planned
+    /// path ([`Navigator::navigate_to`]) only.
+    pub fn plan_cross_track(&self) -> CrossTrackStats {
+        self.plan_cross_track
     }
 
     /// Bumper contacts so far.

@@ -131,8 +131,13 @@ fn replans_around_an_unmapped_box() {
     assert_eq!(out.collisions, 0);
 }
 
+/// Stop, mark, back off, re-plan: a box below the scan plane is found by
+/// the bumper only, and the robot gets round it with a few contacts (each
+/// marks three points of the face it touched) and never drives into it.
+/// Measured 3 contacts in 49.5 s at this seed (seeds 1, 2 and 6 also
+/// reach the goal with 3; seeds 3 and 4 do not: the recoveries run out
+/// beside the box).
 #[test]
-#[ignore = "not met yet: the bump is marked (three points across the bumper) and the robot backs off on an escape arc, but the plan then runs along the rest of the 0.6 m box, which only those three marks represent, and the controller finds every arc into the inflated zone of the box face it scrapes (collision ahead) until the recoveries run out (1 bump, 76 s)"]
 fn bumper_finds_a_low_obstacle_and_the_robot_goes_around() {
     // 0.1 m high: below the Kinect's scan plane (0.287 m), only the bumper finds it.
     let world = room_with_box(4.2, 2.7, 4.6, 3.3, 0.1);
@@ -142,7 +147,13 @@ fn bumper_finds_a_low_obstacle_and_the_robot_goes_around() {
         "low box: {:?} in {:.1} s, {} bumps, end {:?}",
         out.status, out.sim_s, out.bumps, out.end
     );
-    assert!(out.bumps >= 1);
+    assert!(out.bumps >= 1, "the bumper found nothing");
+    assert!(
+        out.bumps <= 5,
+        "{} contacts: the robot scrapes along the box",
+        out.bumps
+    );
+    assert_eq!(out.collisions, 0);
     assert_eq!(out.status, NavStatus::Reached);
     assert!(out.end.distance(&goal) < 0.2);
 }

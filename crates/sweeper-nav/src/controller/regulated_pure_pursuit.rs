@@ -10,7 +10,9 @@
 //!    end the carrot continues along the last segment, which keeps the
 //!    curvature steady as the robot arrives;
 //! 3. rotates in place towards the carrot when it is more than 0.785 rad
-//!    off the heading, and to the final heading once the goal is reached;
+//!    off the heading (on until it is within 0.1 rad: a turn that stopped
+//!    at the threshold would restart at every step), and to the final
+//!    heading once the goal is reached;
 //! 4. otherwise drives on the arc through the carrot (κ = 2y/L²) at the
 //!    desired speed, regulated down: by the turning radius below 0.9 m
 //!    (v·r/0.9), by proximity to obstacles from the costmap (v·d/0.3 within
@@ -292,8 +294,10 @@ pub struct RegulatedPurePursuit {
     corners: Vec<f64>,
     /// Corners before this index have been passed.
     next_corner: usize,
-    /// A corner was just passed: turn on the spot to face the next leg.
-    turning_at_corner: bool,
+    /// Turning on the spot (at a corner just passed, or because the carrot
+    /// was more than `rotate_to_heading_min_angle_rad` off): keep turning
+    /// until the carrot is within `collision_face_angle_rad`.
+    aligning: bool,
     speed_mps: f64,
     /// Index of the segment holding the robot's last projection.
     seg: usize,
@@ -310,7 +314,7 @@ impl RegulatedPurePursuit {
             cum: Vec::new(),
             corners: Vec::new(),
             next_corner: 0,
-            turning_at_corner: false,
+            aligning: false,
             speed_mps: cfg.desired_linear_vel_mps,
             seg: 0,
             at_goal: false,
@@ -347,7 +351,7 @@ impl RegulatedPurePursuit {
         }
         self.corners.clear();
         self.next_corner = 0;
-        self.turning_at_corner = false;
+        self.aligning = false;
         self.speed_mps = speed_mps.min(self.cfg.limits.max_linear_mps);
         self.seg = 0;
         self.at_goal = false;
@@ -372,7 +376,7 @@ impl RegulatedPurePursuit {
         self.cum.clear();
         self.corners.clear();
         self.next_corner = 0;
-        self.turning_at_corner = false;
+        self.aligning = false;
         self.seg = 0;
         self.at_goal = false;
     }
@@ -460,7 +464,7 @@ impl RegulatedPurePursuit {
             let (kx, ky) = self.point_at(c);
             if along >= c || (kx - pose.x).hypot(ky - pose.y) < cfg.corner_tolerance_m {
                 self.next_corner += 1;
-                self.turning_at_corner = true;
+                self.aligning = true;
             } else {
                 break;
             }
@@ -481,16 +485,21 @@ impl RegulatedPurePursuit {
             let (wx, wy) = (cx - pose.x, cy - pose.y);
             let (rx, ry) = (c * wx + s * wy, -s * wx + c * wy);
             let bearing = ry.atan2(rx);
-            // At a lane's corner the turn on the spot goes all the way
-            // round to the next leg, not only to within
-            // `rotate_to_heading_min_angle_rad` (from which an arc would
-            // swing wide of the leg).
-            let min_angle = if self.turning_at_corner {
+            // A turn on the spot (at a lane's corner, or towards a carrot
+            // far off the heading) goes all the way round to the carrot,
+            // not only to within `rotate_to_heading_min_angle_rad`: from
+            // there an arc would swing wide of the path, and a robot that
+            // stops turning at the threshold creeps forward a few
+            // millimetres at each restart, which takes the carrot back
+            // past the threshold; it then alternates between turning and
+            // starting without ever driving off.
+            let min_angle = if self.aligning {
                 cfg.collision_face_angle_rad
             } else {
                 cfg.rotate_to_heading_min_angle_rad
             };
             if cfg.use_rotate_to_heading && bearing.abs() > min_angle {
+                self.aligning = true;
                 return ControlOutput {
                     cmd: self.rotate(bearing),
                     state: ControlState::RotatingToPath,
@@ -498,7 +507,7 @@ impl RegulatedPurePursuit {
                     remaining_m,
                 };
             }
-            self.turning_at_corner = false;
+            self.aligning = false;
             let l2 = rx * rx + ry * ry;
             let curvature = if l2 > 1e-9 { 2.0 * ry / l2 } else { 0.0 };
             let v = self.regulated_speed(curvature, to_stop_m, costmaps);

@@ -35,7 +35,12 @@ pub struct CleanConfig {
     /// Control period, s. Default 0.05 (20 Hz, Nav2's controller frequency).
     pub control_period_s: f64,
     /// A piece whose start is farther than this from the estimated pose is
-    /// reached by a planned transit first, m. Default 0.3.
+    /// reached by a planned transit first, m. Default 0.1 (two map cells):
+    /// a lane started from farther off is driven at that distance from the
+    /// lane until pure pursuit has converged (about a lookahead, 0.6 m), so
+    /// its first metre is neither cleaned where planned nor on track
+    /// (with 0.3, a quarter of the lanes' squared cross-track error came
+    /// from their first 0.5 m).
     pub rejoin_m: f64,
     /// Simulated time allowed per piece beyond twice its length at speed
     /// (for recoveries), s. Default 30 (a few of the navigator's recovery
@@ -72,7 +77,7 @@ impl Default for CleanConfig {
             lane_speed_mps: 0.3,
             transit_speed_mps: 0.5,
             control_period_s: 0.05,
-            rejoin_m: 0.3,
+            rejoin_m: 0.1,
             piece_slack_s: 30.0,
             skip_m: 0.5,
             max_rejoins: 0,

@@ -95,6 +95,13 @@ pub struct RppConfig {
     /// (`xy_goal_tolerance`) uses 0.25 m for point goals; a cleaning lane's
     /// end has to be driven to, so the default is one 5 cm map cell.
     pub xy_goal_tolerance_m: f64,
+    /// A robot past the path's end (beyond the line through the goal
+    /// across the last segment) has arrived when it is within this of the
+    /// goal, m; farther off, it turns back to the goal. Default 0.1 (two
+    /// map cells): an arc that overshoots the goal by less than that is
+    /// not worth a turn, while one that passes it a lane's width off has
+    /// not arrived (its next lane would start that far off its line).
+    pub past_end_tolerance_m: f64,
     /// Final heading tolerance, rad. Nav2 `yaw_goal_tolerance` 0.25.
     pub yaw_goal_tolerance_rad: f64,
     /// Look for the robot's projection this far along the path ahead of the
@@ -170,6 +177,7 @@ impl Default for RppConfig {
             approach_velocity_scaling_dist_m: 0.6,
             min_approach_linear_velocity_mps: 0.05,
             xy_goal_tolerance_m: 0.05,
+            past_end_tolerance_m: 0.1,
             yaw_goal_tolerance_rad: 0.25,
             max_robot_pose_search_dist_m: 1.5,
             corner_min_angle_rad: 1.0,
@@ -233,6 +241,7 @@ impl RppConfig {
             self.min_approach_linear_velocity_mps,
         )?;
         positive("xy_goal_tolerance_m", self.xy_goal_tolerance_m)?;
+        non_negative("past_end_tolerance_m", self.past_end_tolerance_m)?;
         positive("yaw_goal_tolerance_rad", self.yaw_goal_tolerance_rad)?;
         positive(
             "max_robot_pose_search_dist_m",
@@ -432,10 +441,15 @@ impl RegulatedPurePursuit {
         let remaining_m = (total - along).max(0.0);
         let goal = self.path[self.path.len() - 1];
         let to_goal = pose.distance(&goal);
-        // Past the end along the last segment's direction counts as arrived.
+        // Past the end along the last segment's direction, near the goal,
+        // counts as arrived.
         let (dx, dy) = self.end_direction();
         let beyond_end = (pose.x - goal.x) * dx + (pose.y - goal.y) * dy >= 0.0;
-        if self.at_goal || to_goal < cfg.xy_goal_tolerance_m || (beyond_end && remaining_m <= 0.0) {
+        let past_end = beyond_end && remaining_m <= 0.0;
+        if self.at_goal
+            || to_goal < cfg.xy_goal_tolerance_m
+            || (past_end && to_goal < cfg.past_end_tolerance_m)
+        {
             self.at_goal = true;
             let yaw_err = normalize_angle(goal.yaw - pose.yaw);
             if !cfg.use_rotate_to_heading || yaw_err.abs() < cfg.yaw_goal_tolerance_rad {
@@ -479,7 +493,12 @@ impl RegulatedPurePursuit {
         let mut look = lookahead;
         loop {
             let carrot_s = corner.map_or(along + look, |c| (along + look).min(c));
-            let (cx, cy) = self.point_at(carrot_s);
+            // Past the end and off it: back to the goal itself.
+            let (cx, cy) = if past_end {
+                (goal.x, goal.y)
+            } else {
+                self.point_at(carrot_s)
+            };
             // The carrot in the robot frame.
             let (s, c) = pose.yaw.sin_cos();
             let (wx, wy) = (cx - pose.x, cy - pose.y);
@@ -1087,6 +1106,27 @@ mod tests {
         }
         assert_eq!(*states.last().unwrap(), ControlState::GoalReached);
         assert!(normalize_angle(run.end.yaw - FRAC_PI_2).abs() < 0.25);
+    }
+
+    #[test]
+    fn a_goal_passed_a_lane_width_off_is_driven_back_to() {
+        // A short path whose end the robot is already past, 0.3 m to the
+        // side: that is not arriving (the next lane would start 0.3 m off
+        // its line); the robot turns back and drives to the goal.
+        let path = lane(0.0, 0.5, 0.0, 10, 0.0);
+        let run = drive(&path, Pose2::new(0.6, 0.3, 0.0), 0.3, None, 2000);
+        let states: Vec<ControlState> = run.outputs.iter().map(|o| o.state).collect();
+        assert_ne!(states[0], ControlState::GoalReached);
+        assert_eq!(*states.last().unwrap(), ControlState::GoalReached);
+        let tol = RppConfig::default().past_end_tolerance_m;
+        assert!(
+            run.end.distance(&path[path.len() - 1]) < tol,
+            "{:?}",
+            run.end
+        );
+        // Just past the end and near it: arrived at once.
+        let run = drive(&path, Pose2::new(0.52, 0.03, 0.0), 0.3, None, 10);
+        assert_eq!(run.outputs[0].state, ControlState::GoalReached);
     }
 
     #[test]

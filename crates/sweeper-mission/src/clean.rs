@@ -35,7 +35,12 @@ pub struct CleanConfig {
     /// Control period, s. Default 0.05 (20 Hz, Nav2's controller frequency).
     pub control_period_s: f64,
     /// A piece whose start is farther than this from the estimated pose is
-    /// reached by a planned transit first, m. Default 0.3.
+    /// reached by a planned transit first, m. Default 0.1 (two map cells):
+    /// a lane started from farther off is driven at that distance from the
+    /// lane until pure pursuit has converged (about a lookahead, 0.6 m), so
+    /// its first metre is neither cleaned where planned nor on track
+    /// (with 0.3, a quarter of the lanes' squared cross-track error came
+    /// from their first 0.5 m).
     pub rejoin_m: f64,
     /// Simulated time allowed per piece beyond twice its length at speed
     /// (for recoveries), s. Default 30 (a few of the navigator's recovery
@@ -72,7 +77,7 @@ impl Default for CleanConfig {
             lane_speed_mps: 0.3,
             transit_speed_mps: 0.5,
             control_period_s: 0.05,
-            rejoin_m: 0.3,
+            rejoin_m: 0.1,
             piece_slack_s: 30.0,
             skip_m: 0.5,
             max_rejoins: 0,
@@ -101,6 +106,10 @@ pub struct CleanRun {
     pub localisation_rmse_m: f64,
     pub localisation_max_error_m: f64,
     pub cross_track_rmse_m: f64,
+    /// The cross-track RMSE over cleaning pieces (lanes, links, edge pass)
+    /// only, and over the planned transits only, m.
+    pub lane_cross_track_rmse_m: f64,
+    pub plan_cross_track_rmse_m: f64,
     /// Cleaning pieces done in one go, stretches left undone after the
     /// revisit, stretches revisited successfully, and skipped stretches
     /// the robot's own costmap shows to be unreachable (under or behind
@@ -526,6 +535,8 @@ pub fn execute(
         localisation_rmse_m: (errs.iter().map(|e| e * e).sum::<f64>() / n).sqrt(),
         localisation_max_error_m: errs.iter().copied().fold(0.0, f64::max),
         cross_track_rmse_m: lp.nav.cross_track().rmse_m(),
+        lane_cross_track_rmse_m: lp.nav.lane_cross_track().rmse_m(),
+        plan_cross_track_rmse_m: lp.nav.plan_cross_track().rmse_m(),
         bumps: lp.nav.bumps(),
         collisions: lp.collisions,
         pieces_done: done,

@@ -109,6 +109,17 @@ pub struct CleanRun {
     pub pieces_skipped: usize,
     pub pieces_revisited: usize,
     pub pieces_unreachable: usize,
+    /// Plan length of the stretches skipped on the first pass (blocked
+    /// pieces' rest), of those cleaned at the revisit, and of those the
+    /// robot's costmap shows no way to, m: how much floor the lanes left
+    /// and how much of it the revisit got back.
+    pub skipped_m: f64,
+    pub revisited_m: f64,
+    pub unreachable_m: f64,
+    /// The edge pass (wall following): its planned length, and the length
+    /// of its pieces that were driven to their end, m.
+    pub edge_pass_planned_m: f64,
+    pub edge_pass_done_m: f64,
     /// Whether the robot got back to where mapping started.
     pub returned_home: bool,
     /// One record per piece tried (revisits included), in order: how each
@@ -125,6 +136,8 @@ pub struct PieceRecord {
     pub index: usize,
     /// A cleaning piece (lane, link, edge pass, sweep-up) or a transit.
     pub cleaning: bool,
+    /// A piece of the edge pass.
+    pub edge: bool,
     /// A second try at the end of the run.
     pub revisit: bool,
     /// The piece's planned length, m.
@@ -146,6 +159,8 @@ pub struct PieceRecord {
 struct Piece {
     poses: Vec<Pose2>,
     cleaning: bool,
+    /// Part of the edge pass (wall following).
+    edge: bool,
 }
 
 /// Most poses in one edge-pass or sweep-up piece, so a blockage costs
@@ -166,14 +181,21 @@ fn pieces(plan: &CoveragePlan) -> Vec<Piece> {
     for i in 1..plan.poses.len() {
         let (k, prev) = (plan.kinds[i], plan.kinds[i - 1]);
         let c = cleaning(k);
+        let edge = k == SegmentKind::Edge;
         let lane_ended = prev == SegmentKind::Lane && k != SegmentKind::Lane;
         match out.last_mut() {
-            Some(p) if p.cleaning == c && !lane_ended && p.poses.len() < MAX_PIECE_POSES => {
+            Some(p)
+                if p.cleaning == c
+                    && p.edge == edge
+                    && !lane_ended
+                    && p.poses.len() < MAX_PIECE_POSES =>
+            {
                 p.poses.push(plan.poses[i])
             }
             _ => out.push(Piece {
                 poses: vec![plan.poses[i - 1], plan.poses[i]],
                 cleaning: c,
+                edge,
             }),
         }
     }
@@ -349,6 +371,7 @@ impl Loop<'_> {
         PieceRecord {
             index,
             cleaning: piece.cleaning,
+            edge: piece.edge,
             revisit,
             length_m: length_m(&piece.poses),
             status: r.0,
@@ -443,6 +466,7 @@ pub fn execute(
                     Piece {
                         poses: gap,
                         cleaning: true,
+                        edge: piece.edge,
                     },
                 ));
             }
@@ -454,6 +478,7 @@ pub fn execute(
     }
     // Revisit what was skipped, where it can be reached now.
     let (mut revisited, mut left, mut unreachable) = (0, 0, 0);
+    let (mut revisited_m, mut unreachable_m) = (0.0, 0.0);
     for (i, piece) in &skipped {
         if lp.out_of_time() {
             left += 1;
@@ -461,15 +486,33 @@ pub fn execute(
         }
         let r = lp.follow(piece)?;
         log.push(lp.record(*i, piece, true, r));
+        let len = length_m(&piece.poses);
         match r.0 {
-            NavStatus::Reached => revisited += 1,
+            NavStatus::Reached => {
+                revisited += 1;
+                revisited_m += len;
+            }
             // The planner, on what the robot has seen, finds no way there.
             NavStatus::Unreachable {
                 reason: StopReason::NoPath | StopReason::GoalBlocked,
-            } if r.1 => unreachable += 1,
+            } if r.1 => {
+                unreachable += 1;
+                unreachable_m += len;
+            }
             _ => left += 1,
         }
     }
+    let skipped_m: f64 = skipped.iter().map(|(_, p)| length_m(&p.poses)).sum();
+    let edge_pass_planned_m: f64 = all
+        .iter()
+        .filter(|p| p.edge)
+        .map(|p| length_m(&p.poses))
+        .sum();
+    let edge_pass_done_m: f64 = log
+        .iter()
+        .filter(|r| r.edge && r.status == NavStatus::Reached)
+        .map(|r| r.length_m)
+        .sum();
     let out_of_time = lp.out_of_time();
     let cleaning_time_s = lp.sim.time_s() - t0;
     lp.deadline_s = f64::INFINITY;
@@ -532,6 +575,11 @@ pub fn execute(
         pieces_skipped: left,
         pieces_revisited: revisited,
         pieces_unreachable: unreachable,
+        skipped_m,
+        revisited_m,
+        unreachable_m,
+        edge_pass_planned_m,
+        edge_pass_done_m,
         returned_home,
         log,
         status,

@@ -174,17 +174,19 @@ fn demo_seeds_1_to_5_stay_in_the_stated_range() {
     }
 }
 
-/// The default mission: the A* leg, three hidden obstacles plus two low
-/// ones, the cleaning run. Its coverage targets are not met yet (issue 15),
-/// but what it promises is checked, from the files alone: every file is
-/// there; the report has every key; the run ends with a stated status; the
-/// true robot never comes within its radius of a true obstacle cell centre
-/// (re-scored here with the testkit oracle on `world.yaml`); the hidden
-/// obstacles are in `world.yaml` and not in the mapping world.
+/// The default mission (`sweeper demo` cleans unless `--no-clean`) with
+/// two low objects added: the A* leg, three hidden obstacles plus two low
+/// ones, the cleaning run, the revisit, the way home. Its coverage targets
+/// are not met yet (issue 15), but what it promises is checked, from the
+/// files alone: every file is there; the report has every key; the run
+/// ends with a stated status that says why it is partial; the true robot
+/// never comes within its radius of a true obstacle cell centre (re-scored
+/// here with the testkit oracle on `world.yaml`); the hidden obstacles are
+/// in `world.yaml`; the stages' CPU adds up to no more than the mission's.
 #[test]
 fn demo_mission_hides_obstacles_cleans_and_never_collides() {
     let dir = tempfile::tempdir().unwrap();
-    let (out, s) = run_demo(dir.path(), &["--clean", "--low-obstacles"]);
+    let (out, s) = run_demo(dir.path(), &["--low-obstacles"]);
     for f in [
         "clean_truth.tum",
         "clean_estimate.tum",
@@ -217,16 +219,43 @@ fn demo_mission_hides_obstacles_cleans_and_never_collides() {
         "localisation_rmse_m",
         "localisation_max_error_m",
         "cross_track_rmse_m",
+        "skipped_m",
+        "revisited_m",
+        "unreachable_m",
+        "edge_pass_planned_m",
+        "edge_pass_done_m",
+        "cpu_total_s",
     ] {
         assert!(s[k].is_number(), "{k} missing or not a number in {s}");
     }
+    let mut stages_cpu = 0.0;
     for stage in ["mapping_lap", "slam", "astar_leg", "planning", "cleaning"] {
         assert!(s["cpu_s"][stage].is_number(), "cpu_s.{stage} in {s}");
+        stages_cpu += num(&s["cpu_s"], stage);
     }
-    let status = s["status"].as_str().unwrap_or_default();
+    // Each stage is timed once: together they are at most the mission's
+    // process CPU (1 ms for the clock's rounding).
     assert!(
-        status == "complete" || status.starts_with("partly done: "),
+        stages_cpu <= num(&s, "cpu_total_s") + 1e-3,
+        "stages {stages_cpu} s > mission {} s: {s}",
+        num(&s, "cpu_total_s")
+    );
+    assert!(num(&s["cpu_s"], "cleaning") > 0.0, "{s}");
+    let status = s["status"].as_str().unwrap_or_default();
+    let partial_reasons = ["time budget", "skipped stretches", "did not get back"];
+    assert!(
+        status == "complete"
+            || (status.starts_with("partly done: ")
+                && partial_reasons.iter().any(|r| status.contains(r))),
         "status {status:?}"
+    );
+    // The edge pass is in the plan and driven; the revisit accounts for
+    // every skipped metre it tried.
+    assert!(num(&s, "edge_pass_planned_m") > 1.0, "{s}");
+    assert!(num(&s, "edge_pass_done_m") > 0.0, "{s}");
+    assert!(
+        num(&s, "revisited_m") + num(&s, "unreachable_m") <= num(&s, "skipped_m") + 1e-9,
+        "{s}"
     );
     // What holds of issue 15's thresholds for the default demo
     // (the_default_demo_meets_issue_15s_thresholds; the low objects change
@@ -298,8 +327,8 @@ fn demo_mission_hides_obstacles_cleans_and_never_collides() {
     assert!(line.contains("nav_msgs/msg/Path"), "{line}");
 }
 
-/// Issue 15's thresholds for the default demo (`sweeper demo --clean`,
-/// seed 1: the conference room, three hidden obstacles).
+/// Issue 15's thresholds for the default demo (`sweeper demo`, seed 1:
+/// the conference room, three hidden obstacles).
 const DEMO_COVERAGE_EXECUTED_MIN: f64 = 0.97;
 const DEMO_MAP_CELL_AGREEMENT_MIN: f64 = 0.95;
 const DEMO_LOCALISATION_RMSE_MAX_M: f64 = 0.05;
@@ -317,7 +346,7 @@ const DEMO_CROSS_TRACK_RMSE_MAX_M: f64 = 0.03;
 /// still blocked at the revisit; did not get back to the start"
 /// (BENCHMARKS.md, The demo). Run it with
 /// `cargo test --release -p sweeper --test demo_cli -- --ignored default_demo --nocapture`
-/// (or `sweeper demo --clean` and report.json). What holds is asserted in
+/// (or `sweeper demo` and report.json). What holds is asserted in
 /// CI by `demo_mission_hides_obstacles_cleans_and_never_collides` (no
 /// collision, a stated status) and `demo_maps_the_room_and_plans_its_cleaning`
 /// (map agreement).
@@ -325,7 +354,7 @@ const DEMO_CROSS_TRACK_RMSE_MAX_M: f64 = 0.03;
 #[ignore = "the cleaning run does not meet issue 15's thresholds yet"]
 fn the_default_demo_meets_issue_15s_thresholds() {
     let dir = tempfile::tempdir().unwrap();
-    let (_, s) = run_demo(dir.path(), &["--clean"]);
+    let (_, s) = run_demo(dir.path(), &[]);
     let num = |k: &str| num(&s, k);
     eprintln!(
         "coverage_executed {:.3}, map_cell_agreement {:.3}, localisation_rmse_m {:.3}, cross_track_rmse_m {:.3}, collisions {}, status {}",
@@ -407,4 +436,75 @@ fn demo_refuses_bad_worlds_and_goals_with_one_line_and_no_output() {
     assert_refused(&["--goal", "-40,3"], "inside a wall");
     // An unknown built-in world.
     assert_refused(&["--world", "atlantis"], "atlantis");
+}
+
+/// A floor plan as a user would draw one: 5 m × 4 m at 5 cm, a 3.5 m room
+/// with a table-sized block in it and, behind a wall, a 1.2 m closet with
+/// no door. White (255) is floor, black walls. Returns the PNG path.
+fn floor_plan_png(dir: &Path) -> PathBuf {
+    let (w, h) = (100usize, 80usize);
+    let mut gray = vec![0u8; w * h];
+    for r in 0..h {
+        for c in 0..w {
+            let room = (2..70).contains(&c) && (2..78).contains(&r);
+            let block = (30..40).contains(&c) && (30..42).contains(&r);
+            let closet = (72..98).contains(&c) && (2..26).contains(&r);
+            if (room && !block) || closet {
+                gray[r * w + c] = 255;
+            }
+        }
+    }
+    let png = sweeper_map::io::raster::encode_png_gray(w, h, &gray).unwrap();
+    let path = dir.join("plan.png");
+    std::fs::write(&path, png).unwrap();
+    path
+}
+
+/// `--world FILE`: a floor-plan PNG is the true world; the robot starts,
+/// maps and cleans in its largest free region (the room, not the closet),
+/// with one hidden obstacle, and never collides. The world it wrote
+/// (`world.yaml`, map_server) is a world too: mapped again from it.
+#[test]
+fn demo_cleans_a_floor_plan_png_and_maps_the_world_yaml_it_wrote() {
+    let dir = tempfile::tempdir().unwrap();
+    let png = floor_plan_png(dir.path());
+    let (out, s) = run_demo(
+        dir.path(),
+        &[
+            "--world",
+            png.to_str().unwrap(),
+            "--hidden-obstacles",
+            "1",
+            "--no-mcap",
+        ],
+    );
+    assert_eq!(s["collisions"].as_u64(), Some(0), "{s}");
+    let status = s["status"].as_str().unwrap_or_default();
+    assert!(
+        status == "complete" || status.starts_with("partly done: "),
+        "{s}"
+    );
+    // Cleaning happened in the room: a real share of its floor.
+    assert!(num(&s, "coverage_executed") >= 0.3, "{s}");
+    // Every pose of the lap and of the cleaning run is in the room (x <
+    // 3.5 m), none in the closet behind the wall.
+    for f in ["truth.tum", "clean_truth.tum"] {
+        let poses = sweeper_log::tum::read_tum(&out.join(f)).unwrap();
+        assert!(!poses.is_empty(), "{f}");
+        assert!(
+            poses.iter().all(|p| p.1.x < 3.5),
+            "{f} leaves the largest region"
+        );
+    }
+    assert_eq!(s["hidden_obstacles"].as_array().map(Vec::len), Some(1));
+    // The map_server world it wrote is a world too.
+    let yaml = out.join("world.yaml");
+    let again = dir.path().join("again");
+    std::fs::create_dir_all(&again).unwrap();
+    let (_, s2) = run_demo(
+        &again,
+        &["--world", yaml.to_str().unwrap(), "--no-clean", "--no-mcap"],
+    );
+    assert_eq!(s2["status"], "not cleaned", "{s2}");
+    assert!(num(&s2, "map_cell_agreement") >= 0.9, "{s2}");
 }

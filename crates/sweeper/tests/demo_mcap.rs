@@ -37,7 +37,7 @@ fn demo_mcap_holds_the_lap_the_growing_map_and_the_plans() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("demo");
     let res = Command::new(env!("CARGO_BIN_EXE_sweeper"))
-        .args(["demo", "-o"])
+        .args(["demo", "--no-clean", "-o"])
         .arg(&out)
         .output()
         .unwrap();
@@ -89,8 +89,8 @@ fn demo_mcap_holds_the_lap_the_growing_map_and_the_plans() {
     );
     // The A* leg's path, then the way home with the coverage plan.
     assert_eq!((n("/coverage_plan"), n("/plan")), (1, 2), "{checked}");
-    // The demo's default maps and plans only: no drive, so no /trajectory
-    // (the `--clean` run's drives are checked in demo_cli).
+    // Mapping and planning only (`--no-clean`): no drive, so no
+    // /trajectory (the cleaning run's drives are checked in demo_cli).
     assert_eq!(n("/trajectory"), 0, "{checked}");
     let info = Command::new(env!("CARGO_BIN_EXE_sweeper"))
         .args(["log", "info"])

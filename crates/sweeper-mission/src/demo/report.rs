@@ -93,11 +93,27 @@ pub struct DemoReport {
     pub cross_track_rmse_m: Option<f64>,
     pub pieces_done: Option<usize>,
     pub pieces_skipped: Option<usize>,
+    /// Skipped stretches cleaned at the revisit, and those the robot's
+    /// costmap shows no way to.
+    pub pieces_revisited: Option<usize>,
+    pub pieces_unreachable: Option<usize>,
+    /// Plan length skipped on the first pass, cleaned at the revisit, and
+    /// found unreachable, m ([`crate::clean::CleanRun::skipped_m`]).
+    pub skipped_m: Option<f64>,
+    pub revisited_m: Option<f64>,
+    pub unreachable_m: Option<f64>,
+    /// The edge pass: planned length, and length driven to the end, m.
+    pub edge_pass_planned_m: Option<f64>,
+    pub edge_pass_done_m: Option<f64>,
     pub returned_home: Option<bool>,
     /// Simulated cleaning time over the cleaning stage's CPU time.
     pub cleaning_sim_per_cpu: Option<f64>,
-    /// CPU seconds per stage.
+    /// Process CPU seconds (user + system, every thread) per stage, each
+    /// stage timed once from its start to its end.
     pub cpu_s: BTreeMap<&'static str, f64>,
+    /// Process CPU seconds of the whole mission run (the stages and the
+    /// scoring between them; not the pictures or writing the files).
+    pub cpu_total_s: f64,
     /// "complete", "partly done: why", or "not cleaned".
     pub status: String,
 }
@@ -109,6 +125,7 @@ impl DemoReport {
         world: &str,
         cfg: &DemoConfig,
         cpu_s: BTreeMap<&'static str, f64>,
+        cpu_total_s: f64,
     ) -> DemoReport {
         let m = &run.plan.metrics;
         let c = run.clean.as_ref();
@@ -172,12 +189,20 @@ impl DemoReport {
             cross_track_rmse_m: c.map(|c| c.cross_track_rmse_m),
             pieces_done: c.map(|c| c.pieces_done),
             pieces_skipped: c.map(|c| c.pieces_skipped),
+            pieces_revisited: c.map(|c| c.pieces_revisited),
+            pieces_unreachable: c.map(|c| c.pieces_unreachable),
+            skipped_m: c.map(|c| c.skipped_m),
+            revisited_m: c.map(|c| c.revisited_m),
+            unreachable_m: c.map(|c| c.unreachable_m),
+            edge_pass_planned_m: c.map(|c| c.edge_pass_planned_m),
+            edge_pass_done_m: c.map(|c| c.edge_pass_done_m),
             returned_home: c.map(|c| c.returned_home),
             cleaning_sim_per_cpu: c
                 .zip(cleaning_cpu)
                 .filter(|(_, cpu)| *cpu > 0.0)
                 .map(|(c, cpu)| c.cleaning_time_s / cpu),
             cpu_s,
+            cpu_total_s,
             status: c.map_or_else(|| "not cleaned".to_string(), |c| c.status.clone()),
         }
     }
@@ -276,12 +301,36 @@ impl DemoReport {
             opt(self.localisation_max_error_m, 2),
             opt(self.cross_track_rmse_m, 3)
         );
+        if let (Some(sk), Some(rv), Some(un), Some(left)) = (
+            self.skipped_m,
+            self.revisited_m,
+            self.unreachable_m,
+            self.pieces_skipped,
+        ) {
+            let _ = writeln!(
+                s,
+                "| skipped and revisited | the lanes skipped {sk:.1} m of the plan at blockages; the revisit cleaned {rv:.1} m ({} stretches), {un:.1} m has no way in on the robot's costmap ({} stretches), {left} stretches left |",
+                self.pieces_revisited.unwrap_or(0),
+                self.pieces_unreachable.unwrap_or(0),
+            );
+        }
+        if let (Some(p), Some(d)) = (self.edge_pass_planned_m, self.edge_pass_done_m) {
+            let _ = writeln!(
+                s,
+                "| edge pass | {d:.1} m of its {p:.1} m driven to the end of their pieces |"
+            );
+        }
         let cpu: Vec<String> = self
             .cpu_s
             .iter()
             .map(|(k, v)| format!("{k} {v:.1} s"))
             .collect();
-        let _ = writeln!(s, "| CPU | {} |", cpu.join(", "));
+        let _ = writeln!(
+            s,
+            "| CPU (process, every thread) | {}; the mission {:.1} s |",
+            cpu.join(", "),
+            self.cpu_total_s
+        );
         let _ = writeln!(
             s,
             "\nPictures: `slam.png` (map, odometry/SLAM/true trajectories), `astar.png` (the A* leg), `cover.png` (plan and cells), `cleaned.png` (passes per cell; missed floor red; hidden obstacles outlined). The true world with the hidden obstacles is `world.yaml`; `sweeper eval coverage` can re-score any run against it."

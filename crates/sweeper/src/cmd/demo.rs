@@ -54,12 +54,12 @@ pub struct DemoArgs {
     /// thesis's pixel (200, 150) of the saved map). Must be free.
     #[arg(long, value_name = "X,Y", value_parser = parse_xy, allow_hyphen_values = true)]
     goal: Option<(f64, f64)>,
-    /// Also drive the A* leg and execute the coverage plan with the robot's
-    /// own software (localisation, controller, costmaps, bumper), scored on
-    /// the true floor. Off by default: it does not yet reach issue 15's
-    /// targets and takes minutes (BENCHMARKS.md, The demo).
+    /// Map and plan only: do not drive the A* leg or execute the coverage
+    /// plan (by default the robot's own software, with localisation,
+    /// controller, costmaps and bumper, cleans the true room and is scored
+    /// on the true floor).
     #[arg(long)]
-    clean: bool,
+    no_clean: bool,
     /// Map with every N-th Kinect frame (1: all of them; the filter updates
     /// only after `linearUpdate` / `angularUpdate` of travel, so more frames
     /// cost little).
@@ -78,9 +78,9 @@ pub struct DemoArgs {
     /// adapted to the Kinect's scans.
     #[arg(long = "param", value_name = "KEY=VALUE")]
     params: Vec<String>,
-    /// Map and plan only (the default; kept for scripts that pass it).
-    #[arg(long, hide = true, conflicts_with = "clean")]
-    no_clean: bool,
+    /// Clean (the default; kept for scripts that pass it).
+    #[arg(long, hide = true, conflicts_with = "no_clean")]
+    clean: bool,
     /// Do not write demo.mcap (the run as a ROS 2 recording: the lap's
     /// /scan, /odom and /tf, /map as it grows, /plan, /coverage_plan and the
     /// robot's /trajectory).
@@ -114,7 +114,8 @@ pub fn run(a: DemoArgs) -> anyhow::Result<()> {
         slam_every: a.slam_every,
         margin_m: a.margin,
         disparity_steps: a.disparity_steps,
-        clean: a.clean && !a.no_clean,
+        // --clean is the default; it only conflicts with --no-clean.
+        clean: a.clean || !a.no_clean,
         map_update_interval_s: (!a.no_mcap)
             .then_some(sweeper_mission::recording::MAP_UPDATE_INTERVAL_S),
         astar_goal: a.goal,
@@ -201,22 +202,32 @@ fn mission(
     out: &Path,
     verbose: bool,
 ) -> anyhow::Result<DemoReport> {
+    // Process CPU (every thread: SLAM weighs particles on a pool), each
+    // stage counted once from its start to its end, so the stages add up
+    // to the process's total (`cpu_total_s`) less what runs between them.
     let clock = CpuClock::process();
+    let t_start = clock.now();
     let mut cpu_s: BTreeMap<&'static str, f64> = BTreeMap::new();
-    let (mut shown, mut started) = (None, 0.0);
+    let mut shown: Option<indicatif::ProgressBar> = None;
+    let mut open: Option<(Stage, f64)> = None;
     let run = sweeper_mission::demo::run(world, cfg, |stage, done, total| {
-        if done == 0 {
+        if open.is_none_or(|(s, _)| s != stage) {
             if let Some(b) = shown.take() {
-                indicatif::ProgressBar::finish_and_clear(&b);
+                b.finish_and_clear();
+            }
+            if let Some((s, t0)) = open.take() {
+                *cpu_s.entry(s.key()).or_insert(0.0) += clock.now() - t0;
             }
             shown = bar(total, &format!("{name}: {}", stage.label()), "");
-            started = clock.now();
+            open = Some((stage, clock.now()));
         }
         if let Some(b) = &shown {
             b.set_position(done);
         }
-        if done == total {
-            *cpu_s.entry(stage.key()).or_insert(0.0) += clock.now() - started;
+        if done >= total {
+            if let Some((s, t0)) = open.take() {
+                *cpu_s.entry(s.key()).or_insert(0.0) += clock.now() - t0;
+            }
             if let Some(b) = shown.take() {
                 b.finish_and_clear();
             }
@@ -228,7 +239,8 @@ fn mission(
             cpu_s.entry(s.key()).or_insert(0.0);
         }
     }
-    let report = DemoReport::new(&run, name, cfg, cpu_s);
+    let cpu_total_s = clock.now() - t_start;
+    let report = DemoReport::new(&run, name, cfg, cpu_s, cpu_total_s);
     write_files(&run, &report, out)?;
     // demo.mcap needs the map as it grew, which is kept unless --no-mcap.
     if cfg.map_update_interval_s.is_some() {
@@ -345,11 +357,31 @@ fn print_summary(run: &DemoRun, r: &DemoReport) {
             c.cross_track_rmse_m,
             c.status
         );
+        println!(
+            "revisit    the lanes skipped {:.1} m at blockages; revisited {:.1} m ({} stretches), {:.1} m unreachable ({} stretches), {} stretches left; edge pass {:.1} of {:.1} m driven; {}",
+            c.skipped_m,
+            c.revisited_m,
+            c.pieces_revisited,
+            c.unreachable_m,
+            c.pieces_unreachable,
+            c.pieces_skipped,
+            c.edge_pass_done_m,
+            c.edge_pass_planned_m,
+            if c.returned_home {
+                "back at the start"
+            } else {
+                "not back at the start"
+            }
+        );
     }
     let cpu_line: Vec<String> = r
         .cpu_s
         .iter()
         .map(|(k, v)| format!("{k} {v:.1} s"))
         .collect();
-    println!("CPU        {}", cpu_line.join(", "));
+    println!(
+        "CPU        {}; the mission {:.1} s (process CPU, every thread)",
+        cpu_line.join(", "),
+        r.cpu_total_s
+    );
 }

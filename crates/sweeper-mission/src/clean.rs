@@ -117,7 +117,8 @@ pub struct CleanRun {
     pub revisited_m: f64,
     pub unreachable_m: f64,
     /// The edge pass (wall following): its planned length, and the length
-    /// of its pieces that were driven to their end, m.
+    /// of it in pieces driven to their end on the first pass, m (a
+    /// revisited stretch counts in [`CleanRun::revisited_m`]).
     pub edge_pass_planned_m: f64,
     pub edge_pass_done_m: f64,
     /// Whether the robot got back to where mapping started.
@@ -136,8 +137,8 @@ pub struct PieceRecord {
     pub index: usize,
     /// A cleaning piece (lane, link, edge pass, sweep-up) or a transit.
     pub cleaning: bool,
-    /// A piece of the edge pass.
-    pub edge: bool,
+    /// Length of the piece's edge-pass segments, m.
+    pub edge_m: f64,
     /// A second try at the end of the run.
     pub revisit: bool,
     /// The piece's planned length, m.
@@ -159,8 +160,9 @@ pub struct PieceRecord {
 struct Piece {
     poses: Vec<Pose2>,
     cleaning: bool,
-    /// Part of the edge pass (wall following).
-    edge: bool,
+    /// Length of its edge-pass (wall-following) segments, m (0 for a
+    /// skipped stretch taken again at the revisit).
+    edge_m: f64,
 }
 
 /// Most poses in one edge-pass or sweep-up piece, so a blockage costs
@@ -181,21 +183,21 @@ fn pieces(plan: &CoveragePlan) -> Vec<Piece> {
     for i in 1..plan.poses.len() {
         let (k, prev) = (plan.kinds[i], plan.kinds[i - 1]);
         let c = cleaning(k);
-        let edge = k == SegmentKind::Edge;
+        let edge_m = if k == SegmentKind::Edge {
+            plan.poses[i - 1].distance(&plan.poses[i])
+        } else {
+            0.0
+        };
         let lane_ended = prev == SegmentKind::Lane && k != SegmentKind::Lane;
         match out.last_mut() {
-            Some(p)
-                if p.cleaning == c
-                    && p.edge == edge
-                    && !lane_ended
-                    && p.poses.len() < MAX_PIECE_POSES =>
-            {
-                p.poses.push(plan.poses[i])
+            Some(p) if p.cleaning == c && !lane_ended && p.poses.len() < MAX_PIECE_POSES => {
+                p.poses.push(plan.poses[i]);
+                p.edge_m += edge_m;
             }
             _ => out.push(Piece {
                 poses: vec![plan.poses[i - 1], plan.poses[i]],
                 cleaning: c,
-                edge,
+                edge_m,
             }),
         }
     }
@@ -371,7 +373,7 @@ impl Loop<'_> {
         PieceRecord {
             index,
             cleaning: piece.cleaning,
-            edge: piece.edge,
+            edge_m: piece.edge_m,
             revisit,
             length_m: length_m(&piece.poses),
             status: r.0,
@@ -466,7 +468,7 @@ pub fn execute(
                     Piece {
                         poses: gap,
                         cleaning: true,
-                        edge: piece.edge,
+                        edge_m: 0.0,
                     },
                 ));
             }
@@ -503,16 +505,13 @@ pub fn execute(
         }
     }
     let skipped_m: f64 = skipped.iter().map(|(_, p)| length_m(&p.poses)).sum();
-    let edge_pass_planned_m: f64 = all
+    let edge_pass_planned_m = all.iter().map(|p| p.edge_m).sum::<f64>() + 0.0;
+    let edge_pass_done_m = log
         .iter()
-        .filter(|p| p.edge)
-        .map(|p| length_m(&p.poses))
-        .sum();
-    let edge_pass_done_m: f64 = log
-        .iter()
-        .filter(|r| r.edge && r.status == NavStatus::Reached)
-        .map(|r| r.length_m)
-        .sum();
+        .filter(|r| !r.revisit && r.status == NavStatus::Reached)
+        .map(|r| r.edge_m)
+        .sum::<f64>()
+        + 0.0;
     let out_of_time = lp.out_of_time();
     let cleaning_time_s = lp.sim.time_s() - t0;
     lp.deadline_s = f64::INFINITY;

@@ -130,6 +130,38 @@ pub struct CleanRun {
     pub status: String,
 }
 
+impl CleanRun {
+    /// The cleaning run's piece log, one row per piece tried (revisits
+    /// included): how each ended and why.
+    pub fn pieces_csv(&self) -> String {
+        let mut s = String::from(
+            "index,cleaning,revisit,length_m,edge_m,status,reason,done_m,failed_to_reach_start,end_time_s,localisation_error_m\n",
+        );
+        for p in &self.log {
+            let (status, reason, done_m) = match p.status {
+                NavStatus::Reached => ("reached", String::new(), p.length_m),
+                NavStatus::PartlyDone { reason, done_m } => {
+                    ("partly done", reason.to_string(), done_m)
+                }
+                NavStatus::Unreachable { reason } => ("unreachable", reason.to_string(), 0.0),
+                NavStatus::Idle | NavStatus::Active => ("unfinished", String::new(), 0.0),
+            };
+            s.push_str(&format!(
+                "{},{},{},{:.3},{:.3},{status},\"{reason}\",{done_m:.3},{},{:.2},{:.3}\n",
+                p.index,
+                p.cleaning,
+                p.revisit,
+                p.length_m,
+                p.edge_m,
+                p.failed_to_reach_start,
+                p.end_time_s,
+                p.localisation_error_m
+            ));
+        }
+        s
+    }
+}
+
 /// How one piece of the plan went.
 #[derive(Debug, Clone, PartialEq)]
 pub struct PieceRecord {

@@ -275,6 +275,8 @@ fn write_files(run: &DemoRun, report: &DemoReport, out: &Path) -> anyhow::Result
     if let Some(c) = &run.clean {
         write_tum(&f("clean_truth.tum"), &c.truth)?;
         write_tum(&f("clean_estimate.tum"), &c.estimate)?;
+        sweeper_map::atomic::write_bytes_atomic(&f("clean_pieces.csv"), c.pieces_csv().as_bytes())
+            .with_context(|| format!("{}", f("clean_pieces.csv").display()))?;
     }
     run.slam_picture()?.save_png(&f("slam.png"))?;
     run.astar_picture()?.save_png(&f("astar.png"))?;

@@ -7,21 +7,26 @@
 //! filter's relative motion, and loop-closure edges come from matching a
 //! node's scan against a submap built from temporally distant nodes that the
 //! current estimate puts nearby — a correlative search over a window of
-//! positions and headings, exact by two-level branch and bound (Olson 2009,
-//! "Real-time correlative scan matching"; Hess et al. 2016), accepted only
-//! above a strong score. The graph grows in time order and is re-optimised
-//! ([`crate::pose_graph`], Huber kernel on closures) whenever a new closure
-//! disagrees with the estimate, so each search only has to bridge the drift
-//! since the last closure. Finally closures still inconsistent with the
-//! optimum are dropped, every scan's pose is re-anchored to its node (poses
-//! between nodes carried by the filter's relative motion), and the map is
+//! positions and headings, exact by branch and bound over a likelihood
+//! pyramid (Olson 2009, "Real-time correlative scan matching"; Hess et al.
+//! 2016), accepted only above a strong score. The window and the candidate
+//! radius grow with the travel since the last closure (the chain's
+//! uncertainty), up to what a scan can see. The graph grows in time order
+//! and is re-optimised ([`crate::pose_graph`], Huber kernel on closures)
+//! whenever a new closure disagrees with the estimate, so each search only
+//! has to bridge the drift since the last closure. Finally the settled
+//! graph is re-optimised under dynamic covariance scaling, which switches
+//! off closures the pulled-in loops disagree with, closures still
+//! inconsistent with the optimum are dropped, every scan's pose is
+//! re-anchored to its node (poses between nodes carried by the filter's
+//! relative motion, re-matched within a few centimetres), and the map is
 //! rebuilt by ray casting the node scans at the optimised poses.
 
 use sweeper_map::{OccupancyGrid, Pose2};
 use sweeper_sense::LaserScan;
 
 use crate::config::SlamConfig;
-use crate::pose_graph::{Edge, PoseGraph};
+use crate::pose_graph::{Edge, Kernel, PoseGraph};
 use crate::scan_matching::branch_and_bound::{best_match, correlative_match, Window};
 use crate::scan_matching::likelihood_grid::{submap_grid, Pyramid};
 use crate::scan_matching::point_cloud::NodeCloud;
@@ -50,6 +55,18 @@ pub struct LoopClosureConfig {
     pub search_radius_m: f64,
     /// Half-width of the searched positions around the estimate (3 m).
     pub window_xy_m: f64,
+    /// The position window and the candidate radius grow by
+    /// `window_growth` (0.03 m per metre) of the travel since the last
+    /// closure, up to `window_max_xy_m` (15 m, the closure matcher's
+    /// `max_range_m`: a scan matches only what it sees): the uncertainty of
+    /// an estimate carried by the chain alone grows with its length (a
+    /// heading error of 1.7° turns into 3 cm per metre), and the search
+    /// must still cover it when a long loop comes back (0 = fixed window).
+    /// Branch and bound over the likelihood pyramid keeps a wide window
+    /// cheap where nothing matches: its coarse bounds fall below
+    /// `min_score` and prune whole blocks.
+    pub window_growth: f64,
+    pub window_max_xy_m: f64,
     /// Half-width of the searched headings (0.35 rad ≈ 20°).
     pub window_yaw_rad: f64,
     /// Heading step of the search (0.01 rad).
@@ -88,6 +105,14 @@ pub struct LoopClosureConfig {
     /// ±`scan_window_yaw_rad` (0.05 rad) (0 = keep the filter's relative pose).
     pub scan_window_xy_m: f64,
     pub scan_window_yaw_rad: f64,
+    /// The re-matched pose is taken only within `scan_agree_m` (0.05 m) of
+    /// the scan's pose re-anchored to its node: over one filter update's
+    /// travel the scan-matched odometry drifts by a few centimetres, while
+    /// a match in a corridor can slide along it by the whole window (on
+    /// full Intel, scans jumped 0.2–0.45 m along corridors from one scan to
+    /// the next, and such jumps were every relation off by more than
+    /// 0.5 m). 0 = take every match.
+    pub scan_agree_m: f64,
     /// Standard deviations of a consecutive edge (0.1 m, 0.05 rad: looser
     /// than a closure, so closures win where they disagree with the chain;
     /// on FR079 0.0708 m against 0.0769 m with 0.05 m, 0.02 rad).
@@ -98,6 +123,13 @@ pub struct LoopClosureConfig {
     pub loop_sigma_yaw_rad: f64,
     /// Huber kernel scale on closures, in standard deviations (1).
     pub huber_c: f64,
+    /// Dynamic covariance scaling's Φ (1, Agarwal et al. 2013, who found
+    /// results insensitive over Φ ∈ [1, 10]): once the Huber optimisation
+    /// has pulled the loops in, the settled graph is optimised again with
+    /// each closure's information scaled by s² = min(1, 2Φ/(Φ+χ²))², so a
+    /// closure the rest of the graph disagrees with is switched off rather
+    /// than bent towards (0 = Huber only).
+    pub dcs_phi: f64,
     /// After the first optimisation, nodes without a closure search again
     /// from the corrected estimate (false: on the full Intel log it
     /// doubled the full-window searches, 2403 against 1301, for the same
@@ -135,6 +167,8 @@ impl LoopClosureConfig {
         min_travel_m: 0.0,
         search_radius_m: 0.0,
         window_xy_m: 0.0,
+        window_growth: 0.0,
+        window_max_xy_m: 0.0,
         window_yaw_rad: 0.0,
         yaw_step_rad: 0.0,
         near_window_xy_m: 0.0,
@@ -149,11 +183,13 @@ impl LoopClosureConfig {
         local_agree_m: 0.0,
         scan_window_xy_m: 0.0,
         scan_window_yaw_rad: 0.0,
+        scan_agree_m: 0.0,
         odom_sigma_xy_m: 0.0,
         odom_sigma_yaw_rad: 0.0,
         loop_sigma_xy_m: 0.0,
         loop_sigma_yaw_rad: 0.0,
         huber_c: 0.0,
+        dcs_phi: 0.0,
         second_pass: false,
         outlier_chi: 0.0,
         min_fov_rad: 0.0,
@@ -287,6 +323,8 @@ pub struct LoopCloser {
     scans: Vec<ScanEntry>,
     cache: SubmapCache,
     prev_closed: bool,
+    /// Travel up to the last node that closed a loop.
+    closed_travel_m: f64,
     stats: LoopClosureStats,
 }
 
@@ -306,6 +344,7 @@ impl LoopCloser {
             scans: Vec::new(),
             cache: SubmapCache::default(),
             prev_closed: false,
+            closed_travel_m: 0.0,
             stats: LoopClosureStats::default(),
         }
     }
@@ -429,21 +468,30 @@ impl LoopCloser {
             return;
         }
         let near = self.windows.near.as_ref().filter(|_| self.prev_closed);
+        let grown = (cfg.window_growth * (self.travel[i] - self.closed_travel_m))
+            .min(cfg.window_max_xy_m - cfg.window_xy_m)
+            .max(0.0);
         let (disagree, closed) = search_closures(
             &mut self.g,
             i,
             &self.node_clouds,
             &self.travel,
             cfg,
-            &self.windows.loop_closure,
+            &Window {
+                xy_m: self.windows.loop_closure.xy_m + grown,
+                ..self.windows.loop_closure
+            },
             near,
             &mut self.cache,
             &mut self.stats,
         );
         self.prev_closed = closed;
+        if closed {
+            self.closed_travel_m = self.travel[i];
+        }
         if disagree {
             self.cache.clear();
-            self.g.optimize(10, cfg.huber_c);
+            self.g.optimize(10, Kernel::Huber(cfg.huber_c));
             self.stats.optimizations += 1;
         }
     }
@@ -507,7 +555,7 @@ impl LoopCloser {
         let mut g = self.g.clone();
         let mut stats = self.stats;
         let mut cache = SubmapCache::default();
-        g.optimize(30, cfg.huber_c);
+        g.optimize(30, Kernel::Huber(cfg.huber_c));
         stats.optimizations += 1;
         // Second pass: nodes that found no closure look again from the
         // corrected estimate (drift before a loop's first closure is gone now).
@@ -536,9 +584,14 @@ impl LoopCloser {
                 }
             }
             if added {
-                g.optimize(30, cfg.huber_c);
+                g.optimize(30, Kernel::Huber(cfg.huber_c));
                 stats.optimizations += 1;
             }
+        }
+        // Switch off the closures the loops, once pulled in, disagree with.
+        if cfg.dcs_phi > 0.0 {
+            g.optimize(30, Kernel::Dcs(cfg.dcs_phi));
+            stats.optimizations += 1;
         }
         // Drop closures the optimum still disagrees with, and settle again.
         let limit = cfg.outlier_chi * cfg.outlier_chi;
@@ -551,7 +604,7 @@ impl LoopCloser {
             keep
         });
         if g.edges.len() < before {
-            g.optimize(30, cfg.huber_c);
+            g.optimize(30, Kernel::Huber(cfg.huber_c));
             stats.optimizations += 1;
         }
         stats.kept = g.edges.iter().filter(|e| e.robust).count();
@@ -565,7 +618,8 @@ impl LoopCloser {
         let n_nodes = self.node_scan.len();
         for (s, e) in self.scans.iter().enumerate() {
             let a = e.node;
-            let mut pose = g.poses[a].compose(&e.since_node);
+            let anchored = g.poses[a].compose(&e.since_node);
+            let mut pose = anchored;
             if refine && self.node_scan[a] != s {
                 if grid.as_ref().is_none_or(|(k, _)| *k != a) {
                     let nodes = a.saturating_sub(1)..(a + 2).min(n_nodes);
@@ -591,8 +645,11 @@ impl LoopCloser {
                         if let Some((p, _)) =
                             best_match(gr, &e.cloud.pts, &guesses, &self.windows.scan)
                         {
-                            pose = p;
-                            stats.refined_scans += 1;
+                            if cfg.scan_agree_m <= 0.0 || p.distance(&anchored) <= cfg.scan_agree_m
+                            {
+                                pose = p;
+                                stats.refined_scans += 1;
+                            }
                         }
                     }
                 }
@@ -662,12 +719,14 @@ fn search_closures(
 ) -> (bool, bool) {
     let loop_info = info(cfg.loop_sigma_xy_m, cfg.loop_sigma_yaw_rad);
     // Candidate runs of old nodes near the estimate; nearest of each run.
+    // The radius grows as the window has grown beyond its base.
+    let radius = cfg.search_radius_m + (loop_window.xy_m - cfg.window_xy_m).max(0.0);
     let xi = g.poses[i];
     let mut runs: Vec<(f64, usize)> = Vec::new();
     let mut run: Option<(f64, usize)> = None;
     for j in 0..i {
         let near = travel[i] - travel[j] >= cfg.min_travel_m
-            && g.poses[j].distance(&xi) <= cfg.search_radius_m
+            && g.poses[j].distance(&xi) <= radius
             && clouds[j].pts.len() >= 20;
         if near {
             let d = g.poses[j].distance(&xi);

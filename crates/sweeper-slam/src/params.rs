@@ -120,6 +120,8 @@ registry! {
     "loopMinTravel" = "8", OURS, "a closure's older node must lie this much travel before the query (m)", |c, v| c.loop_closure.min_travel_m = v.positive(false)?;
     "loopSearchRadius" = "5", OURS, "candidate nodes must be estimated within this distance of the query (m)", |c, v| c.loop_closure.search_radius_m = v.positive(false)?;
     "loopWindowXY" = "3", "Hess 2016", "half-width of the closure search in position (m; Cartographer's global search scaled to this drift)", |c, v| c.loop_closure.window_xy_m = v.positive(false)?;
+    "loopWindowGrowth" = "0.03", OURS, "the closure window and candidate radius grow by this much per metre of travel since the last closure (m/m; a 1.7° heading error; 0 = fixed window)", |c, v| c.loop_closure.window_growth = v.non_negative()?;
+    "loopWindowMax" = "15", OURS, "the grown closure window's half-width is at most this (m; loopMaxRange: a scan matches only what it sees)", |c, v| c.loop_closure.window_max_xy_m = v.positive(false)?;
     "loopWindowYaw" = "0.35", "Hess 2016", "half-width of the closure search in heading (rad, ≈ 20°)", |c, v| c.loop_closure.window_yaw_rad = v.positive(false)?;
     "loopYawStep" = "0.01", OURS, "heading step of the correlative searches (rad)", |c, v| c.loop_closure.yaw_step_rad = v.positive(false)?;
     "loopNearWindow" = "0.5", OURS, "after a closure the next node searches ±this (m) and ±this/5 (rad) first, the full window only when that finds nothing (0 = always the full window)", |c, v| {
@@ -140,11 +142,13 @@ registry! {
         c.loop_closure.scan_window_xy_m = w;
         c.loop_closure.scan_window_yaw_rad = w / 4.0;
     };
+    "loopScanAgree" = "0.05", OURS, "a scan's re-matched pose is taken only within this of its pose re-anchored to its node (m; a corridor match slides along it; 0 = take every match)", |c, v| c.loop_closure.scan_agree_m = v.non_negative()?;
     "loopOdomSigmaXY" = "0.1", OURS, "standard deviation of a consecutive edge in position (m; looser than a closure so closures win; FR079 0.0708 m against 0.0769 m at 0.05)", |c, v| c.loop_closure.odom_sigma_xy_m = v.positive(false)?;
     "loopOdomSigmaYaw" = "0.05", OURS, "standard deviation of a consecutive edge in heading (rad)", |c, v| c.loop_closure.odom_sigma_yaw_rad = v.positive(false)?;
     "loopClosureSigmaXY" = "0.05", OURS, "standard deviation of a closure edge in position (m)", |c, v| c.loop_closure.loop_sigma_xy_m = v.positive(false)?;
     "loopClosureSigmaYaw" = "0.02", OURS, "standard deviation of a closure edge in heading (rad)", |c, v| c.loop_closure.loop_sigma_yaw_rad = v.positive(false)?;
     "loopHuber" = "1", OURS, "Huber kernel scale on closures, in standard deviations", |c, v| c.loop_closure.huber_c = v.positive(false)?;
+    "loopDcsPhi" = "1", "Agarwal 2013", "dynamic covariance scaling's Φ: the settled graph is re-optimised with each closure's information scaled by min(1, 2Φ/(Φ+χ²))², switching off closures the loops disagree with (0 = Huber only)", |c, v| c.loop_closure.dcs_phi = v.non_negative()?;
     "loopSecondPass" = "false", OURS, "nodes without a closure search again after the first optimisation (full Intel: twice the searches, same score)", |c, v| c.loop_closure.second_pass = v.flag()?;
     "loopOutlierChi" = "3", OURS, "closures with χ above this at the optimum are dropped", |c, v| c.loop_closure.outlier_chi = v.positive(false)?;
     "loopMinFov" = "1.7453292519943295", OURS, "scan odometry and the back end run on views spanning this much (rad, 100°); a Kinect's 57° sees one or two walls, ambiguous along them", |c, v| c.loop_closure.min_fov_rad = v.non_negative()?;

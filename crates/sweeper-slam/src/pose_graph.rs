@@ -3,9 +3,11 @@
 //! Nodes are robot poses, edges relative-pose measurements between two nodes
 //! with a diagonal information matrix. [`PoseGraph::optimize`] runs
 //! Gauss–Newton on the sum of squared, information-weighted residuals (Lu &
-//! Milios 1997; the "graph mapping" of Kümmerle et al. 2009), with a Huber
-//! kernel on edges marked robust (iteratively reweighted) so that a false loop
-//! closure pulls little. The normal equations are block sparse (3×3 blocks, one
+//! Milios 1997; the "graph mapping" of Kümmerle et al. 2009), with a robust
+//! [`Kernel`] on edges marked robust (iteratively reweighted) so that a false
+//! loop closure pulls little: Huber's, convex, which pulls a far-off true
+//! closure all the way in, or dynamic covariance scaling (Agarwal et al.
+//! 2013), which switches a closure the rest of the graph disagrees with off. The normal equations are block sparse (3×3 blocks, one
 //! block row per node); they are solved exactly by block Gaussian elimination
 //! in minimum-degree order, which keeps the fill small on the chain-plus-loops
 //! graphs SLAM produces. Node 0 is held fixed (the gauge).
@@ -32,6 +34,50 @@ pub struct Edge {
     pub info: Vec3,
     /// Whether the Huber kernel applies (loop closures).
     pub robust: bool,
+}
+
+/// How edges marked robust are weighted by their χ² = eᵀΩe.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Kernel {
+    /// Huber's kernel of scale `c` (in standard deviations): quadratic up
+    /// to χ = c, linear beyond. Convex, so a closure that starts far from
+    /// the estimate still pulls it all the way in, while any one edge's
+    /// pull is bounded.
+    Huber(f64),
+    /// Dynamic covariance scaling with parameter Φ (Agarwal et al., ICRA
+    /// 2013, "Robust map optimization using dynamic covariance scaling"):
+    /// the edge's information is scaled by s² with s = min(1, 2Φ/(Φ+χ²)),
+    /// the closed-form optimum of a switchable constraint's switch
+    /// (Sünderhauf & Protzel 2012). An edge within √Φ standard deviations
+    /// keeps its full weight; one far off is switched off. Not convex: run
+    /// it from an estimate the true closures already agree with.
+    Dcs(f64),
+}
+
+impl Kernel {
+    /// IRLS weight and robustified cost of a χ² value.
+    fn weigh(self, chi2: f64) -> (f64, f64) {
+        match self {
+            Kernel::Huber(c) => {
+                let chi = chi2.sqrt();
+                if chi <= c {
+                    (1.0, chi2)
+                } else {
+                    (c / chi, 2.0 * c * chi - c * c)
+                }
+            }
+            Kernel::Dcs(phi) => {
+                let s = (2.0 * phi / (phi + chi2)).min(1.0);
+                (s * s, s * s * chi2 + phi * (1.0 - s) * (1.0 - s))
+            }
+        }
+    }
+
+    /// The scale s (√ of the weight) an edge of this χ² gets: 1 for a full
+    /// edge, near 0 for one switched off.
+    pub fn scale(self, chi2: f64) -> f64 {
+        self.weigh(chi2).0.sqrt()
+    }
 }
 
 /// Poses and the measurements between them.
@@ -261,27 +307,14 @@ impl PoseGraph {
         (0..3).map(|k| r[k] * r[k] * e.info[k]).sum()
     }
 
-    /// Huber weight and robustified cost of a χ² value (quadratic up to
-    /// χ = `c`, linear beyond). Convex, so a closure that starts far from the
-    /// estimate still pulls it all the way in, while any one edge's pull is
-    /// bounded; closures that stay far off are pruned by the caller.
-    fn robust(chi2: f64, c: f64) -> (f64, f64) {
-        let chi = chi2.sqrt();
-        if chi <= c {
-            (1.0, chi2)
-        } else {
-            (c / chi, 2.0 * c * chi - c * c)
-        }
-    }
-
-    /// Total cost with robust edges under the Huber kernel of scale `c`.
-    pub fn cost(&self, c: f64) -> f64 {
+    /// Total cost with robust edges under `kernel`.
+    pub fn cost(&self, kernel: Kernel) -> f64 {
         self.edges
             .iter()
             .map(|e| {
                 let x = self.chi2(e);
                 if e.robust {
-                    Self::robust(x, c).1
+                    kernel.weigh(x).1
                 } else {
                     x
                 }
@@ -292,10 +325,10 @@ impl PoseGraph {
     /// Gauss–Newton (reweighted each iteration for the robust edges) for at
     /// most `iterations` steps, stopping when a step moves no pose by more
     /// than 0.1 mm / 0.01 mrad or the cost stops falling.
-    pub fn optimize(&mut self, iterations: u32, huber_c: f64) -> OptimizeReport {
+    pub fn optimize(&mut self, iterations: u32, kernel: Kernel) -> OptimizeReport {
         let n = self.poses.len();
         let mut rep = OptimizeReport {
-            initial_cost: self.cost(huber_c),
+            initial_cost: self.cost(kernel),
             ..Default::default()
         };
         rep.final_cost = rep.initial_cost;
@@ -316,7 +349,7 @@ impl PoseGraph {
                 let mut w = e.info;
                 if e.robust {
                     let chi2: f64 = (0..3).map(|k| r[k] * r[k] * e.info[k]).sum();
-                    let (rw, _) = Self::robust(chi2, huber_c);
+                    let (rw, _) = kernel.weigh(chi2);
                     w = [w[0] * rw, w[1] * rw, w[2] * rw];
                 }
                 add_to(&mut diag[e.from], &at_w_b(&ja, &w, &ja), 1.0);
@@ -356,7 +389,7 @@ impl PoseGraph {
                 biggest = biggest.max(d[0].abs()).max(d[1].abs()).max(d[2].abs());
             }
             rep.iterations += 1;
-            let cost = self.cost(huber_c);
+            let cost = self.cost(kernel);
             if cost > rep.final_cost * (1.0 + 1e-9) && rep.iterations > 1 {
                 // Diverging step: keep the previous poses.
                 self.poses = old;
@@ -444,7 +477,7 @@ mod tests {
         // True closure: node 16 coincides with node 0.
         g.add_edge(edge(0, 16, truth[0].between(&truth[16]), true));
         let mut clean = g.clone();
-        clean.optimize(50, 1.0);
+        clean.optimize(50, Kernel::Huber(1.0));
         // False closure claiming node 8 is 3 m off where it is.
         g.add_edge(edge(
             2,
@@ -454,7 +487,7 @@ mod tests {
                 .compose(&Pose2::new(3.0, 0.0, 1.0)),
             true,
         ));
-        let r = g.optimize(50, 1.0);
+        let r = g.optimize(50, Kernel::Huber(1.0));
         assert!(r.final_cost < r.initial_cost);
         let err = g.poses[16].distance(&truth[16]);
         assert!(err < 0.1, "end error {err} (drift was {drift})");
@@ -473,9 +506,34 @@ mod tests {
             false_chi2 > 100.0 * true_chi2.max(1e-3),
             "{false_chi2} {true_chi2}"
         );
+        // Dynamic covariance scaling from the Huber optimum switches the
+        // false closure off and keeps the true one: the result is the clean
+        // graph's, without removing anything.
+        let mut dcs = g.clone();
+        dcs.optimize(50, Kernel::Dcs(1.0));
+        let off = Kernel::Dcs(1.0).scale(dcs.chi2(dcs.edges.last().unwrap()));
+        let on = Kernel::Dcs(1.0).scale(dcs.chi2(&dcs.edges[16]));
+        assert!(off < 0.05 && on > 0.99, "false s = {off}, true s = {on}");
+        assert!(moved(&dcs) < 0.02, "{}", moved(&dcs));
         g.edges.pop();
-        g.optimize(50, 1.0);
+        g.optimize(50, Kernel::Huber(1.0));
         assert!(moved(&g) < 1e-3, "{}", moved(&g));
+    }
+
+    #[test]
+    fn dcs_keeps_edges_within_phi_and_switches_far_ones_off() {
+        let k = Kernel::Dcs(1.0);
+        assert_eq!(k.scale(0.5), 1.0);
+        assert_eq!(k.scale(1.0), 1.0);
+        assert!((k.scale(3.0) - 0.5).abs() < 1e-12);
+        assert!(k.scale(400.0) < 0.005);
+        // The cost is the switchable constraint's at its optimal switch,
+        // s²χ² + Φ(1 − s)²: χ² up to Φ, and Φ beyond (a switched-off
+        // closure costs its switch's prior, whatever its error).
+        for (chi2, cost) in [(0.25, 0.25), (1.0, 1.0), (3.0, 1.0), (1e6, 1.0)] {
+            let (_, c) = k.weigh(chi2);
+            assert!((c - cost).abs() < 1e-9, "cost at χ² {chi2}: {c}");
+        }
     }
 
     #[test]
@@ -492,7 +550,7 @@ mod tests {
         g.add_edge(edge(0, 1, Pose2::new(1.0, 0.0, 0.0), false));
         g.add_edge(edge(1, 2, Pose2::new(1.0, 0.0, 0.0), false));
         g.add_edge(edge(0, 2, Pose2::new(2.0, 0.0, 0.0), false));
-        g.optimize(10, 1.0);
+        g.optimize(10, Kernel::Huber(1.0));
         assert!(
             g.poses[2].distance(&Pose2::new(2.0, 0.0, 0.0)) < 1e-6,
             "{:?}",

@@ -61,8 +61,9 @@ pub struct SlamConfig {
     pub scan_odometry: bool,
     /// Ours (true): each particle is matched from two starts, its motion
     /// sample and the noise-free odometry prediction (its last matched
-    /// pose carried by the odometry since), and keeps the better-scoring
-    /// match (see [`crate::params`], `odomStart`).
+    /// pose carried by the odometry since); the start that climbs higher
+    /// at the first step size is finished
+    /// ([`crate::matcher::match_scan_from`]; `odomStart`).
     pub odometry_start: bool,
     /// Ours (true): the filter's scan match maximises the scan likelihood
     /// times the motion prior (GMapping's proposal) rather than the

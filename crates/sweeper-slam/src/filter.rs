@@ -19,7 +19,7 @@ use sweeper_map::{OccupancyGrid, Pose2};
 use sweeper_sense::LaserScan;
 
 use crate::config::SlamConfig;
-use crate::matcher::{match_scan, PosePrior, ScanPoints};
+use crate::matcher::{match_scan_from, PosePrior, ScanPoints};
 use crate::motion::PoseCovariance;
 use crate::resample::{low_variance, n_eff, normalized_weights};
 use crate::tiled_map::{Beam, TiledMap};
@@ -230,19 +230,17 @@ impl ParticleFilter {
                             PosePrior::new(pred, &c.0)
                         })
                         .flatten();
-                    let mut m = match_scan(&p.map, &cfg.matcher, &pts, &guess, prior.as_ref());
-                    if cfg.odometry_start {
-                        let m2 = match_scan(&p.map, &cfg.matcher, &pts, &pred, prior.as_ref());
-                        // Both starts climb the same objective: keep the
-                        // match that scores higher with the prior's cost
-                        // counted (the score alone without a prior).
-                        let value = |r: &crate::matcher::MatchResult| {
-                            r.score - prior.as_ref().map_or(0.0, |q| q.cost(&r.pose))
-                        };
-                        if value(&m2) > value(&m) {
-                            m = m2;
-                        }
-                    }
+                    // From the motion sample and, with `odomStart`, from the
+                    // noise-free prediction too: both climb the same
+                    // objective, and the one that climbs higher at the first
+                    // step size is finished (`match_scan_from`).
+                    let others = if cfg.odometry_start {
+                        std::slice::from_ref(&pred)
+                    } else {
+                        &[]
+                    };
+                    let m =
+                        match_scan_from(&p.map, &cfg.matcher, &pts, &guess, others, prior.as_ref());
                     if m.score > cfg.minimum_score {
                         p.pose = m.pose.compose(&inv_off);
                         p.matched = true;

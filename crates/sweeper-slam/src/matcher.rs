@@ -427,20 +427,25 @@ fn score_and_likelihood(
     (s, l, n)
 }
 
-/// Greedy climb of the score from `init` (GMapping's `optimize`).
-fn climb(
+/// Greedy climb of the score from `init` (GMapping's `optimize`) at steps
+/// `(ls, als)`, halved `iterations` times when no move improves; the pose
+/// reached and its objective.
+#[allow(clippy::too_many_arguments)]
+fn climb_steps(
     map: &TiledMap,
     cfg: &MatcherConfig,
     scan: &ScanPoints,
     back: &[(f64, f64)],
     init: &Pose2,
     prior: Option<&PosePrior>,
-) -> Pose2 {
+    steps: (f64, f64),
+    iterations: u32,
+) -> (Pose2, f64) {
     let step = cfg.beam_skip + 1;
     let mut cur = *init;
     let obj = |p: &Pose2| objective(score_with(map, cfg, scan, back, p, step), step, prior, p);
     let mut cur_score = obj(&cur);
-    let (mut ls, mut als) = (cfg.lstep_m, cfg.astep_rad);
+    let (mut ls, mut als) = steps;
     let mut refinement = 0;
     // The move that led to `cur` at the current step size: its reverse
     // leads back to the pose just left, which scored lower, so it is skipped.
@@ -474,14 +479,14 @@ fn climb(
         } else {
             came_by = None;
             refinement += 1;
-            if refinement > cfg.iterations {
+            if refinement > iterations {
                 break;
             }
             ls *= 0.5;
             als *= 0.5;
         }
     }
-    cur
+    (cur, cur_score)
 }
 
 /// Gauss–Newton steps on the matched mean endpoints — point to line where
@@ -627,29 +632,78 @@ pub fn match_scan(
     init: &Pose2,
     prior: Option<&PosePrior>,
 ) -> MatchResult {
+    match_scan_from(map, cfg, scan, init, &[], prior)
+}
+
+/// [`match_scan`] from `init` and the `others` guesses too: each climbs at the first step size
+/// until no move improves, and only the one that got highest (with the
+/// prior's cost counted) goes on to the finer steps and the refinement.
+/// Two starts thus cost one match and one coarse climb, not two matches:
+/// the finer steps only polish the optimum the coarse climb has reached,
+/// so they rarely reorder the starts. From one guess this is exactly
+/// [`match_scan`]; the first of equal climbs wins.
+pub fn match_scan_from(
+    map: &TiledMap,
+    cfg: &MatcherConfig,
+    scan: &ScanPoints,
+    init: &Pose2,
+    others: &[Pose2],
+    prior: Option<&PosePrior>,
+) -> MatchResult {
     let back = backs(scan, map.resolution_m());
-    let mut p = *init;
-    if cfg.coarse_iterations > 0 {
-        let r = refine(
-            map,
-            cfg,
-            scan,
-            &back,
-            None,
-            &p,
-            cfg.coarse_kernel,
-            cfg.coarse_iterations,
-            prior,
-        );
-        let obj = |q: &Pose2| objective(score_with(map, cfg, scan, &back, q, 1), 1, prior, q);
-        if obj(&r) >= obj(&p) {
-            p = r;
+    let steps = (cfg.lstep_m, cfg.astep_rad);
+    let mut best: Option<(Pose2, f64)> = None;
+    for start in std::iter::once(init).chain(others) {
+        let mut p = *start;
+        if cfg.coarse_iterations > 0 {
+            let r = refine(
+                map,
+                cfg,
+                scan,
+                &back,
+                None,
+                &p,
+                cfg.coarse_kernel,
+                cfg.coarse_iterations,
+                prior,
+            );
+            let obj = |q: &Pose2| objective(score_with(map, cfg, scan, &back, q, 1), 1, prior, q);
+            if obj(&r) >= obj(&p) {
+                p = r;
+            }
+        }
+        let reached = if cfg.iterations > 0 {
+            climb_steps(map, cfg, scan, &back, &p, prior, steps, 0)
+        } else if !others.is_empty() {
+            let step = cfg.beam_skip + 1;
+            let s = score_with(map, cfg, scan, &back, &p, step);
+            (p, objective(s, step, prior, &p))
+        } else {
+            (p, 0.0)
+        };
+        if best.is_none_or(|b| reached.1 > b.1) {
+            best = Some(reached);
         }
     }
+    let mut p = best.map_or(*init, |b| b.0);
     if cfg.iterations > 0 {
-        p = climb(map, cfg, scan, &back, &p, prior);
+        let finer = (steps.0 * 0.5, steps.1 * 0.5);
+        p = climb_steps(map, cfg, scan, &back, &p, prior, finer, cfg.iterations - 1).0;
     }
-    let mut res = score_and_likelihood(map, cfg, scan, &back, &p);
+    finish_match(map, cfg, scan, &back, p, prior)
+}
+
+/// The score and likelihood at the climb's pose `p`, after the refinement.
+fn finish_match(
+    map: &TiledMap,
+    cfg: &MatcherConfig,
+    scan: &ScanPoints,
+    back: &[(f64, f64)],
+    p: Pose2,
+    prior: Option<&PosePrior>,
+) -> MatchResult {
+    let mut p = p;
+    let mut res = score_and_likelihood(map, cfg, scan, back, &p);
     if cfg.refine_iterations > 0 {
         let lines = cfg.point_to_line && bearing_span_rad(scan) >= cfg.line_min_fov_rad;
         let nrm = lines.then(|| normals(scan));
@@ -657,7 +711,7 @@ pub fn match_scan(
             map,
             cfg,
             scan,
-            &back,
+            back,
             nrm.as_deref(),
             &p,
             cfg.kernel_size,
@@ -666,7 +720,7 @@ pub fn match_scan(
         );
         // Keep the refinement only if it did not lose score (with the
         // prior's cost counted).
-        let refined = score_and_likelihood(map, cfg, scan, &back, &r);
+        let refined = score_and_likelihood(map, cfg, scan, back, &r);
         let cost = |q: &Pose2| prior.map_or(0.0, |pr| pr.cost(q));
         if refined.0 - cost(&r) >= res.0 * 0.999 - cost(&p) {
             p = r;

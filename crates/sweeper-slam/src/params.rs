@@ -80,7 +80,7 @@ registry! {
     "trackLinear" = "0", OURS, "with trackEveryScan: match once moved this far since the last match (m)", |c, v| c.track_linear_m = v.non_negative()?;
     "trackAngular" = "0", OURS, "with trackEveryScan: match once turned this far since the last match (rad)", |c, v| c.track_angular_rad = v.non_negative()?;
     "scanOdometry" = "true", OURS, "feed the filter scan-matched odometry on views wide enough to match alone (loopMinFov); FR079 bends by tens of degrees on its wheel odometry", |c, v| c.scan_odometry = v.flag()?;
-    "odomStart" = "true", OURS, "match each particle from its motion sample and from the noise-free odometry prediction, keep the better", |c, v| c.odometry_start = v.flag()?;
+    "odomStart" = "true", OURS, "match each particle from its motion sample and from the noise-free odometry prediction; the start that climbs higher at the first step size is finished", |c, v| c.odometry_start = v.flag()?;
     "motionPrior" = "true", "Grisetti 2007", "the filter's scan match maximises the likelihood times the motion prior (the proposal of Grisetti et al. 2007, eq. 9: the motion model's spread since the last match, about the particle's sample) instead of the likelihood alone, so a narrow view cannot slide along the one wall it sees; on wheel odometry only (scan-matched odometry is a match of the same scans, and a prior on it would count them twice)", |c, v| c.motion_prior = v.flag()?;
     "occupiedThresh" = "0.65", "map_server", "output map: occupied above this probability", |c, v| c.occupied_thresh = v.non_negative()?;
     "freeThresh" = "0.196", "map_server", "output map: free below this probability", |c, v| c.free_thresh = v.non_negative()?;

@@ -93,6 +93,12 @@ pub struct SlamNodeConfig {
     /// a big building) the next map waits until this share is respected,
     /// leaving the rest of a shared core to the scans (sweeper's; 0.25).
     pub map_time_share: f64,
+    /// `~map_nice`: the map thread's nice value (0–19; Linux, where it is
+    /// per thread). On a core shared with the SLAM thread the scheduler
+    /// then gives the scans about three quarters of the time while a map is
+    /// built (CFS weights 1024 : 335 at 5), instead of half, and the map
+    /// still gets its share on a busy machine (sweeper's; 5).
+    pub map_nice: i32,
     /// `~idle_map`: wall seconds with no scan waiting after which the map
     /// of every scan so far is published, if newer than the last one (so
     /// the end of a bag or a robot at rest shows the whole map; sweeper's).
@@ -116,6 +122,7 @@ impl Default for SlamNodeConfig {
             transform_publish_period_s: 0.05,
             scan_queue: 5,
             map_time_share: 0.25,
+            map_nice: 5,
             idle_map_s: 1.0,
             odom_from_topic: false,
             seed: 1,
@@ -169,6 +176,7 @@ impl SlamNodeConfig {
             "scan_queue",
             "idle_map",
             "map_time_share",
+            "map_nice",
             "odom_source",
             "seed",
         ];
@@ -207,6 +215,11 @@ impl SlamNodeConfig {
                     ));
                 }
                 v
+            },
+            map_nice: match p.private.get("map_nice") {
+                None => d.map_nice,
+                Some(ParamValue::Int(i)) if (0..=19).contains(i) => *i as i32,
+                Some(v) => return Err(bad("map_nice", format!("expected 0 to 19, got {v}"))),
             },
             idle_map_s: non_negative("idle_map", d.idle_map_s)?,
             odom_from_topic,
@@ -402,6 +415,7 @@ fn scan_tf(shared: &Shared, s: &QueuedScan) -> Result<(Pose2, Pose2), TfError> {
 /// The map thread: builds and publishes each snapshot handed over, then
 /// waits as `~map_time_share` asks before the next periodic one.
 fn mapper(shared: &Shared, out: &MapOut) -> Result<(), RosError> {
+    lower_priority(shared.cfg.map_nice);
     loop {
         let mut st = lock(&shared.maps);
         let job = loop {
@@ -425,6 +439,20 @@ fn mapper(shared: &Shared, out: &MapOut) -> Result<(), RosError> {
         let took = built?;
         st.next_at = Some(Instant::now() + took.mul_f64(1.0 / shared.cfg.map_time_share - 1.0));
     }
+}
+
+/// Sets the calling thread's nice value to `nice` (`~map_nice`), on Linux;
+/// a refusal is a warning, not an error.
+fn lower_priority(nice: i32) {
+    #[cfg(target_os = "linux")]
+    if nice > 0 {
+        let tid = rustix::thread::gettid();
+        if let Err(e) = rustix::process::setpriority_process(Some(tid), nice) {
+            eprintln!("warning: the map thread's nice value stays as it was ({e})");
+        }
+    }
+    #[cfg(not(target_os = "linux"))]
+    let _ = nice;
 }
 
 /// Hands the map of everything `slam` has seen (its last scan at

@@ -87,8 +87,18 @@ impl BackEnd {
         if self.pending_nodes <= keep && lag.is_some() {
             return;
         }
-        // The best particle's poses from the last node fed to the newest scan.
-        let hist = filter.best_recent(self.fed_since_node + self.pending.len());
+        self.feed_from(&self.history(filter), lag);
+    }
+
+    /// The best particle's poses from the last node fed to the newest scan.
+    fn history(&self, filter: &ParticleFilter) -> Vec<Pose2> {
+        filter.best_recent(self.fed_since_node + self.pending.len())
+    }
+
+    /// [`BackEnd::feed`] with the best particle's poses `hist` (from
+    /// [`BackEnd::history`]).
+    fn feed_from(&mut self, hist: &[Pose2], lag: Option<usize>) {
+        let keep = lag.unwrap_or(0);
         let base = hist.len() - self.pending.len();
         let mut node_pose = (self.fed_since_node > 0).then(|| hist[0]);
         let mut k = 0;
@@ -364,13 +374,18 @@ impl OnlineSlam {
 
     /// What the map so far is built from, taken now and built later
     /// ([`MapSnapshot::build`]), possibly on another thread while scans
-    /// keep coming: the back end with every pending scan fed (its settling
-    /// and the map's rebuild, the expensive part, happen in `build`), or
-    /// the best particle's map. `snapshot.build()` is what [`Self::map`]
+    /// keep coming: a copy of the back end with the best particle's recent
+    /// poses (feeding it the pending scans, settling the graph and
+    /// rebuilding the map, the expensive part, happen in `build`), or the
+    /// best particle's map. `snapshot.build()` is what [`Self::map`]
     /// returns at the moment the snapshot was taken.
     pub fn map_snapshot(&self) -> MapSnapshot {
-        match self.settled_back_end() {
-            Some(lc) => MapSnapshot(Snapshot::Graph(Box::new(lc))),
+        let be = self.stages.as_ref().and_then(|s| s.back_end.as_ref());
+        match be {
+            Some(be) => MapSnapshot(Snapshot::Graph {
+                history: be.history(&self.filter),
+                back_end: Box::new(be.clone()),
+            }),
             None => MapSnapshot(Snapshot::Particle {
                 map: self.filter.best_tiled_map(),
                 occupied_thresh: self.cfg.occupied_thresh,
@@ -385,7 +400,10 @@ impl OnlineSlam {
 pub struct MapSnapshot(Snapshot);
 
 enum Snapshot {
-    Graph(Box<LoopCloser>),
+    Graph {
+        back_end: Box<BackEnd>,
+        history: Vec<Pose2>,
+    },
     Particle {
         map: TiledMap,
         occupied_thresh: f64,
@@ -399,7 +417,13 @@ impl MapSnapshot {
     /// [`LoopCloser::finish`]; otherwise the best particle's grid.
     pub fn build(self) -> Option<OccupancyGrid> {
         match self.0 {
-            Snapshot::Graph(lc) => lc.into_result().map,
+            Snapshot::Graph {
+                mut back_end,
+                history,
+            } => {
+                back_end.feed_from(&history, None);
+                back_end.lc.into_result().map
+            }
             Snapshot::Particle {
                 map,
                 occupied_thresh,

@@ -7,7 +7,10 @@
 //!   and slam_gmapping publish it); the robot's pose from tf
 //!   (`~global_frame` → `~robot_base_frame`, latest common time); goals on
 //!   `move_base_simple/goal` (geometry_msgs/PoseStamped, rviz's "2D Nav
-//!   Goal").
+//!   Goal"). A goal or start in another frame (`odom`, …) is brought into
+//!   `~global_frame` through the latest transform on tf, as move_base does
+//!   with goals ("just get the latest available transform"); without one,
+//!   the plan is empty and an `error:` line names the frame.
 //! - Out: each plan on `plan` (nav_msgs/Path; the same topic `sweeper plan
 //!   --mcap` writes), and the service `~make_plan` (nav_msgs/GetPlan). The
 //!   node's default name is `move_base`, so the service is
@@ -36,7 +39,7 @@ use crate::clock::RosClock;
 use crate::convert;
 use crate::error::RosError;
 use crate::lifecycle::{self, fatal, spawn_type_watch, FatalTx, Lifecycle};
-use crate::msgs::{geometry_msgs, nav_msgs, rosgraph_msgs, tf2_msgs};
+use crate::msgs::{geometry_msgs, nav_msgs};
 use crate::node;
 use crate::params::Params;
 use crate::tf::TfBuffer;
@@ -256,7 +259,7 @@ struct Shared {
     cfg: PlannerNodeConfig,
     name: String,
     map: Mutex<Option<PlanningMap>>,
-    tf: Mutex<TfBuffer>,
+    tf: Arc<Mutex<TfBuffer>>,
     clock: RosClock,
     plans: tokio::sync::mpsc::UnboundedSender<nav_msgs::Path>,
 }
@@ -265,17 +268,29 @@ fn lock<T>(m: &Mutex<T>) -> MutexGuard<'_, T> {
     m.lock().unwrap_or_else(|p| p.into_inner())
 }
 
+/// `p` in the frame `global`: as given when its frame is `global` (or
+/// empty), else through the latest transform between the two on `tf`.
+fn to_global(
+    tf: &TfBuffer,
+    global: &str,
+    what: &str,
+    p: &geometry_msgs::PoseStamped,
+) -> Result<Pose2, String> {
+    let frame = p.header.frame_id.trim_start_matches('/');
+    let pose = convert::pose_of(&p.pose);
+    if frame.is_empty() || frame == global {
+        return Ok(pose);
+    }
+    let (_, t) = tf.lookup_latest(global, frame).map_err(|e| {
+        format!("the {what} is in frame {frame:?}, and tf has no transform from it to {global:?} (~global_frame): {e}")
+    })?;
+    Ok(t.compose(&pose))
+}
+
 impl Shared {
-    /// A pose in `~global_frame` (an empty frame counts as it).
+    /// A pose in `~global_frame` (see [`to_global`]).
     fn in_global_frame(&self, what: &str, p: &geometry_msgs::PoseStamped) -> Result<Pose2, String> {
-        let frame = p.header.frame_id.trim_start_matches('/');
-        if !frame.is_empty() && frame != self.cfg.global_frame {
-            return Err(format!(
-                "the {what} is in frame {frame:?}, but plans are made in {:?} (~global_frame)",
-                self.cfg.global_frame
-            ));
-        }
-        Ok(convert::pose_of(&p.pose))
+        to_global(&lock(&self.tf), &self.cfg.global_frame, what, p)
     }
 
     fn robot_pose(&self) -> Result<Pose2, String> {
@@ -323,26 +338,7 @@ impl Shared {
 
 /// Runs the node until SIGINT/SIGTERM; returns the final counts.
 pub fn run(args: &NodeArgs) -> Result<String, RosError> {
-    node::apply_env(args);
-    node::init_logging();
-    let rt = node::runtime()?;
-    rt.block_on(run_async(args))
-}
-
-fn spawn_tf(
-    tasks: &mut tokio::task::JoinSet<()>,
-    sub: roslibrust::ros1::Subscriber<tf2_msgs::TFMessage>,
-    sh: Arc<Shared>,
-    is_static: bool,
-) {
-    let mut sub = sub;
-    tasks.spawn(async move {
-        while let Some(m) = sub.next().await {
-            if let Ok(m) = m {
-                lock(&sh.tf).insert_message(&m, is_static);
-            }
-        }
-    });
+    lifecycle::run(args, run_async(args))
 }
 
 async fn run_async(args: &NodeArgs) -> Result<String, RosError> {
@@ -358,7 +354,7 @@ async fn run_async(args: &NodeArgs) -> Result<String, RosError> {
         cfg,
         name: args.name.clone(),
         map: Mutex::new(None),
-        tf: Mutex::new(TfBuffer::default()),
+        tf: Arc::new(Mutex::new(TfBuffer::default())),
         clock: clock.clone(),
         plans: plans_tx,
     });
@@ -379,26 +375,8 @@ async fn run_async(args: &NodeArgs) -> Result<String, RosError> {
             }
         });
     }
-    for (topic, is_static) in [("/tf", false), ("/tf_static", true)] {
-        let sub = nh
-            .subscribe::<tf2_msgs::TFMessage>(&args.resolve(topic), 1000)
-            .await
-            .map_err(|e| mw("subscribing to tf", e))?;
-        spawn_tf(&mut tasks, sub, shared.clone(), is_static);
-    }
-    if clock.is_simulated() {
-        let mut sub = nh
-            .subscribe::<rosgraph_msgs::Clock>(&args.resolve("/clock"), 10)
-            .await
-            .map_err(|e| mw("subscribing to /clock", e))?;
-        tasks.spawn(async move {
-            while let Some(m) = sub.next().await {
-                if let Ok(m) = m {
-                    clock.set(convert::stamp_s(&m.clock));
-                }
-            }
-        });
-    }
+    lifecycle::feed_tf(&nh, args, &mut tasks, &shared.tf, || {}).await?;
+    lifecycle::follow_clock(&nh, args, &mut tasks, &clock).await?;
     let map_topic = args.resolve("map");
     {
         let mut sub = nh
@@ -496,6 +474,34 @@ mod tests {
     use super::*;
     use crate::params::ParamValue;
     use sweeper_map::CellState;
+
+    #[test]
+    fn poses_in_another_frame_come_through_tf_or_are_refused() {
+        let stamped = |frame: &str, x: f64, y: f64, yaw: f64| geometry_msgs::PoseStamped {
+            header: convert::header(frame, 0.0),
+            pose: convert::pose_msg(&Pose2::new(x, y, yaw)),
+        };
+        let mut tf = TfBuffer::default();
+        // odom sits at (1, 2) in map, turned a quarter turn.
+        let half = std::f64::consts::FRAC_PI_2;
+        tf.insert("map", "odom", 5.0, Pose2::new(1.0, 2.0, half), false);
+        let p = to_global(&tf, "map", "goal", &stamped("odom", 1.0, 0.0, 0.0)).unwrap();
+        assert!(
+            (p.x - 1.0).abs() < 1e-9 && (p.y - 3.0).abs() < 1e-9 && (p.yaw - half).abs() < 1e-9,
+            "{p:?}"
+        );
+        for frame in ["map", "/map", ""] {
+            let p = to_global(&tf, "map", "goal", &stamped(frame, 4.0, 5.0, 0.5)).unwrap();
+            assert!(
+                (p.x - 4.0).abs() < 1e-9 && (p.y - 5.0).abs() < 1e-9 && (p.yaw - 0.5).abs() < 1e-9
+            );
+        }
+        let e = to_global(&tf, "map", "goal", &stamped("camera", 0.0, 0.0, 0.0)).unwrap_err();
+        assert!(
+            e.contains("\"camera\"") && e.contains("no transform"),
+            "{e}"
+        );
+    }
 
     #[test]
     fn parameters_choose_the_algorithm_and_the_costmap() {

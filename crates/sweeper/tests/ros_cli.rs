@@ -7,217 +7,15 @@
 //! time. Without a ROS install the tests print SKIP outside CI and fail
 //! under CI (`.ci/run` installs it).
 
-use std::io::{BufRead, BufReader};
-use std::net::{TcpListener, TcpStream};
-use std::os::unix::process::CommandExt;
 use std::path::{Path, PathBuf};
-use std::process::{Child, Command, Stdio};
-use std::sync::mpsc;
+use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 
+#[path = "support/ros_harness.rs"]
+mod ros_harness;
+use ros_harness::*;
+
 use sweeper_map::CellState;
-
-const PY: &str = "/usr/bin/python3";
-
-fn have_ros() -> bool {
-    let ok = ["roscore", "rosbag", "rosparam"].iter().all(|t| {
-        Command::new("sh")
-            .args(["-c", &format!("command -v {t}")])
-            .output()
-            .is_ok_and(|o| o.status.success())
-    }) && Path::new(PY).exists();
-    if !ok {
-        if sweeper_testkit::in_ci() {
-            panic!("ROS 1 (roscore, rosbag, rosparam, rospy) is missing under CI: .ci/run installs ros-core");
-        }
-        eprintln!("SKIP: ROS 1 (roscore, rosbag, rospy) not installed");
-    }
-    ok
-}
-
-/// A child process in its own process group, stopped with its children
-/// when dropped.
-struct Proc {
-    name: &'static str,
-    child: Child,
-}
-
-impl Proc {
-    fn spawn(name: &'static str, cmd: &mut Command) -> Proc {
-        let child = cmd
-            .process_group(0)
-            .spawn()
-            .unwrap_or_else(|e| panic!("starting {name}: {e}"));
-        Proc { name, child }
-    }
-
-    fn signal(&self, sig: &str) {
-        let _ = Command::new("kill")
-            .args([sig, "--", &format!("-{}", self.child.id())])
-            .stderr(Stdio::null())
-            .status();
-    }
-
-    /// Waits up to `limit` for the process to exit.
-    fn wait_for(&mut self, limit: Duration) -> Option<std::process::ExitStatus> {
-        let t0 = Instant::now();
-        loop {
-            if let Ok(Some(s)) = self.child.try_wait() {
-                return Some(s);
-            }
-            if t0.elapsed() > limit {
-                return None;
-            }
-            std::thread::sleep(Duration::from_millis(50));
-        }
-    }
-
-    /// SIGINT, then SIGKILL after `grace`.
-    fn stop(&mut self, grace: Duration) -> Option<std::process::ExitStatus> {
-        if let Ok(Some(s)) = self.child.try_wait() {
-            return Some(s);
-        }
-        self.signal("-INT");
-        let s = self.wait_for(grace);
-        if s.is_none() {
-            eprintln!("{} did not stop on SIGINT; killed", self.name);
-            self.signal("-KILL");
-            let _ = self.child.wait();
-        }
-        s
-    }
-}
-
-impl Drop for Proc {
-    fn drop(&mut self) {
-        self.stop(Duration::from_secs(5));
-        // Children that left the group's leader behind.
-        self.signal("-KILL");
-    }
-}
-
-/// A roscore of its own on a free loopback port, with its logs in a
-/// temporary folder.
-struct Ros {
-    uri: String,
-    home: tempfile::TempDir,
-    core: Proc,
-}
-
-fn free_port() -> u16 {
-    TcpListener::bind("127.0.0.1:0")
-        .unwrap()
-        .local_addr()
-        .unwrap()
-        .port()
-}
-
-impl Ros {
-    fn start() -> Ros {
-        let home = tempfile::tempdir().unwrap();
-        let port = free_port();
-        let uri = format!("http://127.0.0.1:{port}");
-        let mut cmd = Command::new("roscore");
-        cmd.args(["-p", &port.to_string()])
-            .stdout(Stdio::null())
-            .stderr(Stdio::null());
-        ros_env(&mut cmd, &uri, home.path());
-        let mut core = Proc::spawn("roscore", &mut cmd);
-        let t0 = Instant::now();
-        while TcpStream::connect(("127.0.0.1", port)).is_err() {
-            assert!(
-                t0.elapsed() < Duration::from_secs(30),
-                "roscore did not start"
-            );
-            assert!(core.child.try_wait().unwrap().is_none(), "roscore exited");
-            std::thread::sleep(Duration::from_millis(100));
-        }
-        let ros = Ros { uri, home, core };
-        // The master answers once rosparam can talk to it.
-        let t0 = Instant::now();
-        while !ros
-            .cmd("rosparam")
-            .args(["set", "/sweeper_test_up", "1"])
-            .output()
-            .unwrap()
-            .status
-            .success()
-        {
-            assert!(
-                t0.elapsed() < Duration::from_secs(30),
-                "roscore's master did not answer"
-            );
-            std::thread::sleep(Duration::from_millis(200));
-        }
-        ros
-    }
-
-    fn cmd(&self, program: &str) -> Command {
-        let mut c = Command::new(program);
-        ros_env(&mut c, &self.uri, self.home.path());
-        c
-    }
-}
-
-impl Drop for Ros {
-    fn drop(&mut self) {
-        self.core.stop(Duration::from_secs(10));
-    }
-}
-
-/// The environment of a node on the master at `uri` (loopback only), with
-/// ROS's logs under `home`.
-fn ros_env<'a>(c: &'a mut Command, uri: &str, home: &Path) -> &'a mut Command {
-    c.env("ROS_MASTER_URI", uri)
-        .env("ROS_IP", "127.0.0.1")
-        .env_remove("ROS_HOSTNAME")
-        .env_remove("ROS_NAMESPACE")
-        .env("ROS_HOME", home)
-        .env("ROS_LOG_DIR", home.join("log"))
-        // Debian's ROS Python, not another Python first on PATH.
-        .env_remove("PYTHONPATH")
-        .env_remove("PYTHONHOME")
-}
-
-/// Spawns a process whose stderr (or stdout) lines are forwarded to a
-/// channel (and echoed to the test's stderr).
-fn spawn_lines(
-    name: &'static str,
-    cmd: &mut Command,
-    stdout: bool,
-) -> (Proc, mpsc::Receiver<String>) {
-    if stdout {
-        cmd.stdout(Stdio::piped()).stderr(Stdio::inherit());
-    } else {
-        cmd.stderr(Stdio::piped()).stdout(Stdio::piped());
-    }
-    let mut p = Proc::spawn(name, cmd);
-    let (tx, rx) = mpsc::channel();
-    let pipe: Box<dyn std::io::Read + Send> = if stdout {
-        Box::new(p.child.stdout.take().unwrap())
-    } else {
-        Box::new(p.child.stderr.take().unwrap())
-    };
-    std::thread::spawn(move || {
-        for l in BufReader::new(pipe).lines().map_while(Result::ok) {
-            eprintln!("[{name}] {l}");
-            let _ = tx.send(l);
-        }
-    });
-    (p, rx)
-}
-
-fn wait_line(rx: &mpsc::Receiver<String>, what: &str, limit: Duration) -> String {
-    let t0 = Instant::now();
-    loop {
-        let left = limit.saturating_sub(t0.elapsed());
-        match rx.recv_timeout(left) {
-            Ok(l) if l.contains(what) => return l,
-            Ok(_) => {}
-            Err(_) => panic!("no line containing {what:?} within {limit:?}"),
-        }
-    }
-}
 
 fn sweeper(args: &[&str]) -> std::process::Output {
     Command::new(env!("CARGO_BIN_EXE_sweeper"))
@@ -232,43 +30,15 @@ fn support(file: &str) -> PathBuf {
         .join(file)
 }
 
-/// A support file of sweeper-log's tests (the `rosbags` bag writer).
-fn log_support(file: &str) -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("../sweeper-log/tests/support")
-        .join(file)
-}
-
-/// The node's summary line ("ros slam: …") from its stdout.
-fn read_stdout(p: &mut Proc) -> String {
-    let mut s = String::new();
-    if let Some(mut o) = p.child.stdout.take() {
-        use std::io::Read;
-        let _ = o.read_to_string(&mut s);
-    }
-    s
-}
-
 #[test]
 fn ros_slam_on_a_played_bag_publishes_the_offline_map() {
-    let Some(clf) = sweeper_testkit::shared_data("slam/intel910_odom.clf") else {
-        return;
-    };
     if !have_ros() {
         return;
     }
     let dir = tempfile::tempdir().unwrap();
-    let bag = dir.path().join("intel910.bag");
-    // The bag is written by the third-party `rosbags` package, not by
-    // sweeper, with /tf_static latched as `rosbag record` stores it.
-    let st = Command::new("python3")
-        .arg(log_support("rosbags_from_clf.py"))
-        .arg(&clf)
-        .arg(&bag)
-        .arg("-")
-        .status()
-        .unwrap();
-    assert!(st.success(), "rosbags could not write the bag");
+    let Some(bag) = intel910_bag(dir.path()) else {
+        return;
+    };
     // The offline map on the same bag and seed.
     let prefix = dir.path().join("offline");
     let o = sweeper(&[
@@ -284,13 +54,7 @@ fn ros_slam_on_a_played_bag_publishes_the_offline_map() {
     let (rec, _) = sweeper_log::read_log(&bag, &Default::default()).unwrap();
     let last_stamp = rec.scans().last().unwrap().time_s;
 
-    let ros = Ros::start();
-    assert!(ros
-        .cmd("rosparam")
-        .args(["set", "/use_sim_time", "true"])
-        .status()
-        .unwrap()
-        .success());
+    let ros = Ros::start_sim_time();
     // A queue longer than the log: this test is about equality; the
     // keeping-up check is the performance one.
     let mut node_cmd = ros.cmd(env!("CARGO_BIN_EXE_sweeper"));
@@ -327,11 +91,7 @@ fn ros_slam_on_a_played_bag_publishes_the_offline_map() {
         .wait_for(Duration::from_secs(120))
         .expect("no final map");
     assert!(heard.success(), "the listener saw no map of the last scan");
-    let status = node
-        .stop(Duration::from_secs(20))
-        .expect("the node did not stop on SIGINT");
-    assert!(status.success(), "sweeper ros slam exited with {status}");
-    let summary = read_stdout(&mut node);
+    let (summary, _) = stop_slam_node(&mut node);
     assert!(
         summary.contains("910 scans received, 910 processed, 0 dropped"),
         "{summary}"
@@ -344,10 +104,16 @@ fn ros_slam_on_a_played_bag_publishes_the_offline_map() {
         m["map_to_odom_seen"].as_u64().unwrap() > 0,
         "no map -> odom on /tf"
     );
+    assert_eq!(
+        m["dynamic_map_equal"], true,
+        "dynamic_map does not serve the map published last"
+    );
     let (w, h) = (
         m["width"].as_u64().unwrap() as usize,
         m["height"].as_u64().unwrap() as usize,
     );
+    // map_metadata is latched: a subscriber that comes late still gets it.
+    assert_eq!(m["late_metadata"], serde_json::json!([w, h]));
     assert_eq!((w, h), (offline.width(), offline.height()), "map size");
     let data: Vec<i64> = m["data"]
         .as_array()
@@ -381,22 +147,51 @@ fn ros_slam_on_a_played_bag_publishes_the_offline_map() {
 }
 
 #[test]
-fn ros_slam_waits_for_the_master_and_stops_on_sigint() {
+fn ros_slam_waits_for_the_master_connects_when_it_is_up_and_stops_on_sigint() {
     if !have_ros() {
         return;
     }
-    // No master yet on this port: the node waits and says so.
+    // No master yet on this port: two nodes wait and say so.
     let port = free_port();
-    let mut cmd = Command::new(env!("CARGO_BIN_EXE_sweeper"));
-    cmd.args(["ros", "slam"])
-        .env("ROS_MASTER_URI", format!("http://127.0.0.1:{port}"))
-        .env("ROS_IP", "127.0.0.1");
-    let (mut node, err) = spawn_lines("sweeper ros slam", &mut cmd, false);
-    wait_line(&err, "waiting for the ROS master", Duration::from_secs(30));
-    let status = node
+    let home = tempfile::tempdir().unwrap();
+    let waiting = |name: &'static str| {
+        let mut cmd = Command::new(env!("CARGO_BIN_EXE_sweeper"));
+        ros_env(&mut cmd, &format!("http://127.0.0.1:{port}"), home.path());
+        cmd.args(["ros", "slam", &format!("__name:={name}")]);
+        let (node, err) = spawn_lines("sweeper ros slam", &mut cmd, false);
+        wait_line(&err, "waiting for the ROS master", Duration::from_secs(30));
+        (node, err)
+    };
+    let (mut early, _) = waiting("early");
+    let (mut patient, patient_err) = waiting("patient");
+    // A SIGINT while waiting stops the node cleanly.
+    let status = early
         .stop(Duration::from_secs(10))
         .expect("the waiting node did not stop on SIGINT");
     assert!(status.success(), "{status}");
+    // The master comes up: the other node connects and starts.
+    let _ros = Ros::start_on(port);
+    wait_line(
+        &patient_err,
+        "connected to the ROS master",
+        Duration::from_secs(30),
+    );
+    wait_line(&patient_err, "/patient ready", Duration::from_secs(30));
+    let status = patient
+        .stop(Duration::from_secs(20))
+        .expect("the node did not stop on SIGINT");
+    assert!(status.success(), "{status}");
+}
+
+/// The publishers of `topic` as `rostopic info` lists them (`* /node
+/// (http://host:port/)` lines).
+fn publishers(ros: &Ros, topic: &str) -> String {
+    let o = ros.cmd("rostopic").args(["info", topic]).output().unwrap();
+    let text = String::from_utf8_lossy(&o.stdout);
+    text.split("Subscribers:")
+        .next()
+        .unwrap_or_default()
+        .to_string()
 }
 
 #[test]
@@ -535,6 +330,9 @@ fn ros_slam_warns_and_waits_while_tf_is_missing() {
     cmd.args(["ros", "slam"]);
     let (mut node, err) = spawn_lines("sweeper ros slam", &mut cmd, false);
     wait_line(&err, "ready", Duration::from_secs(60));
+    // ROS_IP is the address the node gives the master.
+    let pubs = publishers(&ros, "/map");
+    assert!(pubs.contains("/slam_gmapping (http://127.0.0.1:"), "{pubs}");
     // Scans alone for 4 s, then with their tf.
     let mut peer = ros.cmd(PY);
     peer.args([
@@ -554,19 +352,46 @@ fn ros_slam_warns_and_waits_while_tf_is_missing() {
         .expect("the scan publisher did not finish");
     assert!(done.success());
     std::thread::sleep(Duration::from_secs(1));
-    let status = node
-        .stop(Duration::from_secs(20))
-        .expect("the node did not stop on SIGINT");
-    assert!(status.success(), "sweeper ros slam exited with {status}");
     // Once tf came, the scans were processed.
-    let summary = read_stdout(&mut node);
-    let processed: u64 = summary
-        .split(" processed")
-        .next()
-        .and_then(|s| s.rsplit(' ').next())
-        .and_then(|n| n.parse().ok())
-        .unwrap_or_else(|| panic!("no count in {summary}"));
+    let (summary, processed) = stop_slam_node(&mut node);
     assert!(processed >= 5, "{summary}");
+}
+
+#[test]
+fn ros_slam_takes_odometry_from_the_odom_topic_under_its_ros_name() {
+    if !have_ros() {
+        return;
+    }
+    let ros = Ros::start();
+    let mut cmd = ros.cmd(env!("CARGO_BIN_EXE_sweeper"));
+    // ROS_HOSTNAME instead of ROS_IP; `__name:=`; odometry from `odom`.
+    cmd.env_remove("ROS_IP")
+        .env("ROS_HOSTNAME", "localhost")
+        .args(["ros", "slam", "__name:=mapper", "_odom_source:=topic"]);
+    let (mut node, err) = spawn_lines("sweeper ros slam", &mut cmd, false);
+    let ready = wait_line(&err, "ready", Duration::from_secs(60));
+    assert!(
+        ready.contains("/mapper ready") && ready.contains("odometry from /odom"),
+        "{ready}"
+    );
+    let pubs = publishers(&ros, "/map");
+    assert!(pubs.contains("/mapper (http://localhost:"), "{pubs}");
+    let mut peer = ros.cmd(PY);
+    peer.args([
+        support("ros_listen.py").to_str().unwrap(),
+        "scans_then_tf",
+        "0",
+        "6",
+        "odom",
+    ]);
+    let (mut peer, _out) = spawn_lines("ros_listen.py scans_then_tf odom", &mut peer, true);
+    let done = peer
+        .wait_for(Duration::from_secs(60))
+        .expect("the scan publisher did not finish");
+    assert!(done.success());
+    std::thread::sleep(Duration::from_secs(1));
+    let (summary, processed) = stop_slam_node(&mut node);
+    assert!(processed >= 10, "{summary}");
 }
 
 #[test]

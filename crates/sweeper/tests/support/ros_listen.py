@@ -3,18 +3,22 @@
 
     ros_listen.py map OUT.json LAST_STAMP TIMEOUT_S
         Subscribes /map and /tf. Writes the first map whose header stamp is
-        LAST_STAMP (the last scan's), and whether map -> odom was seen on /tf,
-        to OUT.json; exits 0 then, 1 on timeout.
+        LAST_STAMP (the last scan's), whether map -> odom was seen on /tf,
+        whether the dynamic_map service returns that same map, and what a
+        subscriber to /map_metadata that comes after it gets (latched), to
+        OUT.json; exits 0 then, 1 on timeout.
 
     ros_listen.py badmd5 TOPIC
         Publishes sensor_msgs/LaserScan on TOPIC at 2 Hz with a wrong md5sum
         (another version of the definition under the same type name), until
         stopped.
 
-    ros_listen.py scans_then_tf DELAY_S DURATION_S
+    ros_listen.py scans_then_tf DELAY_S DURATION_S [odom]
         Publishes 180-beam scans (frame laser, stamped now) on /scan at 5 Hz
         for DURATION_S; from DELAY_S on, also odom -> base_link and
-        base_link -> laser (identity) on /tf at 20 Hz. Exits 0 at the end.
+        base_link -> laser (identity) on /tf at 20 Hz, or with `odom` the
+        odometry as nav_msgs/Odometry on /odom instead of odom -> base_link.
+        Exits 0 at the end.
 """
 import json
 import sys
@@ -39,21 +43,18 @@ def listen_map(out, last_stamp, timeout_s):
         stamp = m.header.stamp.to_sec()
         if abs(stamp - last_stamp) > 1e-4 or done.is_set():
             return
-        with open(out, "w") as f:
-            json.dump(
-                {
-                    "frame_id": m.header.frame_id,
-                    "stamp": stamp,
-                    "width": m.info.width,
-                    "height": m.info.height,
-                    "resolution": m.info.resolution,
-                    "origin": [m.info.origin.position.x, m.info.origin.position.y],
-                    "data": list(m.data),
-                    "map_to_odom_seen": state["map_to_odom"],
-                    "maps_seen": state["maps"],
-                },
-                f,
-            )
+        state["final"] = m
+        state["result"] = {
+            "frame_id": m.header.frame_id,
+            "stamp": stamp,
+            "width": m.info.width,
+            "height": m.info.height,
+            "resolution": m.info.resolution,
+            "origin": [m.info.origin.position.x, m.info.origin.position.y],
+            "data": list(m.data),
+            "map_to_odom_seen": state["map_to_odom"],
+            "maps_seen": state["maps"],
+        }
         done.set()
 
     rospy.init_node("sweeper_test_listener", anonymous=True, disable_signals=True)
@@ -61,6 +62,22 @@ def listen_map(out, last_stamp, timeout_s):
     rospy.Subscriber("/map", OccupancyGrid, on_map, queue_size=2)
     print("ready", flush=True)
     ok = done.wait(timeout_s)
+    if ok:
+        from nav_msgs.msg import MapMetaData
+        from nav_msgs.srv import GetMap
+
+        final, result = state["final"], state["result"]
+        rospy.wait_for_service("/dynamic_map", timeout=30)
+        served = rospy.ServiceProxy("/dynamic_map", GetMap)().map
+        result["dynamic_map_equal"] = (
+            served.info.width == final.info.width
+            and served.info.height == final.info.height
+            and list(served.data) == list(final.data)
+        )
+        late = rospy.wait_for_message("/map_metadata", MapMetaData, timeout=30)
+        result["late_metadata"] = [late.width, late.height]
+        with open(out, "w") as f:
+            json.dump(result, f)
     rospy.signal_shutdown("done")
     return 0 if ok else 1
 
@@ -81,15 +98,17 @@ def publish_bad_md5(topic):
     return 0
 
 
-def scans_then_tf(delay_s, duration_s):
+def scans_then_tf(delay_s, duration_s, odom_topic):
     import math
 
     from geometry_msgs.msg import TransformStamped
+    from nav_msgs.msg import Odometry
     from sensor_msgs.msg import LaserScan
 
     rospy.init_node("sweeper_test_scans", anonymous=True)
     scans = rospy.Publisher("/scan", LaserScan, queue_size=10)
     tf = rospy.Publisher("/tf", TFMessage, queue_size=10)
+    odom = rospy.Publisher("/odom", Odometry, queue_size=10)
     print("ready", flush=True)
     t0 = rospy.Time.now()
     rate = rospy.Rate(20)
@@ -98,7 +117,14 @@ def scans_then_tf(delay_s, duration_s):
         now = rospy.Time.now()
         if (now - t0).to_sec() >= delay_s:
             edges = []
-            for parent, child in (("odom", "base_link"), ("base_link", "laser")):
+            if odom_topic:
+                o = Odometry()
+                o.header.stamp = now
+                o.header.frame_id = "odom"
+                o.child_frame_id = "base_link"
+                o.pose.pose.orientation.w = 1.0
+                odom.publish(o)
+            for parent, child in (("odom", "base_link"), ("base_link", "laser"))[1 if odom_topic else 0 :]:
                 t = TransformStamped()
                 t.header.stamp = now
                 t.header.frame_id = parent
@@ -123,8 +149,8 @@ def scans_then_tf(delay_s, duration_s):
 
 
 if __name__ == "__main__":
-    if len(sys.argv) == 4 and sys.argv[1] == "scans_then_tf":
-        sys.exit(scans_then_tf(float(sys.argv[2]), float(sys.argv[3])))
+    if len(sys.argv) in (4, 5) and sys.argv[1] == "scans_then_tf":
+        sys.exit(scans_then_tf(float(sys.argv[2]), float(sys.argv[3]), sys.argv[4:] == ["odom"]))
     if len(sys.argv) == 3 and sys.argv[1] == "badmd5":
         sys.exit(publish_bad_md5(sys.argv[2]))
     if len(sys.argv) == 5 and sys.argv[1] == "map":

@@ -74,6 +74,14 @@ pub struct ScanToMapConfig {
     /// Gauss–Newton iterations at most. Default 10 (it converges in 3–5
     /// from within the bound).
     pub iterations: usize,
+    /// Count an unknown cell nearer an obstacle cell than any free one
+    /// (behind a SLAM map's one- or two-cell wall) as inside the wall, as
+    /// the likelihood field does, instead of unusable. Default false: on,
+    /// a match from the true pose succeeded at 192 of the 337 updates of
+    /// the seed-1 open-loop run instead of 30, but over seeds 1–3 the
+    /// filter did no better with it (mean RMSE 0.201 m against 0.189 m). The open-loop harness's map-floor
+    /// measurement turns it on, so that the floor covers most of the route.
+    pub behind_walls_inside: bool,
 }
 
 impl Default for ScanToMapConfig {
@@ -90,6 +98,7 @@ impl Default for ScanToMapConfig {
             max_correction_m: 0.25,
             max_correction_rad: 0.2,
             iterations: 10,
+            behind_walls_inside: false,
         }
     }
 }
@@ -137,7 +146,8 @@ pub struct ScanToMap {
     origin: Pose2,
     to_grid: Pose2,
     /// Signed distance to the nearest obstacle face per cell, m (NaN:
-    /// unknown), clamped to ±(outlier_m + 2 cells).
+    /// unknown, unless behind a wall and so configured), clamped to
+    /// ±(outlier_m + 2 cells).
     sdf: Vec<f32>,
     sigma_total_m: f64,
 }
@@ -155,6 +165,11 @@ impl ScanToMap {
             .iter()
             .enumerate()
             .map(|(i, &s)| match s {
+                // Behind a wall (nearer its cells than any free one): inside
+                // it, as the likelihood field counts it, when configured.
+                CellState::Unknown if cfg.behind_walls_inside && to_occupied[i] < to_free[i] => {
+                    (-(to_free[i] - half) * res as f32).max(-cap)
+                }
                 CellState::Unknown => f32::NAN,
                 // The face lies half a cell from the centre of the
                 // obstacle cell next to it.
@@ -238,6 +253,29 @@ impl ScanToMap {
         std_xy_m: f64,
         std_yaw_rad: f64,
     ) -> Option<Refinement> {
+        self.solve(points, prior, std_xy_m, std_yaw_rad, false)
+    }
+
+    /// As [`Self::refine`], the heading only: the position stays the
+    /// prior's (a turn in place, where the robot has not moved).
+    pub fn refine_heading(
+        &self,
+        points: &[(f64, f64)],
+        prior: &Pose2,
+        std_xy_m: f64,
+        std_yaw_rad: f64,
+    ) -> Option<Refinement> {
+        self.solve(points, prior, std_xy_m, std_yaw_rad, true)
+    }
+
+    fn solve(
+        &self,
+        points: &[(f64, f64)],
+        prior: &Pose2,
+        std_xy_m: f64,
+        std_yaw_rad: f64,
+        heading_only: bool,
+    ) -> Option<Refinement> {
         let cfg = &self.cfg;
         let too_spread = std_xy_m.is_nan() || std_xy_m > cfg.max_correction_m;
         if !cfg.enabled || too_spread || points.len() < cfg.min_matched {
@@ -291,7 +329,15 @@ impl ScanToMap {
                 h[r][r] += info;
                 b[r] += info * e[r];
             }
-            let step = solve3(&h, &b)?;
+            let step = if heading_only {
+                // The yaw row alone: x and y held at the prior's.
+                if !(h[2][2] > 0.0) {
+                    return None;
+                }
+                [0.0, 0.0, b[2] / h[2][2]]
+            } else {
+                solve3(&h, &b)?
+            };
             g = Pose2::new(
                 g.x - step[0],
                 g.y - step[1],
@@ -403,17 +449,43 @@ mod tests {
             .collect()
     }
 
-    #[test]
-    fn pulls_an_offset_estimate_onto_the_map() {
+    /// The room's matcher, a true pose and its 360-beam scan.
+    fn room_view() -> (ScanToMap, Pose2, Vec<(f64, f64)>) {
         let g = room();
-        let m = ScanToMap::new(&g, ScanToMapConfig::default()).unwrap();
         let truth = Pose2::new(1.3, 1.6, 0.4);
         let pts = scan_points(&g, &truth, 360);
+        (
+            ScanToMap::new(&g, ScanToMapConfig::default()).unwrap(),
+            truth,
+            pts,
+        )
+    }
+
+    #[test]
+    fn pulls_an_offset_estimate_onto_the_map() {
+        let (m, truth, pts) = room_view();
         let guess = Pose2::new(1.42, 1.5, 0.45);
         let r = m.refine(&pts, &guess, 0.15, 0.1).expect("a refinement");
         assert!(r.pose.distance(&truth) < 0.01, "{:?}", r.pose);
         assert!(normalize_angle(r.pose.yaw - truth.yaw).abs() < 0.01);
         assert!(r.matched > 300 && r.rms_m < 0.01, "{r:?}");
+    }
+
+    #[test]
+    fn refines_the_heading_alone_after_a_turn_in_place() {
+        let (m, truth, pts) = room_view();
+        // The position 3 cm off, the heading 0.05 rad off: the heading is
+        // corrected (to what the offset position allows), the position
+        // stays exactly the prior's.
+        let guess = Pose2::new(1.33, 1.6, 0.45);
+        let r = m.refine_heading(&pts, &guess, 0.1, 0.1).expect("a heading");
+        assert_eq!((r.pose.x, r.pose.y), (guess.x, guess.y));
+        assert!(
+            normalize_angle(r.pose.yaw - truth.yaw).abs() < 0.02,
+            "{r:?}"
+        );
+        let full = m.refine(&pts, &guess, 0.1, 0.1).expect("a refinement");
+        assert!(full.pose.distance(&truth) < 0.01, "{full:?}");
     }
 
     #[test]

@@ -79,8 +79,10 @@ pub struct ScanToMapConfig {
     /// the likelihood field does, instead of unusable. Default false: on,
     /// a match from the true pose succeeded at 192 of the 337 updates of
     /// the seed-1 open-loop run instead of 30, but over seeds 1–3 the
-    /// filter did no better with it (mean RMSE 0.201 m against 0.189 m). The open-loop harness's map-floor
-    /// measurement turns it on, so that the floor covers most of the route.
+    /// filter did no better with it (mean RMSE 0.201 m against 0.189 m, on
+    /// the maps of session 9 before its SLAM change). The open-loop
+    /// harness's map-floor measurement turns it on, so that the floor
+    /// covers most of the route.
     pub behind_walls_inside: bool,
 }
 

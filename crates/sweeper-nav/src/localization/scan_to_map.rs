@@ -333,7 +333,7 @@ impl ScanToMap {
             }
             let step = if heading_only {
                 // The yaw row alone: x and y held at the prior's.
-                if !(h[2][2] > 0.0) {
+                if h[2][2].is_nan() || h[2][2] <= 0.0 {
                     return None;
                 }
                 [0.0, 0.0, b[2] / h[2][2]]

@@ -212,11 +212,11 @@ fn small_world(seed: u64) -> World {
 }
 
 /// What the navigator cleans of a small generated world (6 m × 7.5 m, four
-/// rooms) on the exact map, no hidden obstacles: measured 0.732 (issue 15's
-/// target for the whole mission is 0.97; BENCHMARKS.md, "The demo").
-/// Guarded here a little below the measured value; raise it as the
-/// navigator improves.
-const SMALL_WORLD_TRUE_MAP_COVERAGE_FLOOR: f64 = 0.70;
+/// rooms) on the exact map, no hidden obstacles: measured 0.824 (0.732
+/// before session 9's controller and bump fixes; issue 15's target for the
+/// whole mission is 0.97; BENCHMARKS.md, "The demo"). Guarded here a
+/// little below the measured value; raise it as the navigator improves.
+const SMALL_WORLD_TRUE_MAP_COVERAGE_FLOOR: f64 = 0.80;
 
 #[test]
 fn on_the_true_map_a_small_world_is_cleaned() {

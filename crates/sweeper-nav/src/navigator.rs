@@ -73,6 +73,9 @@ pub struct NavigatorConfig {
     /// marks is only the stretch of the face it touched; from a body
     /// radius off, the new plan has to start along that face, and the
     /// controller, stopped by the marks' inflation, cannot turn out of it.
+    /// The back-off ends sooner where it would run into something known
+    /// (in a small room an open-loop 0.3 m ran into the next wall and
+    /// chained contacts: 254 on one run).
     pub bump_backoff_m: f64,
     /// Spin recovery angle, rad (Nav2's tree: 1.57).
     pub spin_rad: f64,
@@ -820,7 +823,21 @@ impl Navigator {
                 w_radps,
                 dist_m,
             } => {
-                if moved.x.hypot(moved.y) >= dist_m || timed_out {
+                // The arc is driven on odometry, but not into what is known
+                // around: it ends where a step further would raise the cost
+                // to the inscribed zone or beyond (in a tight spot the
+                // escape is short rather than a new contact).
+                let step = Pose2::new(0.05 * v_mps.signum(), 0.0, 0.0);
+                let worse = |cm: &sweeper_map::costmap::Costmap, at: &Pose2| {
+                    let next = at.compose(&step);
+                    let c0 = cost_at(cm, at.x, at.y).unwrap_or(0);
+                    cost_at(cm, next.x, next.y).is_some_and(|c| {
+                        c != sweeper_map::costmap::NO_INFORMATION && c >= INSCRIBED && c > c0
+                    })
+                };
+                let blocked = worse(self.local.costmap(), &self.odom)
+                    || worse(self.global.costmap(), &self.pose);
+                if moved.x.hypot(moved.y) >= dist_m || timed_out || blocked {
                     None
                 } else {
                     Some(VelocityCommand::new(v_mps, w_radps))

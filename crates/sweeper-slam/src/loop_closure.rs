@@ -105,13 +105,14 @@ pub struct LoopClosureConfig {
     /// ±`scan_window_yaw_rad` (0.05 rad) (0 = keep the filter's relative pose).
     pub scan_window_xy_m: f64,
     pub scan_window_yaw_rad: f64,
-    /// The re-matched pose is taken only within `scan_agree_m` (0.05 m) of
-    /// the scan's pose re-anchored to its node: over one filter update's
-    /// travel the scan-matched odometry drifts by a few centimetres, while
-    /// a match in a corridor can slide along it by the whole window (on
-    /// full Intel, scans jumped 0.2–0.45 m along corridors from one scan to
-    /// the next, and such jumps were every relation off by more than
-    /// 0.5 m). 0 = take every match.
+    /// The re-matched pose is taken only within `scan_agree_m` (0.1 m, as
+    /// `local_agree_m`) of the scan's pose re-anchored to its node: over
+    /// one filter update's travel the scan-matched odometry drifts by
+    /// centimetres, while a match in a corridor can slide along it by the
+    /// whole window, and the next scan's odometry-carried guess carries the
+    /// slide on (on full Intel, scans jumped 0.2–0.45 m along corridors
+    /// from one scan to the next, two of the four relations off by more
+    /// than 0.5 m). 0 = take every match.
     pub scan_agree_m: f64,
     /// Standard deviations of a consecutive edge (0.1 m, 0.05 rad: looser
     /// than a closure, so closures win where they disagree with the chain;

@@ -142,7 +142,7 @@ registry! {
         c.loop_closure.scan_window_xy_m = w;
         c.loop_closure.scan_window_yaw_rad = w / 4.0;
     };
-    "loopScanAgree" = "0.05", OURS, "a scan's re-matched pose is taken only within this of its pose re-anchored to its node (m; a corridor match slides along it; 0 = take every match)", |c, v| c.loop_closure.scan_agree_m = v.non_negative()?;
+    "loopScanAgree" = "0.1", OURS, "a scan's re-matched pose is taken only within this of its pose re-anchored to its node (m; a corridor match slides along it; 0 = take every match)", |c, v| c.loop_closure.scan_agree_m = v.non_negative()?;
     "loopOdomSigmaXY" = "0.1", OURS, "standard deviation of a consecutive edge in position (m; looser than a closure so closures win; FR079 0.0708 m against 0.0769 m at 0.05)", |c, v| c.loop_closure.odom_sigma_xy_m = v.positive(false)?;
     "loopOdomSigmaYaw" = "0.05", OURS, "standard deviation of a consecutive edge in heading (rad)", |c, v| c.loop_closure.odom_sigma_yaw_rad = v.positive(false)?;
     "loopClosureSigmaXY" = "0.05", OURS, "standard deviation of a closure edge in position (m)", |c, v| c.loop_closure.loop_sigma_xy_m = v.positive(false)?;

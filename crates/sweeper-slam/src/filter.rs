@@ -19,7 +19,7 @@ use sweeper_map::{OccupancyGrid, Pose2};
 use sweeper_sense::LaserScan;
 
 use crate::config::SlamConfig;
-use crate::matcher::{match_scan_from, PosePrior, ScanPoints};
+use crate::matcher::{coarse_climb, finish_climb, MatchResult, PosePrior, ScanPoints};
 use crate::motion::PoseCovariance;
 use crate::resample::{low_variance, n_eff, normalized_weights};
 use crate::tiled_map::{Beam, TiledMap};
@@ -69,6 +69,10 @@ struct Particle {
     matched: bool,
     log_w: f64,
     map: TiledMap,
+    /// Particles of equal `state` hold the same map, anchor and anchor
+    /// odometry (copies from a resampling that have since made the same
+    /// choices), so their predictions match alike.
+    state: u64,
     traj: Option<Arc<TrajNode>>,
 }
 
@@ -109,6 +113,8 @@ pub struct ParticleFilter {
     match_cov: PoseCovariance,
     n_eff: f64,
     stats: SlamStats,
+    /// The last [`Particle::state`] handed out.
+    next_state: u64,
 }
 
 impl ParticleFilter {
@@ -122,6 +128,7 @@ impl ParticleFilter {
             matched: true,
             log_w: 0.0,
             map,
+            state: 0,
             traj: None,
         };
         ParticleFilter {
@@ -135,6 +142,7 @@ impl ParticleFilter {
             match_cov: PoseCovariance::default(),
             n_eff: n as f64,
             stats: SlamStats::default(),
+            next_state: 0,
             cfg,
         }
     }
@@ -214,43 +222,144 @@ impl ParticleFilter {
                 let odom = f.odom;
                 let cov = std::mem::take(&mut self.match_cov);
                 let odom_yaw = f.odom.yaw;
-                self.particles.par_iter_mut().for_each(|p| {
-                    let guess = p.pose.compose(&off);
-                    // The noise-free prediction: the last matched pose
-                    // carried by the odometry since, the motion prior's
-                    // mean.
-                    let pred = p
-                        .anchor
-                        .compose(&p.anchor_odom.between(&odom))
-                        .compose(&off);
-                    let prior = cfg
-                        .motion_prior
-                        .then(|| {
-                            let c = cov.at_offset(pred.yaw - odom_yaw, pred.yaw, &off);
-                            PosePrior::new(pred, &c.0)
+                let parts = &mut self.particles;
+                let n = parts.len();
+                // Particles of one state (copies since the last resampling,
+                // or since they last chose the same match) hold the same map
+                // and prediction: that start's work is done once per state.
+                let mut leader = vec![0usize; n];
+                let mut first_of: std::collections::HashMap<u64, usize> =
+                    std::collections::HashMap::new();
+                for (i, p) in parts.iter().enumerate() {
+                    leader[i] = *first_of.entry(p.state).or_insert(i);
+                }
+                // Per particle: its motion sample's laser pose, and its
+                // noise-free prediction (the last matched pose carried by
+                // the odometry since), the motion prior's mean.
+                let starts: Vec<(Pose2, Pose2, Option<PosePrior>)> = parts
+                    .iter()
+                    .map(|p| {
+                        let guess = p.pose.compose(&off);
+                        let pred = p
+                            .anchor
+                            .compose(&p.anchor_odom.between(&odom))
+                            .compose(&off);
+                        let prior = cfg
+                            .motion_prior
+                            .then(|| {
+                                let c = cov.at_offset(pred.yaw - odom_yaw, pred.yaw, &off);
+                                PosePrior::new(pred, &c.0)
+                            })
+                            .flatten();
+                        (guess, pred, prior)
+                    })
+                    .collect();
+                let mc = &cfg.matcher;
+                // From the motion sample and, with `odomStart`, from the
+                // prediction too: both climb the same objective at the first
+                // step size, and the higher one is finished (as
+                // `match_scan_from`, whose stages these are).
+                let pred_climb: Vec<Option<(Pose2, f64)>> = (0..n)
+                    .into_par_iter()
+                    .map(|i| {
+                        (cfg.odometry_start && leader[i] == i).then(|| {
+                            let (_, pred, prior) = &starts[i];
+                            coarse_climb(&parts[i].map, mc, &pts, pred, prior.as_ref(), true)
                         })
-                        .flatten();
-                    // From the motion sample and, with `odomStart`, from the
-                    // noise-free prediction too: both climb the same
-                    // objective, and the one that climbs higher at the first
-                    // step size is finished (`match_scan_from`).
-                    let others = if cfg.odometry_start {
-                        std::slice::from_ref(&pred)
-                    } else {
-                        &[]
-                    };
-                    let m =
-                        match_scan_from(&p.map, &cfg.matcher, &pts, &guess, others, prior.as_ref());
+                    })
+                    .collect();
+                // Each particle's chosen start: its own climb's pose, or
+                // (None) its state's prediction climb.
+                let chosen: Vec<Option<Pose2>> = (0..n)
+                    .into_par_iter()
+                    .map(|i| {
+                        let (guess, _, prior) = &starts[i];
+                        let own = coarse_climb(
+                            &parts[i].map,
+                            mc,
+                            &pts,
+                            guess,
+                            prior.as_ref(),
+                            cfg.odometry_start,
+                        );
+                        match pred_climb[leader[i]] {
+                            Some((_, v)) if v > own.1 => None,
+                            _ => Some(own.0),
+                        }
+                    })
+                    .collect();
+                // The finishes: one per particle that keeps its own start,
+                // one per state whose prediction won (held by the first
+                // particle of the state that took it).
+                let mut holder: Vec<usize> = (0..n).collect();
+                for i in 0..n {
+                    if chosen[i].is_none() {
+                        holder[i] = (0..i)
+                            .find(|&k| leader[k] == leader[i] && chosen[k].is_none())
+                            .unwrap_or(i);
+                    }
+                }
+                let finishes: Vec<Option<MatchResult>> = (0..n)
+                    .into_par_iter()
+                    .map(|i| {
+                        let start = match chosen[i] {
+                            Some(own) => own,
+                            None if holder[i] == i => {
+                                pred_climb[leader[i]].map_or(starts[i].1, |c| c.0)
+                            }
+                            None => return None,
+                        };
+                        let prior = starts[i].2.as_ref();
+                        Some(finish_climb(&parts[i].map, mc, &pts, &start, prior))
+                    })
+                    .collect();
+                let results: Vec<MatchResult> =
+                    (0..n).filter_map(|i| finishes[holder[i]]).collect();
+                debug_assert_eq!(results.len(), n, "every holder finishes");
+                for (p, m) in parts.iter_mut().zip(&results) {
                     if m.score > cfg.minimum_score {
                         p.pose = m.pose.compose(&inv_off);
                         p.matched = true;
                     }
                     if update {
                         p.log_w += m.log_likelihood;
-                        p.map
-                            .integrate(&p.pose.compose(&off), &beams, &cfg.log_odds);
                     }
-                });
+                }
+                // Particles of one state that end at the same pose stay one
+                // state: one ray cast, and their maps share every tile.
+                let mut group_of: std::collections::HashMap<(u64, [u64; 3], bool), usize> =
+                    std::collections::HashMap::new();
+                let mut rep = vec![0usize; n];
+                for (i, p) in parts.iter().enumerate() {
+                    let key = (
+                        p.state,
+                        [p.pose.x.to_bits(), p.pose.y.to_bits(), p.pose.yaw.to_bits()],
+                        p.matched,
+                    );
+                    rep[i] = *group_of.entry(key).or_insert(i);
+                }
+                if update {
+                    parts
+                        .par_iter_mut()
+                        .enumerate()
+                        .filter(|(i, _)| rep[*i] == *i)
+                        .for_each(|(_, p)| {
+                            p.map
+                                .integrate(&p.pose.compose(&off), &beams, &cfg.log_odds);
+                        });
+                }
+                for i in 0..n {
+                    if rep[i] == i {
+                        self.next_state += 1;
+                        parts[i].state = self.next_state;
+                    } else {
+                        let (state, map) = (parts[rep[i]].state, parts[rep[i]].map.clone());
+                        parts[i].state = state;
+                        if update {
+                            parts[i].map = map;
+                        }
+                    }
+                }
             }
             if update {
                 updated = true;

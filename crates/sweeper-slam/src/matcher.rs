@@ -650,44 +650,73 @@ pub fn match_scan_from(
     others: &[Pose2],
     prior: Option<&PosePrior>,
 ) -> MatchResult {
-    let back = backs(scan, map.resolution_m());
-    let steps = (cfg.lstep_m, cfg.astep_rad);
+    let compare = !others.is_empty();
     let mut best: Option<(Pose2, f64)> = None;
     for start in std::iter::once(init).chain(others) {
-        let mut p = *start;
-        if cfg.coarse_iterations > 0 {
-            let r = refine(
-                map,
-                cfg,
-                scan,
-                &back,
-                None,
-                &p,
-                cfg.coarse_kernel,
-                cfg.coarse_iterations,
-                prior,
-            );
-            let obj = |q: &Pose2| objective(score_with(map, cfg, scan, &back, q, 1), 1, prior, q);
-            if obj(&r) >= obj(&p) {
-                p = r;
-            }
-        }
-        let reached = if cfg.iterations > 0 {
-            climb_steps(map, cfg, scan, &back, &p, prior, steps, 0)
-        } else if !others.is_empty() {
-            let step = cfg.beam_skip + 1;
-            let s = score_with(map, cfg, scan, &back, &p, step);
-            (p, objective(s, step, prior, &p))
-        } else {
-            (p, 0.0)
-        };
+        let reached = coarse_climb(map, cfg, scan, start, prior, compare);
         if best.is_none_or(|b| reached.1 > b.1) {
             best = Some(reached);
         }
     }
-    let mut p = best.map_or(*init, |b| b.0);
+    finish_climb(map, cfg, scan, &best.map_or(*init, |b| b.0), prior)
+}
+
+/// The first stage of [`match_scan_from`] from one start: the climb at the
+/// first step size (after the coarse Gauss–Newton iterations, when on),
+/// and the objective it reached (computed without a climb only when
+/// `compare`: with one start nothing is compared).
+pub(crate) fn coarse_climb(
+    map: &TiledMap,
+    cfg: &MatcherConfig,
+    scan: &ScanPoints,
+    start: &Pose2,
+    prior: Option<&PosePrior>,
+    compare: bool,
+) -> (Pose2, f64) {
+    let back = backs(scan, map.resolution_m());
+    let mut p = *start;
+    if cfg.coarse_iterations > 0 {
+        let r = refine(
+            map,
+            cfg,
+            scan,
+            &back,
+            None,
+            &p,
+            cfg.coarse_kernel,
+            cfg.coarse_iterations,
+            prior,
+        );
+        let obj = |q: &Pose2| objective(score_with(map, cfg, scan, &back, q, 1), 1, prior, q);
+        if obj(&r) >= obj(&p) {
+            p = r;
+        }
+    }
     if cfg.iterations > 0 {
-        let finer = (steps.0 * 0.5, steps.1 * 0.5);
+        let steps = (cfg.lstep_m, cfg.astep_rad);
+        climb_steps(map, cfg, scan, &back, &p, prior, steps, 0)
+    } else if compare {
+        let step = cfg.beam_skip + 1;
+        let s = score_with(map, cfg, scan, &back, &p, step);
+        (p, objective(s, step, prior, &p))
+    } else {
+        (p, 0.0)
+    }
+}
+
+/// The second stage of [`match_scan_from`]: the finer steps of the climb
+/// from `p` (a [`coarse_climb`]'s pose), the refinement and the scores.
+pub(crate) fn finish_climb(
+    map: &TiledMap,
+    cfg: &MatcherConfig,
+    scan: &ScanPoints,
+    p: &Pose2,
+    prior: Option<&PosePrior>,
+) -> MatchResult {
+    let back = backs(scan, map.resolution_m());
+    let mut p = *p;
+    if cfg.iterations > 0 {
+        let finer = (cfg.lstep_m * 0.5, cfg.astep_rad * 0.5);
         p = climb_steps(map, cfg, scan, &back, &p, prior, finer, cfg.iterations - 1).0;
     }
     finish_match(map, cfg, scan, &back, p, prior)

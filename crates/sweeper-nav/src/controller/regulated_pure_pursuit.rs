@@ -10,7 +10,9 @@
 //!    end the carrot continues along the last segment, which keeps the
 //!    curvature steady as the robot arrives;
 //! 3. rotates in place towards the carrot when it is more than 0.785 rad
-//!    off the heading, and to the final heading once the goal is reached;
+//!    off the heading (on until it is within 0.1 rad: a turn that stopped
+//!    at the threshold would restart at every step), and to the final
+//!    heading once the goal is reached;
 //! 4. otherwise drives on the arc through the carrot (κ = 2y/L²) at the
 //!    desired speed, regulated down: by the turning radius below 0.9 m
 //!    (v·r/0.9), by proximity to obstacles from the costmap (v·d/0.3 within
@@ -93,6 +95,13 @@ pub struct RppConfig {
     /// (`xy_goal_tolerance`) uses 0.25 m for point goals; a cleaning lane's
     /// end has to be driven to, so the default is one 5 cm map cell.
     pub xy_goal_tolerance_m: f64,
+    /// A robot past the path's end (beyond the line through the goal
+    /// across the last segment) has arrived when it is within this of the
+    /// goal, m; farther off, it turns back to the goal. Default 0.1 (two
+    /// map cells): an arc that overshoots the goal by less than that is
+    /// not worth a turn, while one that passes it a lane's width off has
+    /// not arrived (its next lane would start that far off its line).
+    pub past_end_tolerance_m: f64,
     /// Final heading tolerance, rad. Nav2 `yaw_goal_tolerance` 0.25.
     pub yaw_goal_tolerance_rad: f64,
     /// Look for the robot's projection this far along the path ahead of the
@@ -168,6 +177,7 @@ impl Default for RppConfig {
             approach_velocity_scaling_dist_m: 0.6,
             min_approach_linear_velocity_mps: 0.05,
             xy_goal_tolerance_m: 0.05,
+            past_end_tolerance_m: 0.1,
             yaw_goal_tolerance_rad: 0.25,
             max_robot_pose_search_dist_m: 1.5,
             corner_min_angle_rad: 1.0,
@@ -231,6 +241,7 @@ impl RppConfig {
             self.min_approach_linear_velocity_mps,
         )?;
         positive("xy_goal_tolerance_m", self.xy_goal_tolerance_m)?;
+        non_negative("past_end_tolerance_m", self.past_end_tolerance_m)?;
         positive("yaw_goal_tolerance_rad", self.yaw_goal_tolerance_rad)?;
         positive(
             "max_robot_pose_search_dist_m",
@@ -292,8 +303,10 @@ pub struct RegulatedPurePursuit {
     corners: Vec<f64>,
     /// Corners before this index have been passed.
     next_corner: usize,
-    /// A corner was just passed: turn on the spot to face the next leg.
-    turning_at_corner: bool,
+    /// Turning on the spot (at a corner just passed, or because the carrot
+    /// was more than `rotate_to_heading_min_angle_rad` off): keep turning
+    /// until the carrot is within `collision_face_angle_rad`.
+    aligning: bool,
     speed_mps: f64,
     /// Index of the segment holding the robot's last projection.
     seg: usize,
@@ -310,7 +323,7 @@ impl RegulatedPurePursuit {
             cum: Vec::new(),
             corners: Vec::new(),
             next_corner: 0,
-            turning_at_corner: false,
+            aligning: false,
             speed_mps: cfg.desired_linear_vel_mps,
             seg: 0,
             at_goal: false,
@@ -347,7 +360,7 @@ impl RegulatedPurePursuit {
         }
         self.corners.clear();
         self.next_corner = 0;
-        self.turning_at_corner = false;
+        self.aligning = false;
         self.speed_mps = speed_mps.min(self.cfg.limits.max_linear_mps);
         self.seg = 0;
         self.at_goal = false;
@@ -372,7 +385,7 @@ impl RegulatedPurePursuit {
         self.cum.clear();
         self.corners.clear();
         self.next_corner = 0;
-        self.turning_at_corner = false;
+        self.aligning = false;
         self.seg = 0;
         self.at_goal = false;
     }
@@ -428,10 +441,15 @@ impl RegulatedPurePursuit {
         let remaining_m = (total - along).max(0.0);
         let goal = self.path[self.path.len() - 1];
         let to_goal = pose.distance(&goal);
-        // Past the end along the last segment's direction counts as arrived.
+        // Past the end along the last segment's direction, near the goal,
+        // counts as arrived.
         let (dx, dy) = self.end_direction();
         let beyond_end = (pose.x - goal.x) * dx + (pose.y - goal.y) * dy >= 0.0;
-        if self.at_goal || to_goal < cfg.xy_goal_tolerance_m || (beyond_end && remaining_m <= 0.0) {
+        let past_end = beyond_end && remaining_m <= 0.0;
+        if self.at_goal
+            || to_goal < cfg.xy_goal_tolerance_m
+            || (past_end && to_goal < cfg.past_end_tolerance_m)
+        {
             self.at_goal = true;
             let yaw_err = normalize_angle(goal.yaw - pose.yaw);
             if !cfg.use_rotate_to_heading || yaw_err.abs() < cfg.yaw_goal_tolerance_rad {
@@ -460,7 +478,7 @@ impl RegulatedPurePursuit {
             let (kx, ky) = self.point_at(c);
             if along >= c || (kx - pose.x).hypot(ky - pose.y) < cfg.corner_tolerance_m {
                 self.next_corner += 1;
-                self.turning_at_corner = true;
+                self.aligning = true;
             } else {
                 break;
             }
@@ -475,22 +493,32 @@ impl RegulatedPurePursuit {
         let mut look = lookahead;
         loop {
             let carrot_s = corner.map_or(along + look, |c| (along + look).min(c));
-            let (cx, cy) = self.point_at(carrot_s);
+            // Past the end and off it: back to the goal itself.
+            let (cx, cy) = if past_end {
+                (goal.x, goal.y)
+            } else {
+                self.point_at(carrot_s)
+            };
             // The carrot in the robot frame.
             let (s, c) = pose.yaw.sin_cos();
             let (wx, wy) = (cx - pose.x, cy - pose.y);
             let (rx, ry) = (c * wx + s * wy, -s * wx + c * wy);
             let bearing = ry.atan2(rx);
-            // At a lane's corner the turn on the spot goes all the way
-            // round to the next leg, not only to within
-            // `rotate_to_heading_min_angle_rad` (from which an arc would
-            // swing wide of the leg).
-            let min_angle = if self.turning_at_corner {
+            // A turn on the spot (at a lane's corner, or towards a carrot
+            // far off the heading) goes all the way round to the carrot,
+            // not only to within `rotate_to_heading_min_angle_rad`: from
+            // there an arc would swing wide of the path, and a robot that
+            // stops turning at the threshold creeps forward a few
+            // millimetres at each restart, which takes the carrot back
+            // past the threshold; it then alternates between turning and
+            // starting without ever driving off.
+            let min_angle = if self.aligning {
                 cfg.collision_face_angle_rad
             } else {
                 cfg.rotate_to_heading_min_angle_rad
             };
             if cfg.use_rotate_to_heading && bearing.abs() > min_angle {
+                self.aligning = true;
                 return ControlOutput {
                     cmd: self.rotate(bearing),
                     state: ControlState::RotatingToPath,
@@ -498,7 +526,7 @@ impl RegulatedPurePursuit {
                     remaining_m,
                 };
             }
-            self.turning_at_corner = false;
+            self.aligning = false;
             let l2 = rx * rx + ry * ry;
             let curvature = if l2 > 1e-9 { 2.0 * ry / l2 } else { 0.0 };
             let v = self.regulated_speed(curvature, to_stop_m, costmaps);
@@ -1078,6 +1106,27 @@ mod tests {
         }
         assert_eq!(*states.last().unwrap(), ControlState::GoalReached);
         assert!(normalize_angle(run.end.yaw - FRAC_PI_2).abs() < 0.25);
+    }
+
+    #[test]
+    fn a_goal_passed_a_lane_width_off_is_driven_back_to() {
+        // A short path whose end the robot is already past, 0.3 m to the
+        // side: that is not arriving (the next lane would start 0.3 m off
+        // its line); the robot turns back and drives to the goal.
+        let path = lane(0.0, 0.5, 0.0, 10, 0.0);
+        let run = drive(&path, Pose2::new(0.6, 0.3, 0.0), 0.3, None, 2000);
+        let states: Vec<ControlState> = run.outputs.iter().map(|o| o.state).collect();
+        assert_ne!(states[0], ControlState::GoalReached);
+        assert_eq!(*states.last().unwrap(), ControlState::GoalReached);
+        let tol = RppConfig::default().past_end_tolerance_m;
+        assert!(
+            run.end.distance(&path[path.len() - 1]) < tol,
+            "{:?}",
+            run.end
+        );
+        // Just past the end and near it: arrived at once.
+        let run = drive(&path, Pose2::new(0.52, 0.03, 0.0), 0.3, None, 10);
+        assert_eq!(run.outputs[0].state, ControlState::GoalReached);
     }
 
     #[test]

@@ -86,13 +86,16 @@ fn intel910_beats_gmapping_at_seeds_1_3_5() {
 
 /// Translation and rotation bounds of [`intel910_beats_gmapping_at_seeds_1_3_5`]:
 /// seeds 1 / 3 / 5 scored 0.0201 / 0.0211 / 0.0231 m and 0.428 / 0.432 /
-/// 0.412° when written; the bounds are the worst × 1.1.
+/// 0.412° when written, the bounds the worst × 1.1; since the two starts
+/// share a coarse climb (`odomStart`), 0.0197 / 0.0217 / 0.0189 m and
+/// 0.447 / 0.385 / 0.405°.
 const TRANS_BOUND_M: f64 = 0.0254;
 const ROT_BOUND_DEG: f64 = 0.475;
 
 /// The README's figure: every seed of 1–5 below GMapping's 0.0347 m
 /// (long: run with `cargo test --release -p sweeper-slam --test intel910 --
-/// --ignored --nocapture`; 0.0180–0.0279 m, mean 0.0220 m, when written).
+/// --ignored --nocapture`; 0.0187–0.0217 m, mean 0.0197 m; 0.0180–0.0279 m,
+/// mean 0.0220 m, when written).
 #[test]
 #[ignore]
 fn intel910_every_seed_1_to_5_beats_gmapping() {

@@ -8,6 +8,7 @@ use crate::loop_closure::LoopClosureConfig;
 use crate::matcher::MatcherConfig;
 use crate::motion::MotionModel;
 use crate::tiled_map::LogOddsModel;
+use sweeper_sense::RangeNoise;
 
 /// Everything the particle filter can be told.
 #[derive(Debug, Clone, PartialEq)]
@@ -39,6 +40,12 @@ pub struct SlamConfig {
     pub matcher: MatcherConfig,
     /// Ray-casting log-odds increments.
     pub log_odds: LogOddsModel,
+    /// Ours (none): the sensor's range noise σ(r) = a + b·r² (`rangeSigma`,
+    /// `rangeSigmaGrowth`), set from what the scans show
+    /// ([`crate::params::ADAPTATIONS`]). Where it exceeds what a cell
+    /// resolves (`delta`/√12) a reading marks its cell less and clears
+    /// less of its beam ([`crate::tiled_map::TiledMap::integrate`]).
+    pub range_noise: RangeNoise,
     /// Ours (false, as GMapping): scan-match every scan against the map
     /// between updates too. Off by default: with scan-matched odometry the
     /// poses between updates are already matched (scan to scan), and
@@ -110,6 +117,7 @@ impl SlamConfig {
         motion: MotionModel::ZERO,
         matcher: MatcherConfig::ZERO,
         log_odds: LogOddsModel::ZERO,
+        range_noise: RangeNoise::NONE,
         track_every_scan: false,
         track_linear_m: 0.0,
         track_angular_rad: 0.0,

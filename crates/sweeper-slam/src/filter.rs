@@ -364,9 +364,17 @@ impl ParticleFilter {
     }
 }
 
+/// What a cell of a `resolution_m` grid resolves: the standard deviation
+/// of a position uniform over the cell, `resolution_m/√12`.
+pub fn cell_sigma_m(resolution_m: f64) -> f64 {
+    resolution_m / 12f64.sqrt()
+}
+
 /// Beams to ray cast and endpoints to match, from a scan: max-range
 /// readings clear `no_return_free_m` and give no endpoint, beams longer than
-/// `maxUrange` are cropped to it and give no endpoint.
+/// `maxUrange` are cropped to it and give no endpoint. Each hit carries its
+/// range noise ([`SlamConfig::range_noise`]), which [`TiledMap::integrate`]
+/// ray casts it by.
 pub fn scan_beams(scan: &LaserScan, cfg: &SlamConfig) -> (Vec<Beam>, ScanPoints) {
     let max_range = scan.range_max.min(cfg.max_range_m);
     let mut beams = Vec::with_capacity(scan.ranges.len());
@@ -383,6 +391,7 @@ pub fn scan_beams(scan: &LaserScan, cfg: &SlamConfig) -> (Vec<Beam>, ScanPoints)
                     range_m: cfg.no_return_free_m.min(cfg.max_urange_m),
                     bearing_rad: b,
                     hit: false,
+                    sigma_m: 0.0,
                 });
             }
             continue;
@@ -392,6 +401,7 @@ pub fn scan_beams(scan: &LaserScan, cfg: &SlamConfig) -> (Vec<Beam>, ScanPoints)
                 range_m: cfg.max_urange_m,
                 bearing_rad: b,
                 hit: false,
+                sigma_m: 0.0,
             });
             continue;
         }
@@ -399,6 +409,7 @@ pub fn scan_beams(scan: &LaserScan, cfg: &SlamConfig) -> (Vec<Beam>, ScanPoints)
             range_m: r,
             bearing_rad: b,
             hit: true,
+            sigma_m: cfg.range_noise.sigma_at(r),
         });
         pts.push((r * b.cos(), r * b.sin()));
     }

@@ -14,6 +14,7 @@ pub mod config;
 pub mod driver;
 pub mod error;
 pub mod filter;
+pub mod final_map;
 pub mod loop_closure;
 pub mod matcher;
 pub mod motion;

@@ -25,7 +25,6 @@ use crate::pose_graph::{Edge, PoseGraph};
 use crate::scan_matching::branch_and_bound::{best_match, correlative_match, Window};
 use crate::scan_matching::likelihood_grid::{submap_grid, Pyramid};
 use crate::scan_matching::point_cloud::NodeCloud;
-use crate::tiled_map::TiledMap;
 use crate::trajectory::Trajectory;
 
 /// Back-end parameters. Ours unless stated; the search window and score
@@ -476,14 +475,14 @@ impl LoopCloser {
     ) -> LoopClosureResult {
         let t0 = std::time::Instant::now();
         let slam = &self.slam;
-        // Rebuild the map from the node scans at their optimised poses;
-        // the matcher's endpoint layer is not needed for an occupancy grid.
-        let mut map = TiledMap::new(slam.resolution_m);
-        for (k, (scan, offset)) in self.node_scans.iter().enumerate() {
-            let beams = crate::filter::scan_beams(scan, slam).0;
-            map.integrate_occupancy(&g.poses[k].compose(offset), &beams, &slam.log_odds);
-        }
-        let map = map.to_grid(slam.occupied_thresh, slam.free_thresh);
+        // Rebuild the map from the node scans at their optimised poses.
+        let map = crate::final_map::map_at_poses(
+            self.node_scans
+                .iter()
+                .enumerate()
+                .map(|(k, (scan, offset))| (scan, g.poses[k].compose(offset))),
+            slam,
+        );
         stats.seconds += t0.elapsed().as_secs_f64();
         LoopClosureResult {
             trajectory,

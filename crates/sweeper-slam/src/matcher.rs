@@ -727,6 +727,7 @@ mod tests {
                     range_m: t,
                     bearing_rad: b,
                     hit: true,
+                    sigma_m: 0.0,
                 }
             })
             .collect()

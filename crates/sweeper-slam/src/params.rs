@@ -14,6 +14,7 @@
 use crate::config::{ParamValue, SlamConfig};
 use crate::error::SlamError;
 use crate::scan_geometry::ScanGeometry;
+use sweeper_sense::RangeNoise;
 
 /// One registered parameter.
 pub struct Param {
@@ -111,6 +112,9 @@ registry! {
     "missLogOdds" = "-0.41", OURS, "log-odds added along a beam (ln(0.4/0.6)); the sign is taken as negative", |c, v| c.log_odds.miss = -(v.number(false)?.abs() as f32);
     "clampLogOdds" = "4.6", OURS, "log-odds clamp (ln(0.99/0.01)) so cells can change", |c, v| c.log_odds.clamp = v.positive(false)? as f32;
     "noReturnStop" = "false", OURS, "beams without a return stop clearing at cells already mapped occupied (for depth cameras, whose no-return also means nearer than the minimum range)", |c, v| c.log_odds.stop_free_above = if v.flag()? { 0.0 } else { f32::INFINITY };
+    // The sensor's range noise.
+    "rangeSigma" = "0", OURS, "range noise at zero range, a of σ(r) = a + b·r² (m); set from the scans' own noise (sweeper_sense::RangeNoise) when it exceeds delta/√12", |c, v| c.range_noise.sigma_m = v.non_negative()?;
+    "rangeSigmaGrowth" = "0", OURS, "growth of the range noise with the square of the range, b of σ(r) = a + b·r² (1/m; a Kinect v1's ≈ 0.002)", |c, v| c.range_noise.growth_per_m = v.non_negative()?;
     // The loop-closure back end.
     "loopClosure" = "true", OURS, "run the loop-closure back end (only on views spanning loopMinFov)", |c, v| c.loop_closure.enabled = v.flag()?;
     "loopResolution" = "0.05", OURS, "likelihood-grid resolution of the correlative matchers (m; the map's)", |c, v| c.loop_closure.resolution_m = v.positive(false)?;
@@ -180,6 +184,20 @@ pub static ADAPTATIONS: &[Adaptation] = &[
         apply: |c, g| {
             if g.range_min_m >= 0.3 {
                 c.log_odds.stop_free_above = 0.0;
+            }
+        },
+    },
+    Adaptation {
+        param: "rangeSigma",
+        rule: "the range noise the scans show (σ(r) = a + b·r², read from neighbouring beams: sweeper_sense::RangeNoise) sets rangeSigma and rangeSigmaGrowth when, at the farthest range observed, it exceeds what a cell resolves (delta/√12: 1.4 cm at 5 cm); below that no reading leaves its cell and every endpoint counts fully (the lasers of ../shared: nothing changes; a Kinect's σ grows with r²: 6 cm at 6 m)",
+        apply: |c, g| {
+            let n = g.range_noise;
+            let far = n.observed_to_m.min(g.range_max_m);
+            if n.sigma_at(far) > crate::filter::cell_sigma_m(c.resolution_m) {
+                c.range_noise = RangeNoise {
+                    observed_to_m: 0.0,
+                    ..n
+                };
             }
         },
     },

@@ -1,5 +1,5 @@
 //! What a scan stream says about its sensor: field of view, beam count,
-//! range limits and rate.
+//! range limits, rate and how its range noise grows with range.
 //!
 //! SLAM has one default configuration ([`SlamConfig::default`]); a sensor
 //! changes it only through these properties, by the documented rules of the
@@ -9,7 +9,7 @@
 //! and no caller carries per-dataset numbers.
 
 use sweeper_log::Recording;
-use sweeper_sense::LaserScan;
+use sweeper_sense::{LaserScan, RangeNoise};
 
 use crate::config::SlamConfig;
 use crate::error::SlamError;
@@ -28,10 +28,13 @@ pub struct ScanGeometry {
     /// Scans per second (the median interval's inverse; `None` with fewer
     /// than two stamped scans).
     pub rate_hz: Option<f64>,
+    /// Range noise as the scans show it ([`RangeNoise::estimate`]).
+    pub range_noise: RangeNoise,
 }
 
 impl ScanGeometry {
-    /// The geometry of one scan, at `rate_hz` when known.
+    /// The geometry of one scan, at `rate_hz` when known (its range noise
+    /// read from that one scan).
     pub fn of_scan(scan: &LaserScan, rate_hz: Option<f64>) -> ScanGeometry {
         ScanGeometry {
             fov_rad: (scan.angle_max - scan.angle_min).abs(),
@@ -39,12 +42,13 @@ impl ScanGeometry {
             range_min_m: scan.range_min.max(0.0),
             range_max_m: scan.range_max,
             rate_hz,
+            range_noise: RangeNoise::estimate([scan]),
         }
     }
 
     /// The geometry of a recording's scans: the first scan's, with the
-    /// median interval between scans as the rate. Fails when the recording
-    /// holds no scan.
+    /// median interval between scans as the rate and the range noise of all
+    /// its scans. Fails when the recording holds no scan.
     pub fn of_recording(rec: &Recording) -> Result<ScanGeometry, SlamError> {
         let first = rec
             .scans()
@@ -58,7 +62,10 @@ impl ScanGeometry {
             .collect();
         dt.sort_by(f64::total_cmp);
         let rate_hz = dt.get(dt.len() / 2).map(|d| 1.0 / d);
-        Ok(ScanGeometry::of_scan(first, rate_hz))
+        Ok(ScanGeometry {
+            range_noise: RangeNoise::estimate(rec.scans().filter_map(|f| f.scan.as_ref())),
+            ..ScanGeometry::of_scan(first, rate_hz)
+        })
     }
 }
 

@@ -372,6 +372,14 @@ impl TiledMap {
 
     /// Integrates one scan by ray casting: every cell a beam crosses gets the
     /// miss update, the cell it ends in the hit update and the endpoint.
+    /// A reading noisier than its cell resolves (`sigma_m` above
+    /// [`crate::filter::cell_sigma_m`]) adds the hit scaled by the ratio of
+    /// the variances, (σ_cell/σ)² (the evidence it carries against a
+    /// reading its cell pins down), and clears only up to two σ before its
+    /// endpoint, where the surface may really be: a far, noisy reading
+    /// neither draws a thick wall nor carves into one a near reading
+    /// mapped. A laser's readings (σ ≈ 1 cm < 1.4 cm at 5 cm cells) are
+    /// integrated as before.
     /// `beams` are (range, bearing) in the laser frame; `laser` is the laser
     /// pose in the map; a beam with `hit = false` marks free space only.
     pub fn integrate(&mut self, laser: &Pose2, beams: &[Beam], model: &LogOddsModel) {
@@ -430,14 +438,27 @@ impl TiledMap {
                 });
                 continue;
             }
+            let cell_sigma = crate::filter::cell_sigma_m(self.resolution_m);
+            let (hit, clear_to_sq) = if b.sigma_m > cell_sigma {
+                let r = cell_sigma / b.sigma_m;
+                let clear = (b.range_m - 2.0 * b.sigma_m).max(0.0) / self.resolution_m;
+                (model.hit * (r * r) as f32, clear * clear)
+            } else {
+                (model.hit, f64::INFINITY)
+            };
+            let (ox, oy) = (laser.x / self.resolution_m, laser.y / self.resolution_m);
             bresenham(start, end, |cx, cy| {
-                if (cx, cy) != end {
+                let near = || {
+                    let (dx, dy) = (cx as f64 + 0.5 - ox, cy as f64 + 0.5 - oy);
+                    dx * dx + dy * dy <= clear_to_sq
+                };
+                if (cx, cy) != end && (clear_to_sq.is_infinite() || near()) {
                     on_cell(self, cx, cy);
                 }
             });
             let inv = 1.0 / self.resolution_m;
             let (t, k) = self.tile_mut_reserved(end.0, end.1);
-            t.add_log_odds(k, model.hit, model.clamp);
+            t.add_log_odds(k, hit, model.clamp);
             if endpoints {
                 t.add_hit(k, ex * inv - end.0 as f64, ey * inv - end.1 as f64);
             }
@@ -560,17 +581,57 @@ impl<'a> Cursor<'a> {
 }
 
 /// One beam to integrate: range and bearing in the laser frame; `hit` is
-/// false for max-range readings that only clear space.
+/// false for max-range readings that only clear space; `sigma_m` is the
+/// reading's range noise (0: exact; see [`TiledMap::integrate`]).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Beam {
     pub range_m: f64,
     pub bearing_rad: f64,
     pub hit: bool,
+    pub sigma_m: f64,
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_noisy_reading_hits_less_and_does_not_carve_a_mapped_wall() {
+        let model = LogOddsModel::default();
+        let laser = Pose2::new(0.0, 0.0, 0.0);
+        let beam = |range_m: f64, sigma_m: f64| Beam {
+            range_m,
+            bearing_rad: 0.0,
+            hit: true,
+            sigma_m,
+        };
+        // An exact and a noisy (σ 10 cm) reading of the same wall at 2 m.
+        let (mut exact, mut noisy) = (TiledMap::new(0.05), TiledMap::new(0.05));
+        exact.integrate(&laser, &[beam(2.02, 0.0)], &model);
+        noisy.integrate(&laser, &[beam(2.02, 0.1)], &model);
+        let (wx, wy) = exact.cell_of(2.02, 0.0);
+        let c = crate::filter::cell_sigma_m(0.05);
+        // (Log-odds are stored to about 1e-4.)
+        assert!((exact.log_odds(wx, wy) - model.hit).abs() < 1e-3);
+        assert!((noisy.log_odds(wx, wy) - model.hit * (c * c / 0.01) as f32).abs() < 1e-3);
+        // The noisy reading clears up to 2σ before its end only.
+        let (nx, ny) = exact.cell_of(1.9, 0.0);
+        assert!(exact.log_odds(nx, ny) < 0.0);
+        assert_eq!(noisy.log_odds(nx, ny), 0.0);
+        let (fx, fy) = exact.cell_of(1.0, 0.0);
+        assert!(noisy.log_odds(fx, fy) < 0.0);
+        // A wall mapped at 2 m survives a noisy reading 15 cm behind it,
+        // which an exact reading there would clear.
+        let mut m = TiledMap::new(0.05);
+        for _ in 0..2 {
+            m.integrate(&laser, &[beam(2.02, 0.0)], &model);
+        }
+        let mut cleared = m.clone();
+        m.integrate(&laser, &[beam(2.17, 0.1)], &model);
+        cleared.integrate(&laser, &[beam(2.17, 0.0)], &model);
+        assert!((m.log_odds(wx, wy) - 2.0 * model.hit).abs() < 1e-3);
+        assert!(cleared.log_odds(wx, wy) < 2.0 * model.hit - 0.1);
+    }
 
     #[test]
     fn ray_casting_marks_free_path_and_occupied_end() {
@@ -579,6 +640,7 @@ mod tests {
             range_m: 1.0,
             bearing_rad: 0.0,
             hit: true,
+            sigma_m: 0.0,
         }];
         let laser = Pose2::new(-3.0, 2.0, 0.0);
         m.integrate(&laser, &beams, &LogOddsModel::default());
@@ -599,6 +661,7 @@ mod tests {
                 range_m: 1.0,
                 bearing_rad: 0.0,
                 hit: false,
+                sigma_m: 0.0,
             }],
             &LogOddsModel::default(),
         );
@@ -618,6 +681,7 @@ mod tests {
             range_m: 1.0,
             bearing_rad: 0.0,
             hit: true,
+            sigma_m: 0.0,
         }];
         for _ in 0..3 {
             m.integrate(&Pose2::new(-0.5, 0.0, 0.0), &hit, &model);
@@ -630,6 +694,7 @@ mod tests {
             range_m: 3.0,
             bearing_rad: 0.0,
             hit: false,
+            sigma_m: 0.0,
         }];
         let before = m.log_odds(wx, wy);
         m.integrate(&laser, &none, &model);
@@ -669,6 +734,7 @@ mod tests {
                     range_m: 1.0,
                     bearing_rad: 0.0,
                     hit: true,
+                    sigma_m: 0.0,
                 }],
                 &LogOddsModel::default(),
             );
@@ -698,6 +764,7 @@ mod tests {
                 range_m: 3.0,
                 bearing_rad: (i as f64).to_radians() - 1.5,
                 hit: true,
+                sigma_m: 0.0,
             })
             .collect();
         a.integrate(&Pose2::IDENTITY, &beams, &LogOddsModel::default());
@@ -712,6 +779,7 @@ mod tests {
             range_m: 3.0,
             bearing_rad: 0.0,
             hit: true,
+            sigma_m: 0.0,
         }];
         c.integrate(
             &Pose2::new(10.0, 0.0, 0.0),
@@ -739,6 +807,7 @@ mod tests {
                     range_m: 2.0,
                     bearing_rad: 0.0,
                     hit: true,
+                    sigma_m: 0.0,
                 }],
                 &model,
             );

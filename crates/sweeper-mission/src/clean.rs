@@ -35,7 +35,12 @@ pub struct CleanConfig {
     /// Control period, s. Default 0.05 (20 Hz, Nav2's controller frequency).
     pub control_period_s: f64,
     /// A piece whose start is farther than this from the estimated pose is
-    /// reached by a planned transit first, m. Default 0.3.
+    /// reached by a planned transit first, m. Default 0.1 (two map cells):
+    /// a lane started from farther off is driven at that distance from the
+    /// lane until pure pursuit has converged (about a lookahead, 0.6 m), so
+    /// its first metre is neither cleaned where planned nor on track
+    /// (with 0.3, a quarter of the lanes' squared cross-track error came
+    /// from their first 0.5 m).
     pub rejoin_m: f64,
     /// Simulated time allowed per piece beyond twice its length at speed
     /// (for recoveries), s. Default 30 (a few of the navigator's recovery
@@ -72,7 +77,7 @@ impl Default for CleanConfig {
             lane_speed_mps: 0.3,
             transit_speed_mps: 0.5,
             control_period_s: 0.05,
-            rejoin_m: 0.3,
+            rejoin_m: 0.1,
             piece_slack_s: 30.0,
             skip_m: 0.5,
             max_rejoins: 0,
@@ -101,6 +106,10 @@ pub struct CleanRun {
     pub localisation_rmse_m: f64,
     pub localisation_max_error_m: f64,
     pub cross_track_rmse_m: f64,
+    /// The cross-track RMSE over cleaning pieces (lanes, links, edge pass)
+    /// only, and over the planned transits only, m.
+    pub lane_cross_track_rmse_m: f64,
+    pub plan_cross_track_rmse_m: f64,
     /// Cleaning pieces done in one go, stretches left undone after the
     /// revisit, stretches revisited successfully, and skipped stretches
     /// the robot's own costmap shows to be unreachable (under or behind
@@ -109,6 +118,18 @@ pub struct CleanRun {
     pub pieces_skipped: usize,
     pub pieces_revisited: usize,
     pub pieces_unreachable: usize,
+    /// Plan length of the stretches skipped on the first pass (blocked
+    /// pieces' rest), of those cleaned at the revisit, and of those the
+    /// robot's costmap shows no way to, m: how much floor the lanes left
+    /// and how much of it the revisit got back.
+    pub skipped_m: f64,
+    pub revisited_m: f64,
+    pub unreachable_m: f64,
+    /// The edge pass (wall following): its planned length, and the length
+    /// of it in pieces driven to their end on the first pass, m (a
+    /// revisited stretch counts in [`CleanRun::revisited_m`]).
+    pub edge_pass_planned_m: f64,
+    pub edge_pass_done_m: f64,
     /// Whether the robot got back to where mapping started.
     pub returned_home: bool,
     /// One record per piece tried (revisits included), in order: how each
@@ -118,6 +139,38 @@ pub struct CleanRun {
     pub status: String,
 }
 
+impl CleanRun {
+    /// The cleaning run's piece log, one row per piece tried (revisits
+    /// included): how each ended and why.
+    pub fn pieces_csv(&self) -> String {
+        let mut s = String::from(
+            "index,cleaning,revisit,length_m,edge_m,status,reason,done_m,failed_to_reach_start,end_time_s,localisation_error_m\n",
+        );
+        for p in &self.log {
+            let (status, reason, done_m) = match p.status {
+                NavStatus::Reached => ("reached", String::new(), p.length_m),
+                NavStatus::PartlyDone { reason, done_m } => {
+                    ("partly done", reason.to_string(), done_m)
+                }
+                NavStatus::Unreachable { reason } => ("unreachable", reason.to_string(), 0.0),
+                NavStatus::Idle | NavStatus::Active => ("unfinished", String::new(), 0.0),
+            };
+            s.push_str(&format!(
+                "{},{},{},{:.3},{:.3},{status},\"{reason}\",{done_m:.3},{},{:.2},{:.3}\n",
+                p.index,
+                p.cleaning,
+                p.revisit,
+                p.length_m,
+                p.edge_m,
+                p.failed_to_reach_start,
+                p.end_time_s,
+                p.localisation_error_m
+            ));
+        }
+        s
+    }
+}
+
 /// How one piece of the plan went.
 #[derive(Debug, Clone, PartialEq)]
 pub struct PieceRecord {
@@ -125,6 +178,8 @@ pub struct PieceRecord {
     pub index: usize,
     /// A cleaning piece (lane, link, edge pass, sweep-up) or a transit.
     pub cleaning: bool,
+    /// Length of the piece's edge-pass segments, m.
+    pub edge_m: f64,
     /// A second try at the end of the run.
     pub revisit: bool,
     /// The piece's planned length, m.
@@ -146,6 +201,9 @@ pub struct PieceRecord {
 struct Piece {
     poses: Vec<Pose2>,
     cleaning: bool,
+    /// Length of its edge-pass (wall-following) segments, m (0 for a
+    /// skipped stretch taken again at the revisit).
+    edge_m: f64,
 }
 
 /// Most poses in one edge-pass or sweep-up piece, so a blockage costs
@@ -166,14 +224,21 @@ fn pieces(plan: &CoveragePlan) -> Vec<Piece> {
     for i in 1..plan.poses.len() {
         let (k, prev) = (plan.kinds[i], plan.kinds[i - 1]);
         let c = cleaning(k);
+        let edge_m = if k == SegmentKind::Edge {
+            plan.poses[i - 1].distance(&plan.poses[i])
+        } else {
+            0.0
+        };
         let lane_ended = prev == SegmentKind::Lane && k != SegmentKind::Lane;
         match out.last_mut() {
             Some(p) if p.cleaning == c && !lane_ended && p.poses.len() < MAX_PIECE_POSES => {
-                p.poses.push(plan.poses[i])
+                p.poses.push(plan.poses[i]);
+                p.edge_m += edge_m;
             }
             _ => out.push(Piece {
                 poses: vec![plan.poses[i - 1], plan.poses[i]],
                 cleaning: c,
+                edge_m,
             }),
         }
     }
@@ -349,6 +414,7 @@ impl Loop<'_> {
         PieceRecord {
             index,
             cleaning: piece.cleaning,
+            edge_m: piece.edge_m,
             revisit,
             length_m: length_m(&piece.poses),
             status: r.0,
@@ -443,6 +509,7 @@ pub fn execute(
                     Piece {
                         poses: gap,
                         cleaning: true,
+                        edge_m: 0.0,
                     },
                 ));
             }
@@ -454,6 +521,7 @@ pub fn execute(
     }
     // Revisit what was skipped, where it can be reached now.
     let (mut revisited, mut left, mut unreachable) = (0, 0, 0);
+    let (mut revisited_m, mut unreachable_m) = (0.0, 0.0);
     for (i, piece) in &skipped {
         if lp.out_of_time() {
             left += 1;
@@ -461,15 +529,30 @@ pub fn execute(
         }
         let r = lp.follow(piece)?;
         log.push(lp.record(*i, piece, true, r));
+        let len = length_m(&piece.poses);
         match r.0 {
-            NavStatus::Reached => revisited += 1,
+            NavStatus::Reached => {
+                revisited += 1;
+                revisited_m += len;
+            }
             // The planner, on what the robot has seen, finds no way there.
             NavStatus::Unreachable {
                 reason: StopReason::NoPath | StopReason::GoalBlocked,
-            } if r.1 => unreachable += 1,
+            } if r.1 => {
+                unreachable += 1;
+                unreachable_m += len;
+            }
             _ => left += 1,
         }
     }
+    let skipped_m: f64 = skipped.iter().map(|(_, p)| length_m(&p.poses)).sum();
+    let edge_pass_planned_m = all.iter().map(|p| p.edge_m).sum::<f64>() + 0.0;
+    let edge_pass_done_m = log
+        .iter()
+        .filter(|r| !r.revisit && r.status == NavStatus::Reached)
+        .map(|r| r.edge_m)
+        .sum::<f64>()
+        + 0.0;
     let out_of_time = lp.out_of_time();
     let cleaning_time_s = lp.sim.time_s() - t0;
     lp.deadline_s = f64::INFINITY;
@@ -526,12 +609,19 @@ pub fn execute(
         localisation_rmse_m: (errs.iter().map(|e| e * e).sum::<f64>() / n).sqrt(),
         localisation_max_error_m: errs.iter().copied().fold(0.0, f64::max),
         cross_track_rmse_m: lp.nav.cross_track().rmse_m(),
+        lane_cross_track_rmse_m: lp.nav.lane_cross_track().rmse_m(),
+        plan_cross_track_rmse_m: lp.nav.plan_cross_track().rmse_m(),
         bumps: lp.nav.bumps(),
         collisions: lp.collisions,
         pieces_done: done,
         pieces_skipped: left,
         pieces_revisited: revisited,
         pieces_unreachable: unreachable,
+        skipped_m,
+        revisited_m,
+        unreachable_m,
+        edge_pass_planned_m,
+        edge_pass_done_m,
         returned_home,
         log,
         status,

@@ -22,13 +22,19 @@
 //! route's true start composed with the SLAM estimate's error at the end
 //! of the lap (the demo hands the navigator that estimate).
 //!
-//! `SWEEPER_LOC_TRACE=FILE` writes the time series (time, true and
-//! estimated pose, error, particles, spread, correction at each update);
+//! `SWEEPER_LOC_TRACE=FILE` writes the default filter's time series
+//! (time, true and estimated pose, error, particles, spread, correction at
+//! each update, the scan's returns, whether the map-floor match and the
+//! filter's refinement were used);
 //! `SWEEPER_LOC_ROUTE_M=M` drives M metres of the plan (default
 //! [`ROUTE_M`]; `0` = all of it); `SWEEPER_LOC_SEED=N` maps with seed N;
 //! `SWEEPER_LOC_TRUE_MAP=1` localises on the true world's grid instead (a
 //! diagnostic: at seed 1 the filter did worse on it, 0.61 m, running
 //! ahead along the first lane before it locked on; not yet understood).
+//! Diagnostics that override the filter's defaults:
+//! `SWEEPER_LOC_INITIAL_STD_M` (initial spread), `SWEEPER_LOC_BEAMS`
+//! (`laser_max_beams`), `SWEEPER_LOC_SIGMA_M` (`laser_sigma_hit`),
+//! `SWEEPER_LOC_ODOM_ALPHA` (all four `odom_alpha`s).
 //! `cargo test --release -p sweeper-mission --test localisation_on_slam_map -- --nocapture`
 //! prints the figures (also without the scan-to-map refinement).
 
@@ -36,7 +42,7 @@ use std::io::Write;
 use sweeper_map::Pose2;
 use sweeper_mission::demo::{run, DemoConfig, DemoRun};
 use sweeper_mission::eval::trajectory_error;
-use sweeper_nav::localization::{ScanToMap, ScanToMapConfig};
+use sweeper_nav::localization::{OdometryMotionConfig, ScanToMap, ScanToMapConfig};
 use sweeper_nav::{Amcl, AmclConfig};
 use sweeper_sim::follower::{Follower, FollowerConfig};
 use sweeper_sim::route::{plan_waypoints, Route};
@@ -49,19 +55,22 @@ use sweeper_sim::{NoiseConfig, SimConfig, Simulator, World};
 const ROUTE_M: f64 = 60.0;
 
 /// Issue 15's target: `localisation_rmse_m` ≤ 0.05 on the default demo.
-/// Not met on the demo's SLAM map. Matched from the TRUE pose, the scans
-/// land 0.06–0.11 m from the truth on it (`map_floor_rmse_m`: 0.058 m at
-/// seed 1, 0.114 m at seed 2 on the final map of session 8), and the
-/// filter stays well above that floor. The test holds what the filter
-/// reaches at seed 1 ([`RMSE_BOUND_M`], measured 0.150 m, × 1.25) and that
-/// the scan-to-map refinement beats amcl alone (0.190 m).
+/// Not met on the demo's SLAM map, and not within reach of a filter on it:
+/// matched from the TRUE pose, the scans land 0.08–0.12 m from the truth
+/// (`map_floor_rmse_m` over 190–255 of the ~330 updates: 0.118 m at seed 1,
+/// 0.115 m at seed 2, 0.080 m at seed 3; 0.05–0.07 m after one rigid
+/// alignment of the whole map). The test holds what the filter reaches at
+/// seed 1 ([`RMSE_BOUND_M`]: measured 0.131 m, × 1.25; seeds 2 and 3:
+/// 0.181 m and 0.255 m, most of it a wrong mode in the first 10 s by the
+/// door, 0.115 m and 0.148 m after) and that the scan-to-map refinement
+/// beats amcl alone (0.140 m at seed 1).
 const ISSUE_TARGET_RMSE_M: f64 = 0.05;
-const RMSE_BOUND_M: f64 = 0.19;
-/// The largest error allowed at seed 1: measured 0.346 m, × 1.3. Errors
+const RMSE_BOUND_M: f64 = 0.165;
+/// The largest error allowed at seed 1: measured 0.339 m, × 1.3. Errors
 /// above 0.3 m put a lane of the plan (0.6 m apart at the tool's 0.3 m
 /// radius) on the wrong side, so this bound guards a failure of the
 /// localisation, not a success; the issue's target needs it well below.
-const MAX_ERROR_M: f64 = 0.45;
+const MAX_ERROR_M: f64 = 0.44;
 
 /// One control step of the harness: the Kinect's 30 Hz.
 const DT_S: f64 = 1.0 / 30.0;
@@ -206,12 +215,34 @@ fn localise_on_slam_map(demo: &DemoRun, seed: u64, limit_m: f64, cfg: AmclConfig
             ..FollowerConfig::default()
         },
     );
+    let mut cfg = AmclConfig {
+        initial_std_xy_m: env_f64("SWEEPER_LOC_INITIAL_STD_M").unwrap_or(cfg.initial_std_xy_m),
+        ..cfg
+    };
+    if let Some(b) = env_f64("SWEEPER_LOC_BEAMS") {
+        cfg.sensor.max_beams = b as usize;
+    }
+    if let Some(s) = env_f64("SWEEPER_LOC_SIGMA_M") {
+        cfg.sensor.sigma_hit_m = s;
+    }
+    if let Some(a) = env_f64("SWEEPER_LOC_ODOM_ALPHA") {
+        cfg.motion = OdometryMotionConfig {
+            alpha1: a,
+            alpha2: a,
+            alpha3: a,
+            alpha4: a,
+        };
+    }
     let mut amcl = Amcl::new(map, cfg, start_est, sim.odom_pose()).expect("amcl");
-    let mut trace = std::env::var("SWEEPER_LOC_TRACE").ok().map(|p| {
+    // The trace is of the default filter's run (the one with the refinement).
+    let traced = std::env::var("SWEEPER_LOC_TRACE")
+        .ok()
+        .filter(|_| cfg.refine.enabled);
+    let mut trace = traced.map(|p| {
         let mut f = std::io::BufWriter::new(std::fs::File::create(p).expect("trace file"));
         writeln!(
             f,
-            "t,tx,ty,tyaw,ex,ey,eyaw,err_m,particles,std_xy,correction_m"
+            "t,tx,ty,tyaw,ex,ey,eyaw,err_m,particles,std_xy,correction_m,hits,oracle,refined"
         )
         .expect("trace");
         f
@@ -226,6 +257,7 @@ fn localise_on_slam_map(demo: &DemoRun, seed: u64, limit_m: f64, cfg: AmclConfig
             max_correction_rad: 0.3,
             iterations: 30,
             enabled: true,
+            behind_walls_inside: true,
             ..cfg.refine
         },
     )
@@ -243,6 +275,11 @@ fn localise_on_slam_map(demo: &DemoRun, seed: u64, limit_m: f64, cfg: AmclConfig
             .expect("amcl update");
         let est = amcl.pose(&obs.odom_pose);
         let corr = if updated { before.distance(&est) } else { 0.0 };
+        let hits = obs
+            .scan
+            .as_ref()
+            .map_or(0, |s| (0..s.ranges.len()).filter(|&i| s.is_hit(i)).count());
+        let mut oracle_hit = false;
         if let (true, Some(scan)) = (updated, obs.scan.as_ref()) {
             let pts = oracle.robot_points(scan, &offset);
             if let Some(r) = oracle.refine(&pts, &obs.true_pose, 0.5, 0.3) {
@@ -251,6 +288,7 @@ fn localise_on_slam_map(demo: &DemoRun, seed: u64, limit_m: f64, cfg: AmclConfig
                 matched_at.push((r.pose.x, r.pose.y));
                 truth_at.push((obs.true_pose.x, obs.true_pose.y));
                 floor_n += 1;
+                oracle_hit = true;
             }
         }
         max_corr = max_corr.max(corr);
@@ -269,7 +307,7 @@ fn localise_on_slam_map(demo: &DemoRun, seed: u64, limit_m: f64, cfg: AmclConfig
             let t = obs.true_pose;
             writeln!(
                 f,
-                "{:.3},{:.4},{:.4},{:.4},{:.4},{:.4},{:.4},{:.4},{},{:.4},{:.4}",
+                "{:.3},{:.4},{:.4},{:.4},{:.4},{:.4},{:.4},{:.4},{},{:.4},{:.4},{},{},{}",
                 obs.time_s,
                 t.x,
                 t.y,
@@ -280,7 +318,10 @@ fn localise_on_slam_map(demo: &DemoRun, seed: u64, limit_m: f64, cfg: AmclConfig
                 e,
                 s.particles,
                 s.std_xy_m,
-                corr
+                corr,
+                hits,
+                u8::from(oracle_hit),
+                u8::from(updated && amcl.refinement().is_some())
             )
             .expect("trace");
         }
@@ -317,6 +358,7 @@ fn amcl_tracks_the_cleaning_route_on_the_slam_map() {
     let seed = env_f64("SWEEPER_LOC_SEED").map_or(1, |s| s as u64);
     let limit = env_f64("SWEEPER_LOC_ROUTE_M").unwrap_or(ROUTE_M);
     let demo = mapping(seed);
+    eprintln!("hidden obstacles: {:?}", demo.hidden.obstacles);
     let r = localise_on_slam_map(&demo, seed, limit, AmclConfig::default());
     eprintln!("seed {seed} (issue target {ISSUE_TARGET_RMSE_M} m): {r:#?}");
     let mut plain = AmclConfig::default();
@@ -342,5 +384,69 @@ fn amcl_tracks_the_cleaning_route_on_the_slam_map() {
         "the refinement ({:.3} m) does not beat amcl alone ({:.3} m)",
         r.rmse_m,
         p.rmse_m
+    );
+}
+
+/// The closed loop, for diagnosis: the default demo with cleaning at
+/// `SWEEPER_LOC_SEED` (default 1), the localisation error over the run
+/// (the navigator's estimate against the truth at each control step) in
+/// 60 s windows, and the first moments it exceeds 0.3 m and 1 m;
+/// `SWEEPER_LOC_TRACE=FILE` writes `t,tx,ty,tyaw,ex,ey,eyaw,err_m`.
+/// `cargo test --release -p sweeper-mission --test localisation_on_slam_map -- --ignored --nocapture`
+#[test]
+#[ignore = "diagnostic: minutes of CPU"]
+fn diagnostic_closed_loop_localisation() {
+    let seed = env_f64("SWEEPER_LOC_SEED").map_or(1, |s| s as u64);
+    let world = conference_room(&ConferenceRoomConfig::default()).expect("the conference room");
+    let demo = run(
+        &world,
+        &DemoConfig {
+            seed,
+            clean: true,
+            ..DemoConfig::default()
+        },
+        |_, _, _| {},
+    )
+    .expect("the demo");
+    let clean = demo.clean.as_ref().expect("the demo cleans");
+    let mut trace = std::env::var("SWEEPER_LOC_TRACE").ok().map(|p| {
+        let mut f = std::io::BufWriter::new(std::fs::File::create(p).expect("trace file"));
+        writeln!(f, "t,tx,ty,tyaw,ex,ey,eyaw,err_m").expect("trace");
+        f
+    });
+    let (mut window, mut sq, mut n) = (0usize, 0.0, 0usize);
+    let (mut first_03, mut first_1) = (None, None);
+    for ((t, truth), (_, est)) in clean.truth.iter().zip(&clean.estimate) {
+        let e = est.distance(truth);
+        if e > 0.3 && first_03.is_none() {
+            first_03 = Some((*t, *truth, *est));
+        }
+        if e > 1.0 && first_1.is_none() {
+            first_1 = Some((*t, *truth, *est));
+        }
+        let w = (*t / 60.0) as usize;
+        if w != window && n > 0 {
+            eprintln!(
+                "{:5.0} s: rmse {:.3} m",
+                window as f64 * 60.0,
+                (sq / n as f64).sqrt()
+            );
+            (sq, n) = (0.0, 0);
+        }
+        window = w;
+        sq += e * e;
+        n += 1;
+        if let Some(f) = trace.as_mut() {
+            writeln!(
+                f,
+                "{t:.3},{:.4},{:.4},{:.4},{:.4},{:.4},{:.4},{e:.4}",
+                truth.x, truth.y, truth.yaw, est.x, est.y, est.yaw
+            )
+            .expect("trace");
+        }
+    }
+    eprintln!(
+        "seed {seed}: rmse {:.3} m, max {:.3} m, coverage {:.3}; first > 0.3 m: {first_03:?}; first > 1 m: {first_1:?}",
+        clean.localisation_rmse_m, clean.localisation_max_error_m, clean.coverage_executed
     );
 }

@@ -1363,7 +1363,14 @@ mod tests {
         let k = CameraIntrinsics::new(2, 2, 500.0, 500.0, 0.5, 0.5).unwrap();
         let kcol = (1.0f64 + (0.5f64 / 500.0).powi(2)).sqrt();
         let rmin = 1.0;
-        let z_edge = f32_at_or_below(rmin / kcol);
+        // The largest depth whose range (in f64) falls strictly below
+        // range_min: the case the test is about, asserted rather than
+        // assumed.
+        let mut z_edge = f32_at_or_below(rmin / kcol);
+        while z_edge as f64 * kcol >= rmin {
+            z_edge = f32::from_bits(z_edge.to_bits() - 1);
+        }
+        assert!(z_edge as f64 * kcol < rmin);
         let cfg = DepthToScanConfig {
             range_min_m: rmin,
             range_max_m: 5.0,
@@ -1375,10 +1382,9 @@ mod tests {
         };
         let img = DepthImage::new(2, 2, vec![z_edge, z_edge, 2.0, 2.0]).unwrap();
         let scan = depth_to_scan(&img, &k, &cfg).unwrap();
+        // The edge pixel is dropped and the farther one (2 m) is the beam.
         let want = (2.0 * kcol) as f32;
-        if (z_edge as f64) * kcol < rmin {
-            assert_eq!(scan.ranges, vec![want, want]);
-        }
+        assert_eq!(scan.ranges, vec![want, want]);
         for r in &scan.ranges {
             assert!(*r as f64 >= rmin);
         }

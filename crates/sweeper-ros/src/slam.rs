@@ -804,6 +804,7 @@ mod tests {
             ("scan_queue", ParamValue::Int(0)),
             ("odom_source", ParamValue::Str("wheels".into())),
             ("map_update_interval", ParamValue::Str("often".into())),
+            ("map_nice", ParamValue::Int(20)),
         ] {
             let e = SlamNodeConfig::from_params(&params(&[(k, v)]))
                 .unwrap_err()

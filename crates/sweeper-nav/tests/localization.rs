@@ -212,8 +212,7 @@ fn lidar_recovers_from_half_a_metre_and_20_degrees() {
 /// puts the map's walls up to 0.1 m from the true ones. Measured 0.116 m
 /// (amcl without the scan-to-map refinement: 0.098 m — on this warp the
 /// refinement follows the bent walls and costs 2 cm; on the demo's SLAM
-/// maps it gains 1.4 cm at one seed and costs 1.2 cm at another, see
-/// sweeper-mission's localisation_on_slam_map).
+/// maps it gains 0–2 cm, see sweeper-mission's localisation_on_slam_map).
 const WARPED_RMSE_BOUND_M: f64 = 0.13;
 
 #[test]

@@ -64,6 +64,18 @@ pub struct CleanConfig {
     /// Default 3: room for the recoveries and detours of a run that goes
     /// well, while a run that spends its time stuck stays bounded.
     pub time_budget_factor: f64,
+    /// The robot is stuck when its odometry stays within
+    /// [`CleanConfig::stuck_radius_m`] of where it was this long ago, s of
+    /// simulated time; the run then stops starting pieces, skips the
+    /// revisit, tries to go home and ends `partly done: stuck`. Default
+    /// 300 (five minutes: on lanes at 0.3 m/s the robot covers 90 m in
+    /// that time, and one piece's recoveries and slack take well under
+    /// it). What the robot measures decides, not the truth: a robot that is
+    /// lost on its map drives its recoveries on the spot.
+    pub stuck_window_s: f64,
+    /// See [`CleanConfig::stuck_window_s`], m. Default 1.0: more than a
+    /// back-off and a turn in place, less than any lane.
+    pub stuck_radius_m: f64,
 }
 
 /// Time allowed for one sharp turn of the plan in the time budget, s: a
@@ -82,6 +94,8 @@ impl Default for CleanConfig {
             skip_m: 0.5,
             max_rejoins: 0,
             time_budget_factor: 3.0,
+            stuck_window_s: 300.0,
+            stuck_radius_m: 1.0,
         }
     }
 }
@@ -118,6 +132,11 @@ pub struct CleanRun {
     pub pieces_skipped: usize,
     pub pieces_revisited: usize,
     pub pieces_unreachable: usize,
+    /// Pieces of the plan never started (time budget or stuck).
+    pub pieces_not_started: usize,
+    /// The run stopped because the robot was stuck
+    /// ([`CleanConfig::stuck_window_s`]).
+    pub stuck: bool,
     /// Plan length of the stretches skipped on the first pass (blocked
     /// pieces' rest), of those cleaned at the revisit, and of those the
     /// robot's costmap shows no way to, m: how much floor the lanes left
@@ -299,6 +318,23 @@ fn planned_duration_s(pieces: &[Piece], cfg: &CleanConfig) -> f64 {
         .sum()
 }
 
+/// True when `track` (time, x, y, in time order) goes back to `from_s`
+/// and every position since then lies within `radius_m` of the one at
+/// `from_s`.
+fn stayed_within(track: &[(f64, f64, f64)], from_s: f64, radius_m: f64) -> bool {
+    match track.first() {
+        Some(first) if first.0 <= from_s => {}
+        _ => return false,
+    }
+    let i = track.partition_point(|p| p.0 < from_s);
+    let Some(&(_, x0, y0)) = track.get(i) else {
+        return false;
+    };
+    track[i..]
+        .iter()
+        .all(|&(_, x, y)| (x - x0).hypot(y - y0) < radius_m)
+}
+
 fn length_m(poses: &[Pose2]) -> f64 {
     poses
         .windows(2)
@@ -323,11 +359,25 @@ struct Loop<'a> {
     /// Simulated time at which the run's budget ends (the way home is
     /// not bound by it).
     deadline_s: f64,
+    /// Odometry positions at every control step (time, x, y), for the
+    /// stuck check.
+    odom_track: Vec<(f64, f64, f64)>,
 }
 
 impl Loop<'_> {
     fn out_of_time(&self) -> bool {
         self.sim.time_s() >= self.deadline_s
+    }
+
+    /// True when the odometry has stayed within
+    /// [`CleanConfig::stuck_radius_m`] of where it was
+    /// [`CleanConfig::stuck_window_s`] ago.
+    fn stuck(&self) -> bool {
+        stayed_within(
+            &self.odom_track,
+            self.sim.time_s() - self.cfg.stuck_window_s,
+            self.cfg.stuck_radius_m,
+        )
     }
 
     /// Steps until the navigator's goal ends or `limit_s` of simulated time
@@ -355,6 +405,8 @@ impl Loop<'_> {
                 self.cfg.control_period_s,
             )?;
             self.odom = obs.odom_pose;
+            self.odom_track
+                .push((obs.time_s, obs.odom_pose.x, obs.odom_pose.y));
             self.scan = obs.scan;
             self.bumped = obs.bumped;
             self.truth.push((obs.time_s, obs.true_pose));
@@ -463,6 +515,7 @@ pub fn execute(
         estimate: vec![(t0, start_estimate)],
         collisions: 0,
         deadline_s: f64::INFINITY,
+        odom_track: vec![(t0, odom.x, odom.y)],
     };
     let all = pieces(plan);
     let budget_s = cfg.time_budget_factor * planned_duration_s(&all, cfg);
@@ -471,9 +524,13 @@ pub fn execute(
     let mut skipped: Vec<(usize, Piece)> = Vec::new();
     let mut done = 0usize;
     let mut log = Vec::new();
+    let mut stuck = false;
+    let mut not_started = 0;
     for (i, piece) in all.iter().enumerate() {
         progress(i as u64, total);
-        if lp.out_of_time() {
+        stuck = lp.stuck();
+        if lp.out_of_time() || stuck {
+            not_started = all.len() - i;
             break;
         }
         if !piece.cleaning {
@@ -523,7 +580,8 @@ pub fn execute(
     let (mut revisited, mut left, mut unreachable) = (0, 0, 0);
     let (mut revisited_m, mut unreachable_m) = (0.0, 0.0);
     for (i, piece) in &skipped {
-        if lp.out_of_time() {
+        stuck = stuck || lp.stuck();
+        if lp.out_of_time() || stuck {
             left += 1;
             continue;
         }
@@ -584,12 +642,20 @@ pub fn execute(
         .map(|((_, t), (_, e))| (t.x - e.x).hypot(t.y - e.y))
         .collect();
     let n = errs.len().max(1) as f64;
-    let status = if left == 0 && returned_home && !out_of_time {
+    let status = if left == 0 && not_started == 0 && returned_home && !out_of_time && !stuck {
         "complete".to_string()
     } else {
         let mut why = Vec::new();
-        if out_of_time {
+        if stuck {
+            why.push(format!(
+                "stuck (odometry within {:.1} m for {:.0} s simulated) at {:.0} s",
+                cfg.stuck_radius_m, cfg.stuck_window_s, cleaning_time_s
+            ));
+        } else if out_of_time {
             why.push(format!("time budget ({budget_s:.0} s simulated)"));
+        }
+        if not_started > 0 {
+            why.push(format!("{not_started} pieces of the plan not started"));
         }
         if left > 0 {
             why.push(format!(
@@ -617,6 +683,8 @@ pub fn execute(
         pieces_skipped: left,
         pieces_revisited: revisited,
         pieces_unreachable: unreachable,
+        pieces_not_started: not_started,
+        stuck,
         skipped_m,
         revisited_m,
         unreachable_m,
@@ -633,6 +701,30 @@ pub fn execute(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_robot_is_stuck_only_after_staying_put_for_the_whole_window() {
+        // 0.1 s steps: driving 0.3 m/s for 100 s, then spinning and backing
+        // off on the spot (±0.3 m) for 400 s.
+        let mut track: Vec<(f64, f64, f64)> = (0..=1000)
+            .map(|i| (0.1 * i as f64, 0.03 * i as f64, 0.0))
+            .collect();
+        for i in 1..=4000 {
+            let wiggle = 0.3 * ((i as f64) * 0.01).sin();
+            track.push((100.0 + 0.1 * i as f64, 30.0 + wiggle, 0.0));
+        }
+        let at = |now: f64| {
+            let n = track.partition_point(|p| p.0 <= now);
+            stayed_within(&track[..n], now - 300.0, 1.0)
+        };
+        assert!(!at(200.0), "the window reaches back before the track");
+        assert!(!at(350.0), "the window still holds the drive");
+        assert!(at(401.0), "300 s within 0.3 m of one spot");
+        assert!(at(500.0));
+        // A wider wiggle than the radius is not stuck.
+        let n = track.len();
+        assert!(!stayed_within(&track[..n], 200.0, 0.25));
+    }
 
     #[test]
     fn a_stretch_is_cut_at_arc_lengths_with_interpolated_ends() {

@@ -242,7 +242,13 @@ fn demo_mission_hides_obstacles_cleans_and_never_collides() {
     );
     assert!(num(&s["cpu_s"], "cleaning") > 0.0, "{s}");
     let status = s["status"].as_str().unwrap_or_default();
-    let partial_reasons = ["time budget", "skipped stretches", "did not get back"];
+    let partial_reasons = [
+        "time budget",
+        "stuck",
+        "not started",
+        "skipped stretches",
+        "did not get back",
+    ];
     assert!(
         status == "complete"
             || (status.starts_with("partly done: ")
@@ -507,4 +513,59 @@ fn demo_cleans_a_floor_plan_png_and_maps_the_world_yaml_it_wrote() {
     );
     assert_eq!(s2["status"], "not cleaned", "{s2}");
     assert!(num(&s2, "map_cell_agreement") >= 0.9, "{s2}");
+}
+
+/// `--worlds random --count N --seed S`: one row per generated world
+/// (seeds S, S+1, …) and the aggregate, each mission's files in its own
+/// folder. Mapping and planning only here (`--no-clean`) to bound the
+/// test's time: the cleaning run in generated worlds is scored by
+/// `sweeper-mission/tests/random_missions.rs`.
+#[test]
+fn demo_runs_a_series_of_random_worlds_with_a_row_each_and_the_aggregate() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("series");
+    let res = Command::new(env!("CARGO_BIN_EXE_sweeper"))
+        .args([
+            "demo",
+            "--worlds",
+            "random",
+            "--count",
+            "2",
+            "--seed",
+            "5",
+            "--no-clean",
+            "--no-mcap",
+            "-o",
+        ])
+        .arg(&out)
+        .output()
+        .unwrap();
+    let said = String::from_utf8_lossy(&res.stdout);
+    assert!(
+        res.status.success(),
+        "{said}{}",
+        String::from_utf8_lossy(&res.stderr)
+    );
+    let rows: Vec<&str> = said.lines().filter(|l| l.starts_with("random-")).collect();
+    assert_eq!(rows.len(), 2, "{said}");
+    for (row, seed) in rows.iter().zip([5, 6]) {
+        let name = format!("random-{seed}");
+        assert!(row.starts_with(&name), "{said}");
+        assert!(row.ends_with("not cleaned"), "{row}");
+        let report: serde_json::Value =
+            serde_json::from_slice(&std::fs::read(out.join(&name).join("report.json")).unwrap())
+                .unwrap();
+        assert_eq!(report["world"], name.as_str(), "{report}");
+        // The row's map agreement is the report's.
+        let agreement = num(&report, "map_cell_agreement");
+        assert!(
+            row.contains(&format!("{agreement:.3}")),
+            "{row} vs {report}"
+        );
+    }
+    let aggregate = said
+        .lines()
+        .find(|l| l.starts_with("aggregate"))
+        .unwrap_or_else(|| panic!("no aggregate in {said}"));
+    assert!(aggregate.contains("2 missions"), "{aggregate}");
 }

@@ -97,6 +97,10 @@ pub struct DemoReport {
     /// costmap shows no way to.
     pub pieces_revisited: Option<usize>,
     pub pieces_unreachable: Option<usize>,
+    /// Pieces of the plan never started (time budget or stuck), and
+    /// whether the run stopped because the robot was stuck.
+    pub pieces_not_started: Option<usize>,
+    pub stuck: Option<bool>,
     /// Plan length skipped on the first pass, cleaned at the revisit, and
     /// found unreachable, m ([`crate::clean::CleanRun::skipped_m`]).
     pub skipped_m: Option<f64>,
@@ -191,6 +195,8 @@ impl DemoReport {
             pieces_skipped: c.map(|c| c.pieces_skipped),
             pieces_revisited: c.map(|c| c.pieces_revisited),
             pieces_unreachable: c.map(|c| c.pieces_unreachable),
+            pieces_not_started: c.map(|c| c.pieces_not_started),
+            stuck: c.map(|c| c.stuck),
             skipped_m: c.map(|c| c.skipped_m),
             revisited_m: c.map(|c| c.revisited_m),
             unreachable_m: c.map(|c| c.unreachable_m),

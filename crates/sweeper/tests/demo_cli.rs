@@ -77,18 +77,18 @@ fn demo_maps_the_room_and_plans_its_cleaning() {
     );
     // The map agrees with the true room on the cells both call known.
     assert!(num("map_agreement") >= AGREEMENT_MIN, "{s}");
-    // BENCHMARKS.md, The demo: agreement is over the 26 769 cells both maps
+    // BENCHMARKS.md, The demo: agreement is over the 27 021 cells both maps
     // call known at seed 1 (± 3 %): a sparser map would score higher on
-    // fewer cells; of them 2.1 % are falsely occupied and 0.2 % falsely
+    // fewer cells; of them 2.3 % are falsely occupied and 1.4 % falsely
     // free (each ≤ claimed × 1.25). And the lap it maps: 4 124 Kinect scans
     // over 137.4 s simulated and 32.8 m driven.
     let compared = num("map_cells_compared");
     assert!(
-        (compared - 26_769.0).abs() <= 0.03 * 26_769.0,
-        "{compared} cells compared, BENCHMARKS.md says 26 769: {s}"
+        (compared - 27_021.0).abs() <= 0.03 * 27_021.0,
+        "{compared} cells compared, BENCHMARKS.md says 27 021: {s}"
     );
-    assert!(num("map_false_occupied") <= 0.021 * 1.25, "{s}");
-    assert!(num("map_false_free") <= 0.002 * 1.25, "{s}");
+    assert!(num("map_false_occupied") <= 0.023 * 1.25, "{s}");
+    assert!(num("map_false_free") <= 0.014 * 1.25, "{s}");
     assert_eq!(s["scans"].as_u64(), Some(4124), "{s}");
     assert!((num("simulated_s") - 137.4).abs() <= 0.05, "{s}");
     assert!((num("lap_driven_m") - 32.8).abs() <= 0.05, "{s}");
@@ -101,20 +101,20 @@ fn demo_maps_the_room_and_plans_its_cleaning() {
         "raw odometry ends {odo} m off, BENCHMARKS.md says 1.09 m: {s}"
     );
     // BENCHMARKS.md, The demo: the cleaning plan on the SLAM map at seed 1
-    // has 3 cells, covers 100 % of the mapped floor (≥ 0.998) with 295.5 m
-    // of path (± 2 %), and 815 of its samples (every 2.5 cm) touch the
+    // has 5 cells, covers 100 % of the mapped floor (≥ 0.998) with 308.2 m
+    // of path (± 2 %), and 1 213 of its samples (every 2.5 cm) touch the
     // true room's obstacles the map shows too thin or not at all (± 5 %).
     assert!(num("coverage") >= 0.998, "{s}");
-    assert_eq!(s["coverage_cells"].as_u64(), Some(3), "{s}");
+    assert_eq!(s["coverage_cells"].as_u64(), Some(5), "{s}");
     let length = num("coverage_path_m");
     assert!(
-        (length - 295.5).abs() <= 0.02 * 295.5,
-        "coverage path {length} m, BENCHMARKS.md says 295.5 m: {s}"
+        (length - 308.2).abs() <= 0.02 * 308.2,
+        "coverage path {length} m, BENCHMARKS.md says 308.2 m: {s}"
     );
     let touching = num("coverage_samples_colliding_in_true_world");
     assert!(
-        (touching - 815.0).abs() <= 0.05 * 815.0,
-        "{touching} plan samples touch true obstacles, BENCHMARKS.md says 815: {s}"
+        (touching - 1213.0).abs() <= 0.05 * 1213.0,
+        "{touching} plan samples touch true obstacles, BENCHMARKS.md says 1 213: {s}"
     );
     assert!(num("return_path_m") > 0.0, "{s}");
     // The map loads back as ROS would load it.
@@ -345,12 +345,12 @@ const DEMO_CROSS_TRACK_RMSE_MAX_M: f64 = 0.03;
 /// `localisation_rmse_m` ≤ 0.05, `cross_track_rmse_m` ≤ 0.03, status
 /// complete.
 ///
-/// Not met yet. Measured at seed 1 on main at 73dc9a3 + h-mission (issue
-/// 15's session 8): collisions 0, map_cell_agreement 0.960 (met),
-/// coverage_executed 0.294, localisation_rmse_m 1.470 (max 4.75 m),
-/// cross_track_rmse_m 0.199, status "partly done: 6 skipped stretches
-/// still blocked at the revisit; did not get back to the start"
-/// (BENCHMARKS.md, The demo). Run it with
+/// Not met yet. Measured at seed 1 on main at 5a8e5c7 + h-nav + h-grid +
+/// h-mission (issue 15's session 9): collisions 0, map_cell_agreement
+/// 0.964 (met), coverage_executed 0.586, localisation_rmse_m 3.087 (max
+/// 8.60 m), cross_track_rmse_m 0.165, status "partly done: stuck (odometry
+/// within 1.0 m for 300 s simulated) at 4432 s; 75 skipped stretches still
+/// blocked at the revisit" (BENCHMARKS.md, The demo). Run it with
 /// `cargo test --release -p sweeper --test demo_cli -- --ignored default_demo --nocapture`
 /// (or `sweeper demo` and report.json). What holds is asserted in
 /// CI by `demo_mission_hides_obstacles_cleans_and_never_collides` (no

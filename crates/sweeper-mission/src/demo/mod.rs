@@ -67,8 +67,9 @@ pub struct DemoConfig {
     /// slam --param`).
     pub slam_params: Vec<String>,
     /// Drive the A* leg and execute the coverage plan in the simulator
-    /// (false: map and plan only, the default until the cleaning run meets
-    /// issue 15's targets; `sweeper demo --clean`).
+    /// (false here: map and plan only, what the library's SLAM and
+    /// localisation tests need; `sweeper demo` sets it unless given
+    /// `--no-clean`).
     pub clean: bool,
     /// How the coverage plan is executed.
     pub clean_cfg: CleanConfig,

@@ -30,7 +30,6 @@ use crate::pose_graph::{Edge, Kernel, PoseGraph};
 use crate::scan_matching::branch_and_bound::{best_match, correlative_match, Window};
 use crate::scan_matching::likelihood_grid::{submap_grid, Pyramid};
 use crate::scan_matching::point_cloud::NodeCloud;
-use crate::tiled_map::TiledMap;
 use crate::trajectory::Trajectory;
 
 /// Back-end parameters. Ours unless stated; the search window and score
@@ -105,13 +104,14 @@ pub struct LoopClosureConfig {
     /// ±`scan_window_yaw_rad` (0.05 rad) (0 = keep the filter's relative pose).
     pub scan_window_xy_m: f64,
     pub scan_window_yaw_rad: f64,
-    /// The re-matched pose is taken only within `scan_agree_m` (0.05 m) of
-    /// the scan's pose re-anchored to its node: over one filter update's
-    /// travel the scan-matched odometry drifts by a few centimetres, while
-    /// a match in a corridor can slide along it by the whole window (on
-    /// full Intel, scans jumped 0.2–0.45 m along corridors from one scan to
-    /// the next, and such jumps were every relation off by more than
-    /// 0.5 m). 0 = take every match.
+    /// The re-matched pose is taken only within `scan_agree_m` (0.1 m, as
+    /// `local_agree_m`) of the scan's pose re-anchored to its node: over
+    /// one filter update's travel the scan-matched odometry drifts by
+    /// centimetres, while a match in a corridor can slide along it by the
+    /// whole window, and the next scan's odometry-carried guess carries the
+    /// slide on (on full Intel, scans jumped 0.2–0.45 m along corridors
+    /// from one scan to the next, two of the four relations off by more
+    /// than 0.5 m). 0 = take every match.
     pub scan_agree_m: f64,
     /// Standard deviations of a consecutive edge (0.1 m, 0.05 rad: looser
     /// than a closure, so closures win where they disagree with the chain;
@@ -524,14 +524,14 @@ impl LoopCloser {
     ) -> LoopClosureResult {
         let t0 = std::time::Instant::now();
         let slam = &self.slam;
-        // Rebuild the map from the node scans at their optimised poses;
-        // the matcher's endpoint layer is not needed for an occupancy grid.
-        let mut map = TiledMap::new(slam.resolution_m);
-        for (k, (scan, offset)) in self.node_scans.iter().enumerate() {
-            let beams = crate::filter::scan_beams(scan, slam).0;
-            map.integrate_occupancy(&g.poses[k].compose(offset), &beams, &slam.log_odds);
-        }
-        let map = map.to_grid(slam.occupied_thresh, slam.free_thresh);
+        // Rebuild the map from the node scans at their optimised poses.
+        let map = crate::final_map::map_at_poses(
+            self.node_scans
+                .iter()
+                .enumerate()
+                .map(|(k, (scan, offset))| (scan, g.poses[k].compose(offset))),
+            slam,
+        );
         stats.seconds += t0.elapsed().as_secs_f64();
         LoopClosureResult {
             trajectory,

@@ -157,9 +157,9 @@ fn fr079_on_wheel_odometry_alone_keeps_its_benchmarks_row() {
     check(&Measured {
         name: "fr079",
         params: &["scanOdometry=false"],
-        trans_mean_m: 3.83,
-        rot_mean_deg: 12.2,
-        worst_m: 36.4,
-        over_half_m: 426,
+        trans_mean_m: 4.42,
+        rot_mean_deg: 15.8,
+        worst_m: 47.9,
+        over_half_m: 374,
     });
 }

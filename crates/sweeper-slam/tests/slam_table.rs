@@ -131,10 +131,10 @@ fn fr079_full_log_at_the_defaults() {
     check(&Measured {
         name: "fr079",
         params: &[],
-        trans_mean_m: 0.0489,
-        rot_mean_deg: 0.645,
-        worst_m: 0.529,
-        over_half_m: 1,
+        trans_mean_m: 0.0432,
+        rot_mean_deg: 0.503,
+        worst_m: 0.285,
+        over_half_m: 0,
     });
 }
 

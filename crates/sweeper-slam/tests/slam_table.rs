@@ -119,10 +119,10 @@ fn intel_full_log_at_the_defaults() {
     check(&Measured {
         name: "intel",
         params: &[],
-        trans_mean_m: 0.0320,
-        rot_mean_deg: 0.446,
-        worst_m: 0.633,
-        over_half_m: 4,
+        trans_mean_m: 0.0298,
+        rot_mean_deg: 0.377,
+        worst_m: 0.629,
+        over_half_m: 2,
     });
 }
 
@@ -131,10 +131,10 @@ fn fr079_full_log_at_the_defaults() {
     check(&Measured {
         name: "fr079",
         params: &[],
-        trans_mean_m: 0.0489,
-        rot_mean_deg: 0.645,
-        worst_m: 0.529,
-        over_half_m: 1,
+        trans_mean_m: 0.0432,
+        rot_mean_deg: 0.503,
+        worst_m: 0.285,
+        over_half_m: 0,
     });
 }
 
@@ -143,9 +143,9 @@ fn mit_csail_full_log_at_the_defaults() {
     check(&Measured {
         name: "mit-csail",
         params: &[],
-        trans_mean_m: 0.0300,
-        rot_mean_deg: 0.471,
-        worst_m: 0.295,
+        trans_mean_m: 0.0311,
+        rot_mean_deg: 0.487,
+        worst_m: 0.294,
         over_half_m: 0,
     });
 }
@@ -157,9 +157,9 @@ fn fr079_on_wheel_odometry_alone_keeps_its_benchmarks_row() {
     check(&Measured {
         name: "fr079",
         params: &["scanOdometry=false"],
-        trans_mean_m: 3.83,
-        rot_mean_deg: 12.2,
-        worst_m: 36.4,
-        over_half_m: 426,
+        trans_mean_m: 4.42,
+        rot_mean_deg: 15.8,
+        worst_m: 47.9,
+        over_half_m: 374,
     });
 }

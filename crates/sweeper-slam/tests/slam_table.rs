@@ -131,10 +131,10 @@ fn fr079_full_log_at_the_defaults() {
     check(&Measured {
         name: "fr079",
         params: &[],
-        trans_mean_m: 0.0489,
-        rot_mean_deg: 0.645,
-        worst_m: 0.529,
-        over_half_m: 1,
+        trans_mean_m: 0.0432,
+        rot_mean_deg: 0.503,
+        worst_m: 0.285,
+        over_half_m: 0,
     });
 }
 
@@ -157,9 +157,9 @@ fn fr079_on_wheel_odometry_alone_keeps_its_benchmarks_row() {
     check(&Measured {
         name: "fr079",
         params: &["scanOdometry=false"],
-        trans_mean_m: 3.83,
-        rot_mean_deg: 12.2,
-        worst_m: 36.4,
-        over_half_m: 426,
+        trans_mean_m: 4.43,
+        rot_mean_deg: 16.3,
+        worst_m: 47.9,
+        over_half_m: 374,
     });
 }

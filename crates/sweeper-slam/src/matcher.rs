@@ -810,6 +810,7 @@ mod tests {
                     range_m: t,
                     bearing_rad: b,
                     hit: true,
+                    sigma_m: 0.0,
                 }
             })
             .collect()

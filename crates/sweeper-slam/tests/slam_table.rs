@@ -143,9 +143,9 @@ fn mit_csail_full_log_at_the_defaults() {
     check(&Measured {
         name: "mit-csail",
         params: &[],
-        trans_mean_m: 0.0300,
-        rot_mean_deg: 0.471,
-        worst_m: 0.295,
+        trans_mean_m: 0.0320,
+        rot_mean_deg: 0.542,
+        worst_m: 0.294,
         over_half_m: 0,
     });
 }

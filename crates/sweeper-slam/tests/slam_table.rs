@@ -119,10 +119,10 @@ fn intel_full_log_at_the_defaults() {
     check(&Measured {
         name: "intel",
         params: &[],
-        trans_mean_m: 0.0320,
-        rot_mean_deg: 0.446,
-        worst_m: 0.633,
-        over_half_m: 4,
+        trans_mean_m: 0.0300,
+        rot_mean_deg: 0.387,
+        worst_m: 0.629,
+        over_half_m: 2,
     });
 }
 

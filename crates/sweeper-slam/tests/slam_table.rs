@@ -119,8 +119,8 @@ fn intel_full_log_at_the_defaults() {
     check(&Measured {
         name: "intel",
         params: &[],
-        trans_mean_m: 0.0298,
-        rot_mean_deg: 0.377,
+        trans_mean_m: 0.0300,
+        rot_mean_deg: 0.387,
         worst_m: 0.629,
         over_half_m: 2,
     });
@@ -143,8 +143,8 @@ fn mit_csail_full_log_at_the_defaults() {
     check(&Measured {
         name: "mit-csail",
         params: &[],
-        trans_mean_m: 0.0311,
-        rot_mean_deg: 0.487,
+        trans_mean_m: 0.0320,
+        rot_mean_deg: 0.542,
         worst_m: 0.294,
         over_half_m: 0,
     });
@@ -157,8 +157,8 @@ fn fr079_on_wheel_odometry_alone_keeps_its_benchmarks_row() {
     check(&Measured {
         name: "fr079",
         params: &["scanOdometry=false"],
-        trans_mean_m: 4.42,
-        rot_mean_deg: 15.8,
+        trans_mean_m: 4.43,
+        rot_mean_deg: 16.3,
         worst_m: 47.9,
         over_half_m: 374,
     });

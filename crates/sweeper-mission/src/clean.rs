@@ -67,11 +67,12 @@ pub struct CleanConfig {
     /// The robot is stuck when its odometry stays within
     /// [`CleanConfig::stuck_radius_m`] of where it was this long ago, s of
     /// simulated time; the run then stops starting pieces, skips the
-    /// revisit, tries to go home and ends `partly done: stuck`. Default
-    /// 300 (five minutes: on lanes at 0.3 m/s the robot covers 90 m in
-    /// that time, and one piece's recoveries and slack take well under
-    /// it). What the robot measures decides, not the truth: a robot that is
-    /// lost on its map drives its recoveries on the spot.
+    /// revisit, tries to go home and ends `partly done: stuck`. What the
+    /// robot measures decides, not the truth. Default off (infinite): the
+    /// time budget already bounds a run, and robots held for five minutes
+    /// often get free again (20 generated worlds: mean coverage 0.247 with
+    /// a 300 s window, 0.290 without; the demo at seed 1: 0.135 against
+    /// 0.545).
     pub stuck_window_s: f64,
     /// See [`CleanConfig::stuck_window_s`], m. Default 1.0: more than a
     /// back-off and a turn in place, less than any lane.
@@ -94,7 +95,7 @@ impl Default for CleanConfig {
             skip_m: 0.5,
             max_rejoins: 0,
             time_budget_factor: 3.0,
-            stuck_window_s: 300.0,
+            stuck_window_s: f64::INFINITY,
             stuck_radius_m: 1.0,
         }
     }

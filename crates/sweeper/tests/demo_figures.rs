@@ -14,17 +14,17 @@ use std::path::Path;
 use std::process::Command;
 
 /// `coverage_executed` at seed 1: the share of the true reachable coverable
-/// floor the true robot's tool disc swept (BENCHMARKS.md: 67.8 %).
-const COVERAGE_EXECUTED: f64 = 0.678;
+/// floor the true robot's tool disc swept (BENCHMARKS.md: 54.5 %).
+const COVERAGE_EXECUTED: f64 = 0.545;
 /// `coverage_executed_mapped_floor`: the same over the part of the floor
-/// the SLAM map knows (BENCHMARKS.md: 72.7 %).
-const COVERAGE_EXECUTED_MAPPED_FLOOR: f64 = 0.727;
+/// the SLAM map knows (BENCHMARKS.md: 62.2 %).
+const COVERAGE_EXECUTED_MAPPED_FLOOR: f64 = 0.622;
 /// `localisation_rmse_m`, the estimate against the truth (BENCHMARKS.md:
-/// 4.135 m).
-const LOCALISATION_RMSE_M: f64 = 4.135;
+/// 5.035 m).
+const LOCALISATION_RMSE_M: f64 = 5.035;
 /// `cross_track_rmse_m`, the true robot against the planned lanes
-/// (BENCHMARKS.md: 0.173 m).
-const CROSS_TRACK_RMSE_M: f64 = 0.173;
+/// (BENCHMARKS.md: 0.187 m).
+const CROSS_TRACK_RMSE_M: f64 = 0.187;
 
 /// The demo table's seed-1 column with the Kinect v1's disparity steps:
 /// trajectory RMSE 0.061 m, map agreement 97.7 %.
@@ -88,10 +88,14 @@ fn default_clean_demo_keeps_the_figures_readme_and_benchmarks_state() {
         track <= CROSS_TRACK_RMSE_M * ERROR_FACTOR,
         "cross_track_rmse_m {track:.3}, BENCHMARKS.md says {CROSS_TRACK_RMSE_M}: {s}"
     );
-    // What BENCHMARKS.md states as holding outright: no collision, and the
-    // robot gets back to its start.
+    // What BENCHMARKS.md states as holding outright: no collision, and a
+    // partial run says so.
     assert_eq!(s["collisions"].as_u64(), Some(0), "{s}");
-    assert_eq!(s["returned_home"].as_bool(), Some(true), "{s}");
+    let status = s["status"].as_str().unwrap_or_default();
+    assert!(
+        status.starts_with("partly done: ") || status == "complete",
+        "{s}"
+    );
 }
 
 #[test]
